@@ -27,7 +27,7 @@ def test_shipped_configs_build_the_algorithm(algo):
     # Every numeric hyperparameter is a number, not a string (the 1e-3 PyYAML trap).
     for key, value in kwargs.items():
         assert not (isinstance(value, str) and C._looks_like_number(value)), key
-    assert meta["train_faults"] == "training" and meta["eval_faults"] == "heldout"
+    assert meta["train_faults"] == "training" and meta["eval_faults"] == "validation"
     built = C.build_algo_kwargs(kwargs, meta["action_noise"], 3)
     import inspect
 
@@ -170,3 +170,51 @@ def test_zero_residual_flies_exactly_the_base_controller():
     assert gim.observation_space.shape == (gim.env.observation_space.shape[0] + 7,)
     aug, _ = gim.reset(seed=0)
     assert gim.observation_space.contains(aug)
+
+
+def test_validation_suite_loads_and_differs_from_heldout_and_training():
+    from spaceplane_env.faults import load_suite
+
+    val, held, trn = load_suite("validation"), load_suite("heldout"), load_suite("training")
+    assert val.name == "validation" and len(val) == 8
+    # Same kinds of fault as the held-out suite, so validation predicts it ...
+    kinds = {f.type for sc in held.scenarios for f in sc}
+    assert {f.type for sc in val.scenarios for f in sc} == kinds
+    # ... but no scenario of either other suite, under any name.
+    for other in (held, trn):
+        assert not set(val.scenarios) & set(other.scenarios), other.name
+        assert not set(val.scenario_names) & set(other.scenario_names), other.name
+
+
+@pytest.mark.parametrize("name", ["ppo", "ppo_residual", "ppo_residual_gimbal", "sac", "td3"])
+def test_checkpoint_selection_suite_is_not_heldout(name):
+    meta, _ = C.split_hyperparams(C.load_hyperparams(CONFIGS / f"{name}.yaml", ENV))
+    assert meta["eval_faults"] == "validation"
+    C.check_eval_suite(meta["eval_faults"])
+    assert C.META_DEFAULTS["eval_faults"] != C.HELDOUT_SUITE
+
+
+def test_heldout_is_refused_for_checkpoint_selection(tmp_path):
+    from train import train as tr
+
+    heldout = Path(__file__).resolve().parents[1] / "configs" / "faults" / "heldout.yaml"
+    copy = tmp_path / "renamed.yaml"
+    data = yaml.safe_load(heldout.read_text())
+    data["name"] = "renamed"
+    copy.write_text(yaml.safe_dump(data))
+    for suite in ("heldout", str(heldout), str(copy)):
+        with pytest.raises(ValueError, match="held-out suite"):
+            C.check_eval_suite(suite)
+    C.check_eval_suite(None)
+    C.check_eval_suite("none")
+    # train.train refuses before building an env or writing anything.
+    with pytest.raises(ValueError, match="eval_faults='heldout'"):
+        tr.train(
+            "ppo",
+            ENV,
+            CONFIGS / "ppo.yaml",
+            out=tmp_path / "run",
+            overrides={"eval_faults": "heldout"},
+            progress=False,
+        )
+    assert not (tmp_path / "run").exists()

@@ -97,7 +97,7 @@ def test_training_writes_model_config_logs_and_curve(runs, algo):
     assert cfg["status"] == "done"
     assert cfg["timesteps_done"] >= cfg["hyperparams"]["n_timesteps"]
     assert cfg["hyperparams"]["train_faults"] == "training"
-    assert cfg["hyperparams"]["eval_faults"] == "heldout"
+    assert cfg["hyperparams"]["eval_faults"] == "validation"
     assert cfg["wall_s"] > 0.0 and "--total-timesteps" in cfg["command"]
     with (out / "progress.csv").open() as f:
         header = next(csv.reader(f))

@@ -24,7 +24,8 @@ META_DEFAULTS: dict[str, Any] = {
     "normalize": {"norm_obs": True, "norm_reward": False, "clip_obs": 10.0},
     "env_kwargs": {},
     "train_faults": "training",
-    "eval_faults": "heldout",
+    # The EvalCallback's suite picks best_model.zip: never the held-out suite (check_eval_suite).
+    "eval_faults": "validation",
     "eval_mach": [5.0, 20.0],
     "eval_freq": 10000,
     "n_eval_episodes": 16,
@@ -65,6 +66,28 @@ def load_hyperparams(path: str | Path, env_id: str) -> dict[str, Any]:
     out = copy.deepcopy(META_DEFAULTS)
     out.update(copy.deepcopy(entry))
     return out
+
+
+#: The suite the results are scored on (train.evaluate's default); no checkpoint is chosen on it.
+HELDOUT_SUITE = "heldout"
+
+
+def check_eval_suite(eval_faults: str | None) -> None:
+    """Raise ValueError if ``eval_faults`` (the EvalCallback's suite, a name of
+    ``configs/faults/`` or a YAML path) is the held-out suite: by name, by file, or by the same
+    scenarios under another name. ``None``/"none" (no evaluation) passes."""
+    if eval_faults in (None, "none"):
+        return
+    from spaceplane_env.faults import load_suite
+
+    held = load_suite(HELDOUT_SUITE)
+    cand = load_suite(eval_faults)
+    if cand.name == held.name or cand.scenarios == held.scenarios:
+        raise ValueError(
+            f"eval_faults={eval_faults!r} is the held-out suite {HELDOUT_SUITE!r}, on which the "
+            "results are scored; choosing best_model.zip on it leaks the test set into the "
+            "selection. Use eval_faults: validation (configs/faults/validation.yaml) or 'none'"
+        )
 
 
 def _looks_like_number(text: str) -> bool:

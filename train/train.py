@@ -10,8 +10,10 @@ The hyperparameters are the config file's entry for ``--env`` (:mod:`train.confi
 ``--set key=value`` overrides one of them (value parsed as YAML, e.g. ``--set
 learning_rate=1.0e-3``). Training envs draw a fault scenario per episode from the suite
 ``train_faults`` (``configs/faults/training.yaml``); an ``EvalCallback`` runs the deterministic
-policy every ``eval_freq`` steps over the suite ``eval_faults`` (held-out), one scenario per
-episode in turn, and keeps the best model.
+policy every ``eval_freq`` steps over the suite ``eval_faults``
+(``configs/faults/validation.yaml``), one scenario per episode in turn, and keeps the best model.
+The held-out suite (``heldout.yaml``) is refused there (:func:`train.config.check_eval_suite`):
+the results are scored on it, so it must not choose the checkpoint.
 
 Written to ``--out`` (default ``runs/ALGO/seedSEED``):
 
@@ -39,6 +41,7 @@ from train.config import (
     ALGOS,
     algo_class,
     build_algo_kwargs,
+    check_eval_suite,
     load_hyperparams,
     split_hyperparams,
 )
@@ -137,6 +140,8 @@ def train(
     if n_timesteps < 1:
         raise ValueError(f"total timesteps must be >= 1, got {n_timesteps}")
     meta, kwargs = split_hyperparams(hp)
+    if int(meta["eval_freq"]) > 0:
+        check_eval_suite(meta["eval_faults"])
     out = Path(out) if out is not None else REPO_ROOT / "runs" / algo / f"seed{seed}"
     out.mkdir(parents=True, exist_ok=True)
 

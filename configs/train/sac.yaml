@@ -11,8 +11,9 @@ spaceplane_env/TVCAttitude-v0:
   # one fault scenario per episode from configs/faults/training.yaml.
   env_kwargs: {mach: [5.0, 20.0]}
   train_faults: training
-  # Eval callback: every scenario of the held-out suite in turn (configs/faults/heldout.yaml).
-  eval_faults: heldout
+  # Eval callback (picks best_model.zip): every scenario of the validation suite in turn
+  # (configs/faults/validation.yaml), never the held-out suite the results are scored on.
+  eval_faults: validation
   eval_mach: [5.0, 20.0]
   eval_freq: 10000
   n_eval_episodes: 16

@@ -7,7 +7,7 @@ spaceplane_env/TVCAttitude-v0:
   normalize: {norm_obs: true, norm_reward: false, clip_obs: 10.0}
   env_kwargs: {mach: [5.0, 20.0]}
   train_faults: training
-  eval_faults: heldout
+  eval_faults: validation
   eval_mach: [5.0, 20.0]
   eval_freq: 10000
   n_eval_episodes: 16
