@@ -5,8 +5,10 @@
     python -m train.plot runs/sac/seed0 runs/ppo/seed0 --out docs/img/learning_curves.png
 
 Three panels against environment steps: the training episodes' mean return
-(``rollout/ep_rew_mean``, over SB3's last 100 episodes, random training faults), the held-out
-evaluation's mean return (``eval/mean_reward``) and its success rate (``eval/success_rate``).
+(``rollout/ep_rew_mean``, over SB3's last 100 episodes, random training faults), the
+EvalCallback's mean return (``eval/mean_reward``) and its success rate (``eval/success_rate``)
+on the run's ``eval_faults`` suite (validation since commit 022b486; older runs in ``models/``
+evaluated on the held-out suite: see their ``config.yaml``).
 The return is the env's reward summed over an episode (at most 0, -250 extra on loss of
 control; 250 steps).
 """
@@ -20,8 +22,8 @@ from pathlib import Path
 
 PANELS = (
     ("rollout/ep_rew_mean", "training return (mean of last 100 episodes)"),
-    ("eval/mean_reward", "held-out eval return (mean)"),
-    ("eval/success_rate", "held-out eval success rate"),
+    ("eval/mean_reward", "eval-callback return (mean, eval_faults suite)"),
+    ("eval/success_rate", "eval-callback success rate (eval_faults suite)"),
 )
 
 
