@@ -37,8 +37,14 @@ create; that is physics, not an error.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from numba import njit
+
+# Fast-math flags that keep IEEE NaN / inf semantics, as in dynamics/kernel.py (which imports
+# this module, so the set is repeated here).
+_FAST = {"contract", "arcp", "nsz", "reassoc", "afn"}
 
 __all__ = [
     "coupled_mass_matrix",
@@ -50,6 +56,7 @@ __all__ = [
     "slosh_coupled_rhs",
     "slosh_coupled_rhs_ws",
     "slosh_energy",
+    "slosh_rhs_flat",
     "slosh_scratch",
     "system_com",
 ]
@@ -128,39 +135,6 @@ def _kinematics(
 
 
 @njit(cache=True)
-def _solve6(a, b):
-    """Solves the 6x6 system a x = b in place (b <- x), Gaussian elimination, partial pivoting."""
-    n = 6
-    for col in range(n):
-        piv = col
-        best = abs(a[col, col])
-        for i in range(col + 1, n):
-            if abs(a[i, col]) > best:
-                best = abs(a[i, col])
-                piv = i
-        if best == 0.0 or not np.isfinite(best):
-            raise ValueError("slosh reduced mass matrix is singular (check masses and inertia)")
-        if piv != col:
-            for j in range(n):
-                tmp = a[col, j]
-                a[col, j] = a[piv, j]
-                a[piv, j] = tmp
-            tmp = b[col]
-            b[col] = b[piv]
-            b[piv] = tmp
-        for i in range(col + 1, n):
-            fac = a[i, col] / a[col, col]
-            for j in range(col, n):
-                a[i, j] -= fac * a[col, j]
-            b[i] -= fac * b[col]
-    for i in range(n - 1, -1, -1):
-        acc = b[i]
-        for j in range(i + 1, n):
-            acc -= a[i, j] * b[j]
-        b[i] = acc / a[i, i]
-
-
-@njit(cache=True)
 def slosh_scratch(n_modes):
     """Scratch arrays of :func:`slosh_coupled_rhs_ws` for ``n_modes`` modes: ``(r (n, 3),
     v (n, 3), w (12, 3), big (6, 6), rhs6 (6,), b2 (n, 2), gl (n, 2, 3), cor (n, 3))``;
@@ -231,7 +205,340 @@ def slosh_coupled_rhs(
     )
 
 
-@njit(cache=True)
+@njit(cache=True, fastmath=_FAST, inline="always")
+def _coupled_core(
+    n_modes,
+    mm,
+    om,
+    mp,
+    op,
+    md,
+    od,
+    mk,
+    ok,
+    mc,
+    oc,
+    rigid_mass,
+    rc,
+    orc,
+    rj,
+    orj,
+    omega,
+    moment,
+    force,
+    qa,
+    oq,
+    qda,
+    oqd,
+    wd_out,
+    owd,
+    qdd_out,
+    oqdd,
+):
+    """The coupled solve on flat arrays with offsets (inlined into both entry points, so they
+    share one arithmetic path): mode n's mass mm[om + n], position mp[op + 3n + a], direction j
+    md[od + 6n + 3j + a], stiffness mk[ok + 2n + j], damping mc[oc + 2n + j]; rigid COM
+    rc[orc + a], inertia rj[orj + 3a + b] (row-major); q_nj qa[oq + 2n + j], qdot_nj
+    qda[oqd + 2n + j]. Writes omega_dot to wd_out[owd + a] and q_ddot to qdd_out[oqdd + 2n + j]
+    (which holds the generalized forces b2 between the passes). ``omega``, ``moment`` and
+    ``force`` are 3-tuples of floats: CPython passes 30 or more arguments as one built tuple,
+    which numba's inliner does not take."""
+    wx, wy, wz = omega
+    mx, my, mz = moment
+    fx, fy, fz = force
+    # Pass 1: total mass, sum m a, sum m E q and sum m E qdot give sigma and sigma_dot.
+    total = rigid_mass
+    sax = 0.0
+    say = 0.0
+    saz = 0.0
+    dqx = 0.0
+    dqy = 0.0
+    dqz = 0.0
+    dvx = 0.0
+    dvy = 0.0
+    dvz = 0.0
+    for n in range(n_modes):
+        m = mm[om + n]
+        total += m
+        p = op + 3 * n
+        d = od + 6 * n
+        j = oq + 2 * n
+        jd = oqd + 2 * n
+        q1 = m * qa[j]
+        q2 = m * qa[j + 1]
+        v1 = m * qda[jd]
+        v2 = m * qda[jd + 1]
+        sax += m * mp[p]
+        say += m * mp[p + 1]
+        saz += m * mp[p + 2]
+        dqx += q1 * md[d] + q2 * md[d + 3]
+        dqy += q1 * md[d + 1] + q2 * md[d + 4]
+        dqz += q1 * md[d + 2] + q2 * md[d + 5]
+        dvx += v1 * md[d] + v2 * md[d + 3]
+        dvy += v1 * md[d + 1] + v2 * md[d + 4]
+        dvz += v1 * md[d + 2] + v2 * md[d + 5]
+    inv_m = 1.0 / total
+    sgx = (rigid_mass * rc[orc] + sax + dqx) * inv_m
+    sgy = (rigid_mass * rc[orc + 1] + say + dqy) * inv_m
+    sgz = (rigid_mass * rc[orc + 2] + saz + dqz) * inv_m
+    sdx = dvx * inv_m
+    sdy = dvy * inv_m
+    sdz = dvz * inv_m
+    ffx = fx * inv_m
+    ffy = fy * inv_m
+    ffz = fz * inv_m
+    # Pass 2, per mode: lever r = s - sigma and the mode's normal u = e_1 x e_2. Eliminating
+    # q_ddot (E^T E = I) leaves a 6x6 system in (omega_dot, sigma_ddot) whose blocks, with
+    # I - E E^T = u u^T, are A = J_rigid(sigma) + sum m w w^T (w = r x u), B = [S]x - sum m w u^T
+    # (S = sum m r) and C = m_r I + sum m u u^T; the right-hand sides are r1 (moments) and
+    # r2 = sum E b2 (forces).
+    a00 = 0.0
+    a01 = 0.0
+    a02 = 0.0
+    a11 = 0.0
+    a12 = 0.0
+    a22 = 0.0
+    b00 = 0.0
+    b01 = 0.0
+    b02 = 0.0
+    b10 = 0.0
+    b11 = 0.0
+    b12 = 0.0
+    b20 = 0.0
+    b21 = 0.0
+    b22 = 0.0
+    c00 = rigid_mass
+    c01 = 0.0
+    c02 = 0.0
+    c11 = rigid_mass
+    c12 = 0.0
+    c22 = rigid_mass
+    s0 = 0.0
+    s1 = 0.0
+    s2 = 0.0
+    hx = 0.0
+    hy = 0.0
+    hz = 0.0
+    r1x = 0.0
+    r1y = 0.0
+    r1z = 0.0
+    r2x = 0.0
+    r2y = 0.0
+    r2z = 0.0
+    for n in range(n_modes):
+        m = mm[om + n]
+        p = op + 3 * n
+        d = od + 6 * n
+        j = oq + 2 * n
+        jd = oqd + 2 * n
+        q1 = qa[j]
+        q2 = qa[j + 1]
+        u1 = qda[jd]
+        u2 = qda[jd + 1]
+        e1x = md[d]
+        e1y = md[d + 1]
+        e1z = md[d + 2]
+        e2x = md[d + 3]
+        e2y = md[d + 4]
+        e2z = md[d + 5]
+        rx = mp[p] + q1 * e1x + q2 * e2x - sgx
+        ry = mp[p + 1] + q1 * e1y + q2 * e2y - sgy
+        rz = mp[p + 2] + q1 * e1z + q2 * e2z - sgz
+        vx = u1 * e1x + u2 * e2x
+        vy = u1 * e1y + u2 * e2y
+        vz = u1 * e1z + u2 * e2z
+        nx = e1y * e2z - e1z * e2y
+        ny = e1z * e2x - e1x * e2z
+        nz = e1x * e2y - e1y * e2x
+        wvx = ry * nz - rz * ny
+        wvy = rz * nx - rx * nz
+        wvz = rx * ny - ry * nx
+        gx = m * wvx
+        gy = m * wvy
+        gz = m * wvz
+        a00 += gx * wvx
+        a01 += gx * wvy
+        a02 += gx * wvz
+        a11 += gy * wvy
+        a12 += gy * wvz
+        a22 += gz * wvz
+        b00 -= gx * nx
+        b01 -= gx * ny
+        b02 -= gx * nz
+        b10 -= gy * nx
+        b11 -= gy * ny
+        b12 -= gy * nz
+        b20 -= gz * nx
+        b21 -= gz * ny
+        b22 -= gz * nz
+        mnx = m * nx
+        mny = m * ny
+        mnz = m * nz
+        c00 += mnx * nx
+        c01 += mnx * ny
+        c02 += mnx * nz
+        c11 += mny * ny
+        c12 += mny * nz
+        c22 += mnz * nz
+        s0 += m * rx
+        s1 += m * ry
+        s2 += m * rz
+        # p = omega x r; J_sys omega gains m r x p
+        px = wy * rz - wz * ry
+        py = wz * rx - wx * rz
+        pz = wx * ry - wy * rx
+        hx += m * (ry * pz - rz * py)
+        hy += m * (rz * px - rx * pz)
+        hz += m * (rx * py - ry * px)
+        # Coriolis moment 2 m r x (omega x v)
+        cx = wy * vz - wz * vy
+        cy = wz * vx - wx * vz
+        cz = wx * vy - wy * vx
+        m2 = 2.0 * m
+        r1x -= m2 * (ry * cz - rz * cy)
+        r1y -= m2 * (rz * cx - rx * cz)
+        r1z -= m2 * (rx * cy - ry * cx)
+        # acceleration of mass n in the COM frame: field f, Coriolis with the velocity relative
+        # to the COM, centripetal omega x p
+        tx = vx - sdx
+        ty = vy - sdy
+        tz = vz - sdz
+        ax = ffx + 2.0 * (wy * tz - wz * ty) + (wy * pz - wz * py)
+        ay = ffy + 2.0 * (wz * tx - wx * tz) + (wz * px - wx * pz)
+        az = ffz + 2.0 * (wx * ty - wy * tx) + (wx * py - wy * px)
+        k = ok + 2 * n
+        c = oc + 2 * n
+        f1 = -mk[k] * q1 - mc[c] * u1 - m * (e1x * ax + e1y * ay + e1z * az)
+        f2 = -mk[k + 1] * q2 - mc[c + 1] * u2 - m * (e2x * ax + e2y * ay + e2z * az)
+        qdd_out[oqdd + 2 * n] = f1
+        qdd_out[oqdd + 2 * n + 1] = f2
+        ex = f1 * e1x + f2 * e2x
+        ey = f1 * e1y + f2 * e2y
+        ez = f1 * e1z + f2 * e2z
+        r2x += ex
+        r2y += ey
+        r2z += ez
+        r1x -= ry * ez - rz * ey
+        r1y -= rz * ex - rx * ez
+        r1z -= rx * ey - ry * ex
+    # rigid part's inertia about the current COM
+    dx = rc[orc] - sgx
+    dy = rc[orc + 1] - sgy
+    dz = rc[orc + 2] - sgz
+    dd = dx * dx + dy * dy + dz * dz
+    j00 = rj[orj] + rigid_mass * (dd - dx * dx)
+    j01 = rj[orj + 1] - rigid_mass * dx * dy
+    j02 = rj[orj + 2] - rigid_mass * dx * dz
+    j11 = rj[orj + 4] + rigid_mass * (dd - dy * dy)
+    j12 = rj[orj + 5] - rigid_mass * dy * dz
+    j22 = rj[orj + 8] + rigid_mass * (dd - dz * dz)
+    hx += j00 * wx + j01 * wy + j02 * wz
+    hy += j01 * wx + j11 * wy + j12 * wz
+    hz += j02 * wx + j12 * wy + j22 * wz
+    a00 += j00
+    a01 += j01
+    a02 += j02
+    a11 += j11
+    a12 += j12
+    a22 += j22
+    b01 -= s2
+    b02 += s1
+    b10 += s2
+    b12 -= s0
+    b20 -= s1
+    b21 += s0
+    # external moment about the current COM (F's arm sigma0 - sigma = -sum m E q / M), less
+    # the gyroscopic term omega x J_sys omega
+    shx = -dqx * inv_m
+    shy = -dqy * inv_m
+    shz = -dqz * inv_m
+    r1x += mx + (shy * fz - shz * fy) - (wy * hz - wz * hy)
+    r1y += my + (shz * fx - shx * fz) - (wz * hx - wx * hz)
+    r1z += mz + (shx * fy - shy * fx) - (wx * hy - wy * hx)
+    # C^-1 (adjugate; C is symmetric positive definite)
+    i00 = c11 * c22 - c12 * c12
+    i01 = c02 * c12 - c01 * c22
+    i02 = c01 * c12 - c02 * c11
+    i11 = c00 * c22 - c02 * c02
+    i12 = c01 * c02 - c00 * c12
+    i22 = c00 * c11 - c01 * c01
+    det_c = c00 * i00 + c01 * i01 + c02 * i02
+    if not det_c > 0.0 and math.isfinite(det_c):
+        raise ValueError("slosh mass matrix is singular (check rigid_mass and mode_mass)")
+    k = 1.0 / det_c
+    i00 *= k
+    i01 *= k
+    i02 *= k
+    i11 *= k
+    i12 *= k
+    i22 *= k
+    # Schur complement onto omega_dot: (A - B C^-1 B^T) omega_dot = r1 - B C^-1 r2
+    x00 = b00 * i00 + b01 * i01 + b02 * i02
+    x01 = b00 * i01 + b01 * i11 + b02 * i12
+    x02 = b00 * i02 + b01 * i12 + b02 * i22
+    x10 = b10 * i00 + b11 * i01 + b12 * i02
+    x11 = b10 * i01 + b11 * i11 + b12 * i12
+    x12 = b10 * i02 + b11 * i12 + b12 * i22
+    x20 = b20 * i00 + b21 * i01 + b22 * i02
+    x21 = b20 * i01 + b21 * i11 + b22 * i12
+    x22 = b20 * i02 + b21 * i12 + b22 * i22
+    a00 -= x00 * b00 + x01 * b01 + x02 * b02
+    a01 -= x00 * b10 + x01 * b11 + x02 * b12
+    a02 -= x00 * b20 + x01 * b21 + x02 * b22
+    a11 -= x10 * b10 + x11 * b11 + x12 * b12
+    a12 -= x10 * b20 + x11 * b21 + x12 * b22
+    a22 -= x20 * b20 + x21 * b21 + x22 * b22
+    g0 = r1x - (x00 * r2x + x01 * r2y + x02 * r2z)
+    g1 = r1y - (x10 * r2x + x11 * r2y + x12 * r2z)
+    g2 = r1z - (x20 * r2x + x21 * r2y + x22 * r2z)
+    y00 = a11 * a22 - a12 * a12
+    y01 = a02 * a12 - a01 * a22
+    y02 = a01 * a12 - a02 * a11
+    y11 = a00 * a22 - a02 * a02
+    y12 = a01 * a02 - a00 * a12
+    y22 = a00 * a11 - a01 * a01
+    det_a = a00 * y00 + a01 * y01 + a02 * y02
+    if not det_a > 0.0 and math.isfinite(det_a):
+        raise ValueError("slosh mass matrix is singular (check masses and inertia)")
+    k = 1.0 / det_a
+    ox = (y00 * g0 + y01 * g1 + y02 * g2) * k
+    oy = (y01 * g0 + y11 * g1 + y12 * g2) * k
+    oz = (y02 * g0 + y12 * g1 + y22 * g2) * k
+    wd_out[owd] = ox
+    wd_out[owd + 1] = oy
+    wd_out[owd + 2] = oz
+    # sigma_ddot = C^-1 (r2 - B^T omega_dot); q_ddot = b2 / m + e . (sigma_ddot - omega_dot x r)
+    tx = r2x - (b00 * ox + b10 * oy + b20 * oz)
+    ty = r2y - (b01 * ox + b11 * oy + b21 * oz)
+    tz = r2z - (b02 * ox + b12 * oy + b22 * oz)
+    sx = i00 * tx + i01 * ty + i02 * tz
+    sy = i01 * tx + i11 * ty + i12 * tz
+    sz = i02 * tx + i12 * ty + i22 * tz
+    for n in range(n_modes):
+        p = op + 3 * n
+        d = od + 6 * n
+        j = oq + 2 * n
+        q1 = qa[j]
+        q2 = qa[j + 1]
+        e1x = md[d]
+        e1y = md[d + 1]
+        e1z = md[d + 2]
+        e2x = md[d + 3]
+        e2y = md[d + 4]
+        e2z = md[d + 5]
+        rx = mp[p] + q1 * e1x + q2 * e2x - sgx
+        ry = mp[p + 1] + q1 * e1y + q2 * e2y - sgy
+        rz = mp[p + 2] + q1 * e1z + q2 * e2z - sgz
+        px = sx - (oy * rz - oz * ry)
+        py = sy - (oz * rx - ox * rz)
+        pz = sz - (ox * ry - oy * rx)
+        inv = 1.0 / mm[om + n]
+        o = oqdd + 2 * n
+        qdd_out[o] = qdd_out[o] * inv + (e1x * px + e1y * py + e1z * pz)
+        qdd_out[o + 1] = qdd_out[o + 1] * inv + (e2x * px + e2y * py + e2z * pz)
+
+
+@njit(cache=True, fastmath=_FAST)
 def slosh_coupled_rhs_ws(
     omega_b,
     moment_ext_b,
@@ -257,122 +564,94 @@ def slosh_coupled_rhs_ws(
     gl,
     cor,
 ):
-    """:func:`slosh_coupled_rhs` without allocations: ``r, v, w, big, rhs6, b2, gl, cor`` are
-    the scratch arrays of :func:`slosh_scratch` (their contents on entry do not matter)."""
-    n_modes = mode_mass.size
-    sig = w[0]
-    sigdot = w[1]
-    j_sys = w[2:5]
-    shift = w[5]
-    tmp = w[6]
-    tmp2 = w[7]
-    col = w[8]
-    h = w[10]
-    rr = w[11]
-    total = _kinematics(
+    """:func:`slosh_coupled_rhs` without allocations. ``r, v, w, big, rhs6, b2, gl, cor`` (the
+    arrays of :func:`slosh_scratch`) are kept for the interface and not touched; the solve
+    needs no scratch. Same arithmetic as :func:`slosh_rhs_flat`."""
+    n = mode_mass.size
+    _coupled_core(
+        n,
+        mode_mass,
+        0,
+        mode_pos_b.reshape(3 * n),
+        0,
+        mode_dir_b.reshape(6 * n),
+        0,
+        mode_k.reshape(2 * n),
+        0,
+        mode_c.reshape(2 * n),
+        0,
         rigid_mass,
         rigid_com_b,
-        rigid_inertia_b,
-        mode_mass,
-        mode_pos_b,
-        mode_dir_b,
-        q,
-        qdot,
-        r,
-        v,
-        sig,
-        sigdot,
-        j_sys,
-        rr,
+        0,
+        rigid_inertia_b.reshape(9),
+        0,
+        (omega_b[0], omega_b[1], omega_b[2]),
+        (moment_ext_b[0], moment_ext_b[1], moment_ext_b[2]),
+        (force_ext_b[0], force_ext_b[1], force_ext_b[2]),
+        q.reshape(2 * n),
+        0,
+        qdot.reshape(2 * n),
+        0,
+        omega_dot_out,
+        0,
+        qddot_out.reshape(2 * n),
+        0,
     )
-    # sigma0 - sigma = -(sum m_n E_n q_n) / M
-    for a in range(3):
-        shift[a] = 0.0
-    for n in range(n_modes):
-        for a in range(3):
-            shift[a] -= (
-                mode_mass[n]
-                * (q[n, 0] * mode_dir_b[n, 0, a] + q[n, 1] * mode_dir_b[n, 1, a])
-                / total
-            )
-    for a in range(6):
-        for b in range(6):
-            big[a, b] = 0.0
-    # External moment about the current COM: the slosh-shifted COM gives F an arm.
-    _cross(shift, force_ext_b, tmp2)
-    for a in range(3):
-        h[a] = j_sys[a, 0] * omega_b[0] + j_sys[a, 1] * omega_b[1] + j_sys[a, 2] * omega_b[2]
-    _cross(omega_b, h, tmp)
-    for a in range(3):
-        rhs6[a] = moment_ext_b[a] + tmp2[a] - tmp[a]
-        rhs6[3 + a] = 0.0
-        for b in range(3):
-            big[a, b] = j_sys[a, b]
-            big[3 + a, 3 + b] = total if a == b else 0.0
-    # Per mode: Coriolis moment term cor_n, generalized force b2_nj, lever g_nj = r_n x e_nj.
-    for n in range(n_modes):
-        m = mode_mass[n]
-        _cross(omega_b, v[n], tmp)
-        _cross(r[n], tmp, tmp2)
-        for a in range(3):
-            cor[n, a] = 2.0 * m * tmp2[a]
-        # Relative-to-COM velocity and the Coriolis + centripetal acceleration of mass n.
-        for a in range(3):
-            tmp[a] = v[n, a] - sigdot[a]
-        _cross(omega_b, tmp, tmp2)
-        _cross(omega_b, r[n], tmp)
-        _cross(omega_b, tmp, col)
-        for jd in range(2):
-            e = mode_dir_b[n, jd]
-            acc = 0.0
-            for a in range(3):
-                acc += e[a] * (force_ext_b[a] / total + 2.0 * tmp2[a] + col[a])
-            b2[n, jd] = -mode_k[n, jd] * q[n, jd] - mode_c[n, jd] * qdot[n, jd] - m * acc
-            _cross(r[n], e, gl[n, jd])
-    # Sums over the modes, one matrix entry at a time in a register (the scratch arrays may
-    # alias as far as the compiler knows, so accumulating in place would go through memory);
-    # each entry sees its terms in mode order, as a mode-by-mode accumulation would.
-    for a in range(3):
-        acc = rhs6[a]
-        acc2 = rhs6[3 + a]
-        for n in range(n_modes):
-            acc -= cor[n, a]
-            for jd in range(2):
-                acc -= gl[n, jd, a] * b2[n, jd]
-                acc2 += mode_dir_b[n, jd, a] * b2[n, jd]
-        rhs6[a] = acc
-        rhs6[3 + a] = acc2
-        for b in range(3):
-            s_gg = big[a, b]
-            s_ge = big[a, 3 + b]
-            s_eg = big[3 + a, b]
-            s_ee = big[3 + a, 3 + b]
-            for n in range(n_modes):
-                m = mode_mass[n]
-                for jd in range(2):
-                    ga = gl[n, jd, a]
-                    ea = mode_dir_b[n, jd, a]
-                    gb = gl[n, jd, b]
-                    eb = mode_dir_b[n, jd, b]
-                    s_gg -= m * ga * gb
-                    s_ge += m * ga * eb
-                    s_eg += m * ea * gb
-                    s_ee -= m * ea * eb
-            big[a, b] = s_gg
-            big[a, 3 + b] = s_ge
-            big[3 + a, b] = s_eg
-            big[3 + a, 3 + b] = s_ee
-    _solve6(big, rhs6)
-    for a in range(3):
-        omega_dot_out[a] = rhs6[a]
-    for n in range(n_modes):
-        for jd in range(2):
-            e = mode_dir_b[n, jd]
-            g = gl[n, jd]
-            acc = b2[n, jd] / mode_mass[n]
-            for a in range(3):
-                acc += -g[a] * rhs6[a] + e[a] * rhs6[3 + a]
-            qddot_out[n, jd] = acc
+
+
+@njit(cache=True, fastmath=_FAST)
+def slosh_rhs_flat(
+    W, n, rigid_mass, o_rigid, wx, wy, wz, mx, my, mz, fx, fy, fz, y, o_q, out, o_omega
+):
+    """The coupled kernel on flat arrays, for the plant's hot loop (no views, no scratch).
+
+    Args:
+        W: float64 (>= 14 n); ``W[0 : 14 n]`` holds the modes as :func:`pack_modes` arrays
+            raveled one after the other (mode_mass (n), mode_pos_b (n, 3), mode_dir_b (n, 2, 3),
+            mode_k (n, 2), mode_c (n, 2)), the layout of the mass table's slosh block;
+            ``W[o_rigid : o_rigid + 3]`` the rigid part's COM [m] and ``W[o_rigid + 3 :
+            o_rigid + 12]`` its inertia about that COM, row-major [kg m^2] (body frame).
+        n: number of modes; rigid_mass [kg].
+        wx, wy, wz: omega_b [rad/s]; mx, my, mz: external moment about sigma0 [N m];
+            fx, fy, fz: total external non-gravitational force [N] (body frame).
+        y: state vector with q (n, 2) raveled at ``y[o_q : o_q + 2 n]`` [m] and qdot right
+            after it [m/s] (the plant's slosh states).
+        out: derivative vector: omega_dot [rad/s^2] goes to ``out[o_omega : o_omega + 3]``,
+            d(q)/dt = qdot to ``out[o_q : o_q + 2 n]`` and q_ddot [m/s^2] to
+            ``out[o_q + 2 n : o_q + 4 n]``.
+    """
+    oqd = o_q + 2 * n
+    for i in range(2 * n):
+        out[o_q + i] = y[oqd + i]
+    _coupled_core(
+        n,
+        W,
+        0,
+        W,
+        n,
+        W,
+        4 * n,
+        W,
+        10 * n,
+        W,
+        12 * n,
+        rigid_mass,
+        W,
+        o_rigid,
+        W,
+        o_rigid + 3,
+        (wx, wy, wz),
+        (mx, my, mz),
+        (fx, fy, fz),
+        y,
+        o_q,
+        y,
+        oqd,
+        out,
+        o_omega,
+        out,
+        oqd,
+    )
 
 
 @njit(cache=True)
