@@ -15,7 +15,10 @@ from spaceplane_env.dynamics.slosh import (
     simulate_rk4,
     slosh_angular_momentum,
     slosh_coupled_rhs,
+    slosh_coupled_rhs_ws,
     slosh_energy,
+    slosh_rhs_flat,
+    slosh_scratch,
     system_com,
 )
 from spaceplane_env.mass.slosh import slosh_modes
@@ -338,6 +341,149 @@ def test_rhs_solves_the_dense_mass_matrix():
     np.testing.assert_allclose(wd, z[:3], rtol=1e-10, atol=1e-14)
     np.testing.assert_allclose(qdd.ravel(), z[3:], rtol=1e-10, atol=1e-12)
     assert np.all(np.linalg.eigvalsh(a) > 0.0)
+
+
+def _reference_rhs(omega, moment, force, m_r, c_r, j_r, mm, pos, dirs, k, c, q, qd):
+    """The equations of docs/slosh.md section 2 written out densely: the (3 + 2n) mass matrix
+    of coupled_mass_matrix and the right-hand side term by term, solved with numpy."""
+    n = mm.size
+    a = coupled_mass_matrix(m_r, c_r, j_r, mm, pos, dirs, q)
+    total = m_r + mm.sum()
+    s = pos + np.einsum("nj,nja->na", q, dirs)
+    sig = (m_r * c_r + mm @ s) / total
+    sig0 = (m_r * c_r + mm @ pos) / total
+    v = np.einsum("nj,nja->na", qd, dirs)
+    sigdot = mm @ v / total
+    r = s - sig
+    j_sys = a[:3, :3]
+    rhs_w = moment + np.cross(sig0 - sig, force) - np.cross(omega, j_sys @ omega)
+    rhs_q = np.empty((n, 2))
+    for i in range(n):
+        rhs_w -= 2.0 * mm[i] * np.cross(r[i], np.cross(omega, v[i]))
+        acc = (
+            force / total
+            + 2.0 * np.cross(omega, v[i] - sigdot)
+            + np.cross(omega, np.cross(omega, r[i]))
+        )
+        rhs_q[i] = -k[i] * q[i] - c[i] * qd[i] - mm[i] * dirs[i] @ acc
+    z = np.linalg.solve(a, np.concatenate([rhs_w, rhs_q.ravel()]))
+    return z[:3], z[3:].reshape(n, 2)
+
+
+def _random_case(rng):
+    """Random tanks (1-3, 1-4 modes, any fill and field direction), rigid part and state."""
+    tanks = []
+    for _ in range(int(rng.integers(1, 4))):
+        tank = Tank(
+            rng.uniform(3.0, 8.0),
+            rng.uniform(1.0, 2.5),
+            1080.0,
+            tuple(rng.uniform(-30.0, 0.0, 3) * [1.0, 0.1, 0.1]),
+        )
+        full = tank.density * math.pi * tank.radius**2 * tank.length
+        tanks.append(
+            slosh_modes(tank, rng.uniform(0.05, 0.95) * full, 10.0 * rng.normal(size=3), n_modes=4)
+        )
+    arrs = pack_modes(tanks)
+    n = arrs[0].size
+    m_r = rng.uniform(3.0e4, 2.0e5)
+    c_r = rng.normal(size=3) * [5.0, 0.5, 0.5] - [20.0, 0.0, 0.0]
+    g = rng.normal(size=(3, 3))
+    j_r = np.diag([3.0e5, 4.0e6, 4.0e6]) * rng.uniform(0.5, 2.0) + 1.0e4 * (g @ g.T)
+    state = (
+        0.3 * rng.normal(size=3),
+        1.0e5 * rng.normal(size=3),
+        1.0e6 * rng.normal(size=3),
+        0.2 * rng.normal(size=(n, 2)),
+        0.5 * rng.normal(size=(n, 2)),
+    )
+    return (m_r, c_r, j_r, *arrs), state
+
+
+def _rel_err(a, b):
+    return np.max(np.abs(a - b)) / np.max(np.abs(b))
+
+
+def test_rhs_matches_dense_reference_in_motion():
+    # Rotating, sloshing, damped, forced: every term of the right-hand side and the structured
+    # solve against the dense formulation, to round-off.
+    rng = np.random.default_rng(11)
+    for _ in range(40):
+        (m_r, c_r, j_r, mm, pos, dirs, k, c), (w, m, f, q, qd) = _random_case(rng)
+        wd_ref, qdd_ref = _reference_rhs(w, m, f, m_r, c_r, j_r, mm, pos, dirs, k, c, q, qd)
+        wd, qdd = np.empty(3), np.empty_like(q)
+        slosh_coupled_rhs(w, m, f, m_r, c_r, j_r, mm, pos, dirs, k, c, q, qd, wd, qdd)
+        assert _rel_err(wd, wd_ref) < 1e-12
+        assert _rel_err(qdd, qdd_ref) < 1e-12
+
+
+def test_flat_kernel_layout_and_agreement():
+    # slosh_rhs_flat reads the modes from the mass table's slosh-block layout and the state
+    # vector, writes only its slots, and gives the same numbers as slosh_coupled_rhs_ws.
+    rng = np.random.default_rng(12)
+    for _ in range(20):
+        (m_r, c_r, j_r, mm, pos, dirs, k, c), (w, m, f, q, qd) = _random_case(rng)
+        n = mm.size
+        wd, qdd = np.empty(3), np.empty_like(q)
+        slosh_coupled_rhs_ws(
+            w, m, f, m_r, c_r, j_r, mm, pos, dirs, k, c, q, qd, wd, qdd, *slosh_scratch(n)
+        )
+        o_rigid = 14 * n + 2
+        W = np.full(o_rigid + 12 + 3, np.nan)
+        W[: 14 * n] = np.concatenate([a.ravel() for a in (mm, pos, dirs, k, c)])
+        W[o_rigid : o_rigid + 3] = c_r
+        W[o_rigid + 3 : o_rigid + 12] = j_r.ravel()
+        o_q = 7
+        y = np.full(o_q + 4 * n + 2, np.nan)
+        y[o_q : o_q + 2 * n] = q.ravel()
+        y[o_q + 2 * n : o_q + 4 * n] = qd.ravel()
+        out = np.full(y.size, -7.0)
+        slosh_rhs_flat(W, n, m_r, o_rigid, *w, *m, *f, y, o_q, out, 1)
+        np.testing.assert_allclose(out[1:4], wd, rtol=1e-14, atol=1e-14 * np.abs(wd).max())
+        np.testing.assert_array_equal(out[o_q : o_q + 2 * n], qd.ravel())
+        np.testing.assert_allclose(
+            out[o_q + 2 * n : o_q + 4 * n],
+            qdd.ravel(),
+            rtol=1e-14,
+            atol=1e-14 * np.abs(qdd).max(),
+        )
+        untouched = np.ones(out.size, bool)
+        untouched[1:4] = False
+        untouched[o_q : o_q + 4 * n] = False
+        assert np.all(out[untouched] == -7.0)
+
+
+def test_rhs_singular_mass_matrix_raises_and_nan_propagates():
+    modes = slosh_modes(LO2, 0.35 * FULL, FIELDS["axial"])
+    sys_ = System(modes)
+    mm, pos, dirs, k, c = sys_.arrs
+    n = sys_.n
+    wd, qdd = np.empty(3), np.empty((n, 2))
+    args = (np.zeros(3), np.zeros(3), np.zeros(3))
+    # no rigid part and one tank: every mode has the same normal, the COM block is singular
+    with pytest.raises(ValueError, match="singular"):
+        slosh_coupled_rhs(
+            *args,
+            0.0,
+            sys_.c_r,
+            sys_.j_r,
+            mm,
+            pos,
+            dirs,
+            k,
+            c,
+            np.zeros((n, 2)),
+            np.zeros((n, 2)),
+            wd,
+            qdd,
+        )
+    # a non-finite state gives non-finite derivatives (the plant flags and freezes the vehicle)
+    q = np.zeros((n, 2))
+    q[0, 0] = np.nan
+    slosh_coupled_rhs(
+        *args, sys_.m_r, sys_.c_r, sys_.j_r, mm, pos, dirs, k, c, q, np.zeros((n, 2)), wd, qdd
+    )
+    assert np.all(np.isnan(wd)) and np.all(np.isnan(qdd))
 
 
 def test_rigid_part_round_trip():

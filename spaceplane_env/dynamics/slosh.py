@@ -37,8 +37,6 @@ create; that is physics, not an error.
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 from numba import njit
 
@@ -463,7 +461,9 @@ def _coupled_core(
     i12 = c01 * c02 - c00 * c12
     i22 = c00 * c11 - c01 * c01
     det_c = c00 * i00 + c01 * i01 + c02 * i02
-    if not det_c > 0.0 and math.isfinite(det_c):
+    # '<=' lets a NaN state through to NaN derivatives (the plant flags and freezes such a
+    # vehicle); math.isfinite is not reliable under these fast-math flags.
+    if det_c <= 0.0:
         raise ValueError("slosh mass matrix is singular (check rigid_mass and mode_mass)")
     k = 1.0 / det_c
     i00 *= k
@@ -498,7 +498,7 @@ def _coupled_core(
     y12 = a01 * a02 - a00 * a12
     y22 = a00 * a11 - a01 * a01
     det_a = a00 * y00 + a01 * y01 + a02 * y02
-    if not det_a > 0.0 and math.isfinite(det_a):
+    if det_a <= 0.0:
         raise ValueError("slosh mass matrix is singular (check masses and inertia)")
     k = 1.0 / det_a
     ox = (y00 * g0 + y01 * g1 + y02 * g2) * k
