@@ -1,15 +1,22 @@
 """Recording overhead: a 30 s INDI episode at Mach 15, with and without RecordEpisodes.
 
-    .venv/bin/python benchmarks/bench_recording.py [--repeats 7] [--duration 30] [--mach 15]
+    .venv/bin/python benchmarks/bench_recording.py [--repeats 9] [--duration 30] [--mach 15]
         [--fault stuck:1:4:4] [--synthetic]
 
-Prints the wall time (min and median over the repeats) of the episode without recording, with
+Prints the wall time (min and median over the repeats) of the episode without recording and with
 ``RecordEpisodes(background=False)`` (the ``.rrd`` written inside the last ``step``: the whole
-cost lands on the episode), and the total of a run of episodes with the default background
-writer (final flush included), plus ``write_rrd`` alone for the same trace. The three runs
-alternate so load drift hits them alike; JIT compilation, the Rerun import and the first
-recordings are warmed up before timing. Target (issue 9):
-recording adds less than 20 % to the episode's wall time.
+cost lands on the episode, on the calling thread and Rerun's own threads alike). The two runs
+alternate episode by episode, so load drift hits them alike. Target (issue 9): recording adds
+less than 20 % to the episode's wall time.
+
+Then, for the default background writer: blocks of ``repeats`` plain episodes and of
+``repeats`` recorded episodes (final flush included) alternate twice, and the faster block of
+each kind is compared; it is timed apart from the interleaved pair so that the writer thread
+never overlaps a plain or in-step episode. Last, ``write_rrd`` alone for the same trace, with
+the process CPU time (all threads) next to the wall time. The machine's load average is printed
+before and after. JIT compilation, the Rerun import, the once-per-process parts of a recording
+(static meshes, series styles, the blueprint) and the first recordings are warmed up before
+timing; their one-off cost is printed too.
 
 ``--synthetic`` times only ``write_rrd`` on a closed-form 30 s trace (no env or policy needed).
 """
@@ -17,6 +24,7 @@ recording adds less than 20 % to the episode's wall time.
 from __future__ import annotations
 
 import argparse
+import os
 import statistics
 import sys
 import tempfile
@@ -28,42 +36,66 @@ if str(ROOT) not in sys.path:
     sys.path.insert(0, str(ROOT))
 
 
-def _time_write(trace, directory: Path, repeats: int) -> list[float]:
+def _load() -> str:
+    return "load average " + ", ".join(f"{x:.2f}" for x in os.getloadavg())
+
+
+def _time_write(trace, directory: Path, repeats: int) -> tuple[list[float], list[float]]:
+    """Wall and CPU (process, all threads) seconds of ``write_rrd`` per repeat."""
     from spaceplane_env.viz.rerun_adapter import write_rrd
 
-    out = []
+    wall, cpu = [], []
     for i in range(repeats):
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         write_rrd(trace, directory / f"w{i}.rrd")
-        out.append(time.perf_counter() - t0)
-    return out
+        wall.append(time.perf_counter() - t0)
+        cpu.append(time.process_time() - c0)
+    return wall, cpu
+
+
+def _stats(xs: list[float]) -> tuple[float, float]:
+    return min(xs), statistics.median(xs)
 
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--repeats", type=int, default=7)
+    ap.add_argument("--repeats", type=int, default=9)
     ap.add_argument("--duration", type=float, default=30.0, help="episode length [s]")
     ap.add_argument("--mach", type=float, default=15.0)
     ap.add_argument("--controller", default="indi")
     ap.add_argument("--fault", action="append", help="fault shorthand as for spaceplane replay")
     ap.add_argument("--synthetic", action="store_true", help="time write_rrd only")
     args = ap.parse_args(argv)
+    if args.repeats < 1:
+        ap.error(f"--repeats must be >= 1, got {args.repeats}")
+    if not args.duration > 0:
+        ap.error(f"--duration must be > 0 s, got {args.duration}")
 
-    from spaceplane_env.viz.rerun_adapter import require_rerun
+    from spaceplane_env.viz import rerun_adapter
 
-    rr, _ = require_rerun()
+    print(f"before: {_load()} ({os.cpu_count()} CPUs)")
+    t0 = time.perf_counter()
+    rr, _ = rerun_adapter.require_rerun()
+    rerun_adapter.warm_up()
+    once = time.perf_counter() - t0
     tmp = Path(tempfile.mkdtemp(prefix="bench-rrd-"))
-    print(f"rerun-sdk {rr.__version__}; {args.repeats} repeats; files in {tmp}")
+    print(
+        f"rerun-sdk {rr.__version__}; {args.repeats} repeats; files in {tmp}; once per process: "
+        f"Rerun import and static parts {1e3 * once:.0f} ms"
+    )
 
     if args.synthetic:
         from spaceplane_env.viz.synthetic import second_order_step_trace
 
         trace = second_order_step_trace(duration_s=args.duration)
         _time_write(trace, tmp, 2)  # warm-up
-        w = _time_write(trace, tmp, args.repeats)
+        w, c = _time_write(trace, tmp, args.repeats)
         print(
-            f"write_rrd, {len(trace)} rows (synthetic): median {1e3 * statistics.median(w):.1f} ms"
+            f"write_rrd, {len(trace)} rows (synthetic): wall min / median "
+            f"{1e3 * min(w):.1f} / {1e3 * statistics.median(w):.1f} ms, "
+            f"CPU median {1e3 * statistics.median(c):.1f} ms"
         )
+        print(f"after: {_load()}")
         return 0
 
     from spaceplane_env.cli.replay import make_env, make_policy, parse_fault_arg, run_episode
@@ -81,39 +113,48 @@ def main(argv: list[str] | None = None) -> int:
         name: build(rec)
         for name, rec in (("plain", None), ("sync", "sync"), ("background", "background"))
     }
-    # Warm-up: compiled kernels, policy set-up, the Rerun import and the first recordings.
+    # Warm-up: compiled kernels, policy set-up and the first recordings.
     for env, pol in runs.values():
-        run_episode(env, pol, seed=0)
+        for seed in range(2):
+            run_episode(env, pol, seed=seed)
         if isinstance(env, RecordEpisodes):
             env.flush()
 
-    times: dict[str, list[float]] = {name: [] for name in runs}
-    cpu: dict[str, list[float]] = {name: [] for name in runs}
-    n_steps = 0
-    trace = None
+    def episode(name: str, seed: int) -> tuple[float, float, int, object]:
+        env, pol = runs[name]
+        t0, c0 = time.perf_counter(), time.process_time()
+        tr, _, _, n = run_episode(env, pol, seed=seed)
+        return time.perf_counter() - t0, time.process_time() - c0, n, tr
+
+    # 1. plain and recorded-in-step episodes, alternating
+    wall: dict[str, list[float]] = {"plain": [], "sync": []}
+    cpu: dict[str, list[float]] = {"plain": [], "sync": []}
+    n_steps, trace = 0, None
     for i in range(args.repeats):
-        for name, (env, pol) in runs.items():
-            t0, c0 = time.perf_counter(), time.process_time()
-            tr, _, _, n_steps = run_episode(env, pol, seed=i)
+        for name in ("plain", "sync"):
+            w, c, n_steps, tr = episode(name, i)
+            wall[name].append(w)
+            cpu[name].append(c)
             if name == "plain":
                 trace = tr
-            times[name].append(time.perf_counter() - t0)
-            cpu[name].append(time.process_time() - c0)
-    # Background writes still in flight count against the background run as a whole.
-    t0 = time.perf_counter()
-    runs["background"][0].flush()
-    tail = time.perf_counter() - t0
-    write = _time_write(trace, tmp, args.repeats)
+
+    # 2. background writer: alternating blocks, the writer's tail (final flush) included
+    blocks: dict[str, list[float]] = {"plain": [], "background": []}
+    for _ in range(2):
+        for name in ("plain", "background"):
+            t0 = time.perf_counter()
+            for i in range(args.repeats):
+                episode(name, i)
+            if name == "background":
+                runs[name][0].flush()
+            blocks[name].append(time.perf_counter() - t0)
+
+    # 3. write_rrd alone
+    w_wall, w_cpu = _time_write(trace, tmp, args.repeats)
     for env, _ in runs.values():
         env.close()
 
-    def stats(xs):
-        return min(xs), statistics.median(xs)
-
-    (p_min, p_med), (s_min, s_med) = stats(times["plain"]), stats(times["sync"])
-    bg_total = sum(times["background"]) + tail
-    pl_total = sum(times["plain"])
-    w_min, w_med = stats(write)
+    (p_min, p_med), (s_min, s_med) = _stats(wall["plain"]), _stats(wall["sync"])
     print(
         f"episode: {args.controller} at Mach {args.mach:g}, {n_steps} steps "
         f"({n_steps * 0.04:.1f} s simulated), faults {faults or 'none'}; min / median of "
@@ -128,17 +169,20 @@ def main(argv: list[str] | None = None) -> int:
     cp, cs = statistics.median(cpu["plain"]), statistics.median(cpu["sync"])
     print(
         f"  CPU time (all threads)      : {1e3 * cp:8.1f} ms plain, {1e3 * cs:8.1f} ms recorded "
-        f"in step -> overhead {100 * (cs - cp) / cp:5.1f} % (median; less sensitive to load)"
+        f"in step -> overhead {100 * (cs - cp) / cp:5.1f} % (median)"
+    )
+    pb, bb = min(blocks["plain"]), min(blocks["background"])
+    print(
+        f"  recorded, background writer: {1e3 * bb:8.1f} ms for {args.repeats} episodes incl. "
+        f"final flush vs {1e3 * pb:8.1f} ms plain -> overhead {100 * (bb - pb) / pb:5.1f} % "
+        f"(faster of 2 blocks each)"
     )
     print(
-        f"  recorded, background writer : {1e3 * bg_total:8.1f} ms for all {args.repeats} "
-        f"episodes incl. final flush vs {1e3 * pl_total:8.1f} ms plain "
-        f"-> overhead {100 * (bg_total - pl_total) / pl_total:5.1f} %"
+        f"  write_rrd alone             : {1e3 * min(w_wall):8.1f} / "
+        f"{1e3 * statistics.median(w_wall):8.1f} ms wall, CPU median "
+        f"{1e3 * statistics.median(w_cpu):.1f} ms ({len(trace)} rows)"
     )
-    print(
-        f"  write_rrd alone             : {1e3 * w_min:8.1f} / {1e3 * w_med:8.1f} ms "
-        f"({len(trace)} rows)"
-    )
+    print(f"after: {_load()}")
     return 0
 
 

@@ -45,7 +45,8 @@ def test_expected_entities_one_row_per_step(trace, recording):
         np.testing.assert_allclose(ent.index["time"], trace.t_s, atol=1e-9)
     assert recording.application_id == ra.APPLICATION_ID
     assert recording.blueprints == 1
-    for path in ("world", "world/vehicle/body/hull", "world/vehicle/body/engine_1/nozzle", "info"):
+    static = ("world", "world/vehicle/body/hull", "world/vehicle/body/nozzles", "info")
+    for path in static:
         assert path in recording.static, path
 
 
@@ -61,22 +62,32 @@ def test_time_series_values(trace, recording):
 
 
 def test_attitude_and_gimbal_geometry(trace, recording):
+    n = len(trace)
     q = recording.temporal["world/vehicle"].values("Transform3D:quaternion")[:, 0]
     np.testing.assert_allclose(q, trace.quat_bt_xyzw, atol=1e-6)  # stored as float32
-    for k in range(3):
-        ent = recording.temporal[f"world/vehicle/body/engine_{k + 1}"]
-        qg = ent.values("Transform3D:quaternion")[:, 0]
-        expected = thrust_direction_b(trace.gimbal_rad[:, k])
-        got = np.array([_rotate(qq, np.array([1.0, 0.0, 0.0])) for qq in qg])
-        np.testing.assert_allclose(got, expected, atol=1e-6)
-        pos = ent.values("Transform3D:translation")[:, 0]
-        np.testing.assert_allclose(pos, np.broadcast_to(trace.engine_positions_b[k], pos.shape))
-        plume = recording.temporal[f"world/vehicle/body/engine_{k + 1}/plume"]
-        vec = plume.values("Arrows3D:vectors")[:, 0]
-        # Plume points aft (-x local) with length proportional to thrust; zero when out.
-        ratio = -vec[:, 0] / np.max(trace.thrust_n)
-        np.testing.assert_allclose(ratio / ratio.max(), trace.thrust_n[:, k] / trace.thrust_n.max())
-        np.testing.assert_allclose(vec[:, 1:], 0.0)
+    # One nozzle mesh, drawn once per engine at its gimbal point, rotated R_z(psi) R_y(eps).
+    poses = recording.temporal["world/vehicle/body/nozzles"]
+    qg = poses.values("InstancePoses3D:quaternions")
+    pos = poses.values("InstancePoses3D:translations")
+    assert qg.shape == (n, 3, 4) and pos.shape == (n, 3, 3)
+    d = thrust_direction_b(trace.gimbal_rad)  # (n, 3, 3)
+    got = np.array([[_rotate(qq, np.array([1.0, 0.0, 0.0])) for qq in row] for row in qg])
+    np.testing.assert_allclose(got, d, atol=1e-6)
+    np.testing.assert_allclose(pos, np.broadcast_to(trace.engine_positions_b, pos.shape))
+    # Plumes: from each nozzle exit, opposite the thrust direction, length ~ thrust (0 when out).
+    plumes = recording.temporal["world/vehicle/body/plumes"]
+    vec = plumes.values("Arrows3D:vectors")
+    origins = plumes.values("Arrows3D:origins")
+    assert vec.shape == origins.shape == (n, 3, 3)
+    length = np.linalg.norm(vec, axis=-1)
+    ratio = trace.thrust_n / trace.thrust_n.max()
+    np.testing.assert_allclose(length / length.max(), ratio, atol=1e-6)
+    on = trace.thrust_n > 0
+    np.testing.assert_allclose(vec[on] / length[on][:, None], -d[on], atol=1e-5)
+    exit_centre = trace.engine_positions_b[None] - ra._NOZZLE_LENGTH_M * d
+    np.testing.assert_allclose(origins, exit_centre, atol=1e-5)
+    labels = recording.static["world/vehicle/body/plumes"].components["Arrows3D:labels"][0]
+    assert list(labels) == ["engine 1", "engine 2", "engine 3"]
 
 
 def test_rcs_and_slosh(trace, recording):

@@ -51,7 +51,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from spaceplane_env.trace import N_ENGINES, EpisodeTrace
+from spaceplane_env.trace import N_ENGINES, EpisodeTrace, thrust_direction_b
 from spaceplane_env.viz.geometry import WING_SEMI_SPAN_M, horus_mesh, nozzle_mesh
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -67,6 +67,7 @@ __all__ = [
     "recording_id_for",
     "require_rerun",
     "temporal_entity_paths",
+    "warm_up",
     "write_rrd",
 ]
 
@@ -116,27 +117,104 @@ def require_rerun():
 
 
 # ---------------------------------------------------------------------- paths
-def _engine(k: int) -> str:
-    return f"world/vehicle/body/engine_{k}"
-
+_HULL = "world/vehicle/body/hull"
+_NOZZLES = "world/vehicle/body/nozzles"
+_PLUMES = "world/vehicle/body/plumes"
+_RCS = "world/vehicle/body/rcs"
+_SLOSH = "world/vehicle/body/slosh"
 
 _ANGLE_NAMES = ("alpha", "beta", "sigma")
 
 
+@dataclass(frozen=True)
+class _Plot:
+    """One time-series entity: its path, and per series a name, an RGB colour and a width."""
+
+    path: str
+    names: tuple[str, ...]
+    colors: tuple[tuple[int, int, int], ...]
+    widths: tuple[float, ...]
+
+
+def _rgb(c) -> tuple[int, int, int]:
+    return tuple(int(v) for v in c)
+
+
+_PLOTS = tuple(
+    [
+        _Plot(
+            f"plots/{a}",
+            (a, f"{a} command"),
+            (_rgb(_AXIS_COLORS[i]), _CMD_COLOR),
+            (2.0, 1.0),
+        )
+        for i, a in enumerate(_ANGLE_NAMES)
+    ]
+    + [
+        _Plot("plots/rates", tuple("pqr"), tuple(map(_rgb, _AXIS_COLORS)), (1.5,) * 3),
+        _Plot(
+            "plots/omega_dot",
+            ("dp/dt", "dq/dt", "dr/dt"),
+            tuple(map(_rgb, _AXIS_COLORS)),
+            (1.5,) * 3,
+        ),
+        _Plot("plots/eta", ("eta_x", "eta_y", "eta_z"), tuple(map(_rgb, _AXIS_COLORS)), (1.5,) * 3),
+        _Plot(
+            "plots/gimbal",
+            tuple(f"{a}_{k}" for k in range(1, N_ENGINES + 1) for a in ("eps", "psi")),
+            tuple(_rgb(c) for c in _ENGINE_COLORS for _ in range(2)),
+            (2.0, 1.0) * N_ENGINES,
+        ),
+        _Plot(
+            "plots/thrust",
+            tuple(f"T_{k}" for k in range(1, N_ENGINES + 1)),
+            tuple(map(_rgb, _ENGINE_COLORS)),
+            (1.5,) * N_ENGINES,
+        ),
+        _Plot("plots/rcs", ("M_x roll thrusters",), ((200, 80, 220),), (1.5,)),
+        _Plot("plots/reward", ("reward",), ((90, 90, 90),), (1.5,)),
+    ]
+)
+
+
+def _slosh_plot(n_modes: int) -> _Plot:
+    return _Plot(
+        "plots/slosh",
+        tuple(f"mode {j} {c}" for j in range(1, n_modes + 1) for c in "ab"),
+        tuple(_rgb(c) for _ in range(n_modes) for c in _AXIS_COLORS[:2]),
+        (1.5,) * (2 * n_modes),
+    )
+
+
 def temporal_entity_paths(trace: EpisodeTrace) -> list[str]:
     """Entity paths that carry exactly one row per control step for this trace."""
-    paths = ["world/vehicle"]
-    for k in range(1, N_ENGINES + 1):
-        paths += [_engine(k), _engine(k) + "/plume"]
-    paths.append("world/vehicle/body/rcs")
+    paths = ["world/vehicle", _NOZZLES, _PLUMES, _RCS]
     if trace.n_slosh_modes:
-        paths.append("world/vehicle/body/slosh")
-    paths += [f"plots/{a}" for a in _ANGLE_NAMES]
-    paths += ["plots/rates", "plots/omega_dot", "plots/eta", "plots/gimbal", "plots/thrust"]
-    paths += ["plots/rcs", "plots/reward"]
+        paths.append(_SLOSH)
+    paths += [p.path for p in _PLOTS]
     if trace.n_slosh_modes:
         paths.append("plots/slosh")
     return paths
+
+
+def _plot_values(trace: EpisodeTrace) -> list[np.ndarray]:
+    """Per plot of ``_PLOTS`` (then slosh, if any) its (rows, series) values in display units."""
+    n = len(trace)
+    ang = np.rad2deg(trace.angles_rad)
+    cmd = np.rad2deg(trace.angles_cmd_rad)
+    values = [np.stack([ang[:, i], cmd[:, i]], axis=1) for i in range(3)]
+    values += [
+        np.rad2deg(trace.omega_b_radps),
+        np.rad2deg(trace.omega_dot_b_radps2),
+        trace.eta,
+        np.rad2deg(trace.gimbal_rad).reshape(n, 2 * N_ENGINES),
+        trace.thrust_n * 1e-3,
+        trace.m_rcs_x_nm * 1e-3,
+        trace.reward,
+    ]
+    if trace.n_slosh_modes:
+        values.append(trace.slosh_disp_m.reshape(n, 2 * trace.n_slosh_modes))
+    return [np.ascontiguousarray(v, dtype=np.float64).reshape(n, -1) for v in values]
 
 
 # ---------------------------------------------------------------------- math helpers
@@ -177,14 +255,162 @@ def _ref_scale(values: np.ndarray, nominal: Any) -> float:
     return peak if peak > 0.0 else 1.0
 
 
+# ---------------------------------------------------------------------- static parts, built once
 @lru_cache(maxsize=1)
-def _hull():
-    return horus_mesh()
+def _static_scene() -> tuple[tuple[str, tuple], ...]:
+    """The static entities that are the same in every recording, as ``(path, archetypes)``.
+
+    Built once per process: constructing an archetype converts its arrays to Arrow, which for
+    the meshes and the series styles costs more than logging them.
+    """
+    rr, _ = require_rerun()
+    hull = horus_mesh()
+    nozzle = nozzle_mesh(length_m=_NOZZLE_LENGTH_M)
+    right = _RCS_STATION_B
+    left = right * np.array([1.0, -1.0, 1.0])
+    scene = [
+        ("world", (rr.ViewCoordinates.FRD,)),
+        (
+            "world/velocity",
+            (
+                rr.Arrows3D(
+                    vectors=[[20.0, 0.0, 0.0]],
+                    origins=[[14.0, 0.0, 0.0]],
+                    colors=[(250, 200, 40)],
+                    labels=["V"],
+                    radii=0.15,
+                ),
+            ),
+        ),
+        (
+            _HULL,
+            (
+                rr.Mesh3D(
+                    vertex_positions=hull.positions,
+                    vertex_normals=hull.normals,
+                    vertex_colors=hull.colors,
+                    triangle_indices=hull.triangles,
+                ),
+            ),
+        ),
+        # One mesh drawn once per engine: the per-step InstancePoses3D place and gimbal it.
+        (
+            _NOZZLES,
+            (
+                rr.Mesh3D(
+                    vertex_positions=nozzle.positions,
+                    vertex_normals=nozzle.normals,
+                    vertex_colors=nozzle.colors,
+                    triangle_indices=nozzle.triangles,
+                ),
+            ),
+        ),
+        (
+            _PLUMES,
+            (
+                rr.Arrows3D.from_fields(
+                    colors=_ENGINE_COLORS,
+                    radii=0.3,
+                    labels=[f"engine {k}" for k in range(1, N_ENGINES + 1)],
+                ),
+            ),
+        ),
+        (
+            _RCS,
+            (rr.Arrows3D.from_fields(origins=[right, left], colors=[(200, 80, 220)], radii=0.2),),
+        ),
+    ]
+    scene += [(p.path, (_series_lines(p),)) for p in _PLOTS]
+    return tuple(scene)
+
+
+def _series_lines(plot: _Plot):
+    rr, _ = require_rerun()
+    return rr.SeriesLines(
+        names=list(plot.names),
+        colors=np.asarray(plot.colors, dtype=np.uint8),
+        widths=np.asarray(plot.widths, dtype=np.float32),
+    )
+
+
+def _static_chunk(path: str, archetypes, index=()):
+    """One chunk holding ``archetypes`` (one row; static when ``index`` is empty)."""
+    from rerun.chunk import Chunk
+
+    columns = [
+        batch.partition([len(batch.as_arrow_array())])
+        for arch in archetypes
+        for batch in arch.as_component_batches()
+    ]
+    return Chunk.from_columns(path, indexes=list(index), columns=columns)
 
 
 @lru_cache(maxsize=1)
-def _nozzle():
-    return nozzle_mesh(length_m=_NOZZLE_LENGTH_M)
+def _static_scene_chunks() -> tuple:
+    """:func:`_static_scene` as ready-made chunks, sent with one ``send_chunks`` per recording."""
+    return tuple(_static_chunk(path, archetypes) for path, archetypes in _static_scene())
+
+
+class _CallRecorder:
+    """Stands in for a blueprint stream once, keeping the ``(path, archetypes)`` it is sent."""
+
+    def __init__(self) -> None:
+        self.calls: list[tuple[str, list, bool]] = []
+
+    def log(self, path: str, entity, *extra, static: bool = False) -> None:
+        archetypes = []
+        for item in (entity, *extra):
+            archetypes += list(item) if isinstance(item, list | tuple) else [item]
+        self.calls.append((path, archetypes, static))
+
+
+@lru_cache(maxsize=1)
+def _blueprint_chunks() -> tuple:
+    """:func:`blueprint` as the chunks a blueprint stream would hold (built once).
+
+    Rerun logs a blueprint on the ``blueprint`` timeline at sequence 0
+    (``rerun.blueprint.api.create_in_memory_blueprint``); the same is done here, once.
+    """
+    rr, _ = require_rerun()
+    rec = _CallRecorder()
+    blueprint()._log_to_stream(rec)
+    at_zero = [rr.TimeColumn("blueprint", sequence=[0])]
+    return tuple(
+        _static_chunk(path, archetypes, () if static else at_zero)
+        for path, archetypes, static in rec.calls
+    )
+
+
+def _blueprint_storage(application_id: str):
+    """A fresh in-memory blueprint store holding :func:`blueprint`, for one ``save``.
+
+    ``save`` takes the store's messages, so each recording needs its own store; the chunks in
+    it are built once per process.
+    """
+    rr, _ = require_rerun()
+    from rerun import bindings
+
+    stream = rr.RecordingStream._from_native(
+        bindings.new_blueprint(
+            application_id=application_id,
+            make_default=False,
+            make_thread_default=False,
+            default_enabled=True,
+        )
+    )
+    memory = stream.memory_recording()
+    rr.send_chunks(_blueprint_chunks(), recording=stream)
+    return memory.storage
+
+
+def warm_up() -> None:
+    """Build the once-per-process parts of a recording now (static scene, blueprint chunks).
+
+    :func:`write_rrd` builds them on first use; this moves that one-off cost (tens of ms,
+    mostly the meshes) out of the first recording, e.g. before timing.
+    """
+    _static_scene_chunks()
+    _blueprint_chunks()
 
 
 # ---------------------------------------------------------------------- blueprint
@@ -228,6 +454,9 @@ def log_trace(
 ) -> None:
     """Log one episode into an open recording stream (static geometry and per-step columns).
 
+    One ``send_columns`` per temporal entity (whole episode in one chunk) and no Python loop
+    over rows: a recording's cost is a fixed number of calls, whatever the episode's length.
+
     Args:
         trace: the episode (at least one row).
         rec: an open ``rerun.RecordingStream``.
@@ -246,41 +475,12 @@ def log_trace(
         rr.TimeColumn(STEP_TIMELINE, sequence=np.arange(n, dtype=np.int64)),
     ]
     send = rec.send_columns
-    static = dict(static=True)
+    m = trace.n_slosh_modes
 
-    # --- static scene
-    rec.log("world", rr.ViewCoordinates.FRD, **static)
-    rec.log(
-        "world/velocity",
-        rr.Arrows3D(
-            vectors=[[20.0, 0.0, 0.0]],
-            origins=[[14.0, 0.0, 0.0]],
-            colors=[(250, 200, 40)],
-            labels=["V"],
-            radii=0.15,
-        ),
-        **static,
-    )
+    # --- static: the shared scene, then what depends on this trace
+    rr.send_chunks(_static_scene_chunks(), recording=rec)
     com_b = _DEFAULT_COM_B if trace.com_b is None else trace.com_b
-    rec.log("world/vehicle/body", rr.Transform3D(translation=-com_b), **static)
-    hull = _hull()
-    rec.log(
-        "world/vehicle/body/hull",
-        rr.Mesh3D(
-            vertex_positions=hull.positions,
-            vertex_normals=hull.normals,
-            vertex_colors=hull.colors,
-            triangle_indices=hull.triangles,
-        ),
-        **static,
-    )
-    nozzle = _nozzle()
-    nozzle_arch = rr.Mesh3D(
-        vertex_positions=nozzle.positions,
-        vertex_normals=nozzle.normals,
-        vertex_colors=nozzle.colors,
-        triangle_indices=nozzle.triangles,
-    )
+    rec.log("world/vehicle/body", rr.Transform3D(translation=-np.asarray(com_b)), static=True)
     meta_lines = [
         f"# Episode at Mach {trace.mach:g}",
         "",
@@ -291,138 +491,67 @@ def log_trace(
     rec.log(
         "info",
         rr.TextDocument("\n".join(meta_lines), media_type=rr.MediaType.MARKDOWN),
-        **static,
+        static=True,
     )
 
     # --- attitude
     send("world/vehicle", idx, rr.Transform3D.columns(quaternion=trace.quat_bt_xyzw))
 
-    # --- engines: gimbal transform, plume length ~ thrust
+    # --- engines: nozzles gimbal about their gimbal points (R_z(psi) R_y(eps)); the exhaust
+    # leaves the nozzle exit opposite the thrust direction, length ~ thrust
+    three = np.full(n, N_ENGINES)
+    pos = np.asarray(trace.engine_positions_b, dtype=np.float64)
+    send(
+        _NOZZLES,
+        idx,
+        rr.InstancePoses3D.columns(
+            translations=np.broadcast_to(pos, (n, N_ENGINES, 3)).reshape(-1, 3),
+            quaternions=_gimbal_quat_xyzw(trace.gimbal_rad).reshape(-1, 4),
+        ).partition(three),
+    )
     thrust = trace.thrust_n
     t_ref = _ref_scale(thrust, trace.metadata.get("thrust_nominal_n"))
-    q_gimbal = _gimbal_quat_xyzw(trace.gimbal_rad)
-    for k in range(N_ENGINES):
-        path = _engine(k + 1)
-        rec.log(path + "/nozzle", nozzle_arch, **static)
-        send(
-            path,
-            idx,
-            rr.Transform3D.columns(
-                translation=np.broadcast_to(trace.engine_positions_b[k], (n, 3)),
-                quaternion=q_gimbal[:, k],
-            ),
-        )
-        vec = np.zeros((n, 3))
-        vec[:, 0] = -_PLUME_LENGTH_M * thrust[:, k] / t_ref
-        rec.log(
-            path + "/plume",
-            rr.Arrows3D.from_fields(
-                origins=[[-_NOZZLE_LENGTH_M, 0.0, 0.0]],
-                colors=[_ENGINE_COLORS[k]],
-                radii=0.3,
-                labels=[f"engine {k + 1}"],
-            ),
-            **static,
-        )
-        send(path + "/plume", idx, rr.Arrows3D.columns(vectors=vec))
+    d = thrust_direction_b(trace.gimbal_rad)  # (n, 3, 3)
+    send(
+        _PLUMES,
+        idx,
+        rr.Arrows3D.columns(
+            origins=(pos[None] - _NOZZLE_LENGTH_M * d).reshape(-1, 3),
+            vectors=(d * (-_PLUME_LENGTH_M / t_ref * thrust)[..., None]).reshape(-1, 3),
+        ).partition(three),
+    )
 
     # --- roll thrusters: a force pair at the wing tips, +Z_b on the right for +M_x
     m_x = trace.m_rcs_x_nm
-    m_ref = _ref_scale(m_x, trace.metadata.get("rcs_torque_max_nm"))
-    length = _RCS_LENGTH_M * m_x / m_ref
+    length = _RCS_LENGTH_M * m_x / _ref_scale(m_x, trace.metadata.get("rcs_torque_max_nm"))
     rcs_vec = np.zeros((n, 2, 3))
     rcs_vec[:, 0, 2] = length
     rcs_vec[:, 1, 2] = -length
-    right = _RCS_STATION_B
-    left = right * np.array([1.0, -1.0, 1.0])
-    rec.log(
-        "world/vehicle/body/rcs",
-        rr.Arrows3D.from_fields(origins=[right, left], colors=[(200, 80, 220)], radii=0.2),
-        **static,
-    )
-    send(
-        "world/vehicle/body/rcs",
-        idx,
-        rr.Arrows3D.columns(vectors=rcs_vec.reshape(-1, 3)).partition(np.full(n, 2)),
-    )
+    send(_RCS, idx, rr.Arrows3D.columns(vectors=rcs_vec.reshape(-1, 3)).partition(np.full(n, 2)))
 
     # --- slosh masses
-    m = trace.n_slosh_modes
     if m:
         disp = trace.slosh_disp_m * slosh_exaggeration
-        pos = trace.slosh_rest_b[None] + disp @ trace.slosh_axes_b
+        spos = trace.slosh_rest_b[None] + disp @ trace.slosh_axes_b
         mass = trace.slosh_mass_kg
         radii = 0.25 + 0.6 * np.cbrt(mass / max(float(np.max(mass)), 1e-12))
-        rec.log(
-            "world/vehicle/body/slosh",
-            rr.Points3D.from_fields(radii=radii, colors=[(40, 200, 230)]),
-            **static,
-        )
+        rec.log(_SLOSH, rr.Points3D.from_fields(radii=radii, colors=[(40, 200, 230)]), static=True)
         send(
-            "world/vehicle/body/slosh",
+            _SLOSH,
             idx,
-            rr.Points3D.columns(positions=pos.reshape(-1, 3)).partition(np.full(n, m)),
+            rr.Points3D.columns(positions=spos.reshape(-1, 3)).partition(np.full(n, m)),
         )
 
     # --- time series: one entity per plot, one scalar instance per line
-    def series(path: str, values: np.ndarray, names: list[str], colors, widths) -> None:
-        values = np.asarray(values, dtype=np.float64).reshape(n, -1)
-        k = values.shape[1]
-        rec.log(
-            path,
-            rr.SeriesLines(
-                names=names,
-                colors=np.asarray(colors, dtype=np.uint8).reshape(k, -1),
-                widths=np.asarray(widths, dtype=np.float32).reshape(-1),
-            ),
-            **static,
-        )
-        cols = rr.Scalars.columns(scalars=values.reshape(-1))
-        send(path, idx, cols.partition(np.full(n, k)) if k > 1 else cols)
-
-    ang = np.rad2deg(trace.angles_rad)
-    cmd = np.rad2deg(trace.angles_cmd_rad)
-    for i, a in enumerate(_ANGLE_NAMES):
-        series(
-            f"plots/{a}",
-            np.stack([ang[:, i], cmd[:, i]], axis=1),
-            [a, f"{a} command"],
-            [_AXIS_COLORS[i], _CMD_COLOR],
-            [2.0, 1.0],
-        )
-    series("plots/rates", np.rad2deg(trace.omega_b_radps), list("pqr"), _AXIS_COLORS, [1.5] * 3)
-    series(
-        "plots/omega_dot",
-        np.rad2deg(trace.omega_dot_b_radps2),
-        ["dp/dt", "dq/dt", "dr/dt"],
-        _AXIS_COLORS,
-        [1.5] * 3,
-    )
-    series("plots/eta", trace.eta, ["eta_x", "eta_y", "eta_z"], _AXIS_COLORS, [1.5] * 3)
-    series(
-        "plots/gimbal",
-        np.rad2deg(trace.gimbal_rad).reshape(n, 2 * N_ENGINES),
-        [f"{a}_{k}" for k in range(1, N_ENGINES + 1) for a in ("eps", "psi")],
-        [c for c in _ENGINE_COLORS for _ in range(2)],
-        [2.0, 1.0] * N_ENGINES,
-    )
-    series(
-        "plots/thrust",
-        thrust * 1e-3,
-        [f"T_{k}" for k in range(1, N_ENGINES + 1)],
-        _ENGINE_COLORS,
-        [1.5] * N_ENGINES,
-    )
-    series("plots/rcs", m_x * 1e-3, ["M_x roll thrusters"], [(200, 80, 220)], [1.5])
-    series("plots/reward", trace.reward, ["reward"], [(90, 90, 90)], [1.5])
+    plots = _PLOTS
     if m:
-        series(
-            "plots/slosh",
-            trace.slosh_disp_m.reshape(n, 2 * m),
-            [f"mode {j} {c}" for j in range(1, m + 1) for c in "ab"],
-            [c for _ in range(m) for c in _AXIS_COLORS[:2]],
-            [1.5] * (2 * m),
-        )
+        slosh_plot = _slosh_plot(m)
+        rec.log(slosh_plot.path, _series_lines(slosh_plot), static=True)
+        plots = (*_PLOTS, slosh_plot)
+    for plot, values in zip(plots, _plot_values(trace), strict=True):
+        cols = rr.Scalars.columns(scalars=values.reshape(-1))
+        k = values.shape[1]
+        send(plot.path, idx, cols.partition(np.full(n, k)) if k > 1 else cols)
 
     # --- faults as events
     if trace.events:
@@ -448,15 +577,23 @@ def write_rrd(
     """Write one episode to an ``.rrd`` file (parents created) and return its path.
 
     The recording id defaults to :func:`recording_id_for` (content-derived), and no wall-clock
-    recording properties are sent, so the same episode gives the same recorded data.
+    recording properties are sent, so the same episode gives the same recorded data. The file
+    carries :func:`blueprint` as its default layout unless ``with_blueprint`` is false.
     """
     rr, _ = require_rerun()
+    from rerun import bindings
+
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     rid = recording_id or recording_id_for(trace)
     rec = rr.RecordingStream(application_id, recording_id=rid, send_properties=False)
     try:
-        rec.save(path, default_blueprint=blueprint() if with_blueprint else None)
+        bindings.save(
+            path=str(path),
+            default_blueprint=_blueprint_storage(application_id) if with_blueprint else None,
+            recording=rec.to_native(),
+            write_footer=True,
+        )
         name = trace.metadata.get("name") or f"Mach {trace.mach:g}"
         rec.send_recording_name(str(name))
         log_trace(trace, rec, slosh_exaggeration=slosh_exaggeration)
