@@ -58,6 +58,17 @@ def _label(run: Path) -> str:
     return run.name
 
 
+def _steps_formatter():
+    from matplotlib.ticker import FuncFormatter
+
+    def fmt(x: float, _pos) -> str:
+        if abs(x) >= 1.0e6:
+            return f"{x / 1.0e6:g}M"
+        return f"{x / 1.0e3:g}k" if abs(x) >= 1.0e3 else f"{x:g}"
+
+    return FuncFormatter(fmt)
+
+
 def plot_learning_curves(runs: list[str | Path], out: str | Path) -> Path:
     """Write the three-panel learning-curve PNG of ``runs`` (directories) to ``out``."""
     import matplotlib
@@ -78,6 +89,8 @@ def plot_learning_curves(runs: list[str | Path], out: str | Path) -> Path:
     for ax, (_key, title) in zip(axes, PANELS, strict=True):
         ax.set_title(title, fontsize=10)
         ax.set_xlabel("environment steps")
+        # Plain step counts overlap at a 5-inch panel width past 100 000 steps.
+        ax.xaxis.set_major_formatter(_steps_formatter())
         ax.grid(alpha=0.3)
     axes[-1].set_ylim(-0.05, 1.05)
     handles, labels = axes[0].get_legend_handles_labels()
