@@ -186,9 +186,9 @@ def test_validation_suite_loads_and_differs_from_heldout_and_training():
         assert not set(val.scenario_names) & set(other.scenario_names), other.name
 
 
-@pytest.mark.parametrize("name", ["ppo", "ppo_residual", "ppo_residual_gimbal", "sac", "td3"])
-def test_checkpoint_selection_suite_is_not_heldout(name):
-    meta, _ = C.split_hyperparams(C.load_hyperparams(CONFIGS / f"{name}.yaml", ENV))
+@pytest.mark.parametrize("path", sorted(CONFIGS.glob("*.yaml")), ids=lambda p: p.stem)
+def test_checkpoint_selection_suite_is_not_heldout(path):
+    meta, _ = C.split_hyperparams(C.load_hyperparams(path, ENV))
     assert meta["eval_faults"] == "validation"
     C.check_eval_suite(meta["eval_faults"])
     assert C.META_DEFAULTS["eval_faults"] != C.HELDOUT_SUITE
