@@ -14,7 +14,7 @@ import math
 from numba import njit
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _h(table, lo, hi, j, h00, h10, h01, h11):
     col = 1 + 2 * j
     return (
@@ -25,7 +25,9 @@ def _h(table, lo, hi, j, h00, h10, h01, h11):
     )
 
 
-@njit(cache=True)
+# inlined into the plant's RHS: a call per evaluation (argument passing of the table) cost about
+# a sixth of the plant kernel's time
+@njit(cache=True, inline="always")
 def kernel_coefficients(alpha, beta, table, n_alpha):
     """Coefficients at (alpha, beta) [rad].
 

@@ -38,7 +38,10 @@ import os
 
 import numba
 import numpy as np
-from numba import njit, prange
+from numba import carray, njit, prange, types
+from numba.core import cgutils
+from numba.core.errors import TypingError
+from numba.extending import intrinsic
 
 from spaceplane_env.aero.kernel import kernel_coefficients
 from spaceplane_env.mass.tables import vehicle_mass_properties
@@ -135,7 +138,8 @@ H_MT0 = H_FT + 3  # 3: sum of r_engine x F_engine about the body origin [N m]
 H_MDOT = H_MT0 + 3  # total mass flow [kg/s]
 H_FLUCT = H_MDOT + 1  # 1.0 when some engine's thrust fluctuates (recompute at every stage)
 H_RIGID_MASS = H_FLUCT + 1  # slosh on: mass of the vehicle without the slosh masses [kg]
-N_HELD = H_RIGID_MASS + 1
+H_TRIG = H_RIGID_MASS + 1  # 6: alpha0, sin, cos, beta0, sin, cos at the substep's start
+N_HELD = H_TRIG + 6
 
 # Diagnostics row D written by every RHS evaluation.
 D_FSPEC = 0  # 3 specific force [m/s^2]
@@ -172,6 +176,84 @@ _A = np.array(
         [A61, A62, A63, A64, A65],
     ]
 )
+
+
+@intrinsic
+def _row_ptr(typingctx, arr, i):
+    """Pointer to ``arr[i, 0, ...]`` of a C-contiguous array (no reference count taken)."""
+    if not isinstance(arr, types.Array) or arr.layout != "C" or arr.ndim < 2:
+        raise TypingError("plant kernel batch arrays must be C-contiguous, 2-D or more")
+
+    def codegen(context, builder, sig, args):
+        ary = context.make_array(sig.args[0])(context, builder, args[0])
+        idx = context.cast(builder, args[1], sig.args[1], types.intp)
+        shape = cgutils.unpack_tuple(builder, ary.shape)
+        stride = shape[1]
+        for k in range(2, len(shape)):
+            stride = builder.mul(stride, shape[k])
+        return builder.gep(ary.data, [builder.mul(idx, stride)])
+
+    return types.CPointer(arr.dtype)(arr, i), codegen
+
+
+@intrinsic
+def _at_ptr(typingctx, arr, off):
+    """Pointer to element ``off`` of a C-contiguous 1-D array (no reference count taken)."""
+    if not isinstance(arr, types.Array) or arr.layout != "C" or arr.ndim != 1:
+        raise TypingError("_at_ptr needs a C-contiguous 1-D array")
+
+    def codegen(context, builder, sig, args):
+        ary = context.make_array(sig.args[0])(context, builder, args[0])
+        idx = context.cast(builder, args[1], sig.args[1], types.intp)
+        return builder.gep(ary.data, [idx])
+
+    return types.CPointer(arr.dtype)(arr, off), codegen
+
+
+# Rows of the batch arrays as arrays without a memory-info owner. numba reference-counts every
+# array view it makes (an atomic increment and decrement); per vehicle and step the seven row
+# views of shared batch arrays cost more than a tenth of the step on one thread and, on the
+# shared cache lines, far more with two. The parents outlive these rows (the caller holds them).
+@njit(cache=True, inline="always")
+def _row1(A, i):
+    return carray(_row_ptr(A, i), A.shape[1])
+
+
+@njit(cache=True, inline="always")
+def _row2(A, i):
+    return carray(_row_ptr(A, i), (A.shape[1], A.shape[2]))
+
+
+# Angle-addition sine and cosine near a base angle whose sine and cosine are known. Within a
+# 0.01 s substep alpha and beta move by |d| << 0.05 rad, where the Taylor series below (to d^9)
+# is exact to far below one ulp; the result differs from libm by ~1 ulp. It replaces 20 of the
+# 24 sincos calls per control step (a fifth of the rigid kernel's time); larger |d|, and a base
+# that is not finite, fall back to libm.
+TRIG_MAX_D = 0.05
+
+
+@njit(cache=True, fastmath=_FAST, inline="always")
+def _sincos_near(a, a0, s0, c0):
+    d = a - a0
+    if abs(d) < TRIG_MAX_D:
+        d2 = d * d
+        sd = d * (1.0 - d2 / 6.0 * (1.0 - d2 / 20.0 * (1.0 - d2 / 42.0 * (1.0 - d2 / 72.0))))
+        cd = 1.0 - d2 / 2.0 * (1.0 - d2 / 12.0 * (1.0 - d2 / 30.0 * (1.0 - d2 / 56.0)))
+        return s0 * cd + c0 * sd, c0 * cd - s0 * sd
+    return math.sin(a), math.cos(a)
+
+
+@njit(cache=True, inline="always")
+def _trig_base(x, H):
+    """Base angles of :func:`_sincos_near` at state ``x`` into ``H[H_TRIG:]``."""
+    a = x[X_ALPHA]
+    b = x[X_BETA]
+    H[H_TRIG] = a
+    H[H_TRIG + 1] = math.sin(a)
+    H[H_TRIG + 2] = math.cos(a)
+    H[H_TRIG + 3] = b
+    H[H_TRIG + 4] = math.sin(b)
+    H[H_TRIG + 5] = math.cos(b)
 
 
 @njit(cache=True)
@@ -327,98 +409,106 @@ def engine_forces(x, P, H):
     H[H_MDOT] = mdot
 
 
+# The slosh workspace is one flat float64 buffer W (one array through the hot loop: a tuple of
+# 21 arrays passed down every RHS call cost the rigid kernel ~half its time in numba's atomic
+# reference counting). Its views are made only where slosh is on (:func:`slosh_views`).
+_SLOSH_SIZES = (1, 3, 6, 2, 2, 0, 0, 0, 2, 2, 2, 0, 0, 3, 3, 0, 0, 0, 2, 6, 3)  # x n modes
+_SLOSH_FIXED = (0, 0, 0, 0, 0, 3, 9, 9, 0, 0, 0, 9, 3, 0, 0, 36, 36, 6, 0, 0, 0)  # + fixed
+
+
 @njit(cache=True)
-def slosh_workspace_empty(n_x):
-    """The slosh workspace tuple of :func:`slosh_workspace` for a state of ``n_x`` entries, mode
-    arrays zero (fill them with :func:`slosh_load`); reused across vehicles and steps. All its
-    arrays are views of one buffer (one allocation per call, not 21)."""
+def slosh_n_modes(n_x):
+    """Number of slosh modes of a state of ``n_x`` entries (0: slosh off)."""
     n = (n_x - N_RIGID) // 4
-    if n < 0:
-        n = 0
-    sizes = (n, 3 * n, 6 * n, 2 * n, 2 * n, 3, 9, 9, 2 * n, 2 * n, 2 * n, 9, 3)
-    sizes2 = (3 * n, 3 * n, 36, 36, 6, 2 * n, 6 * n, 3 * n)
+    return n if n > 0 else 0
+
+
+@njit(cache=True)
+def slosh_buffer_size(n_x):
+    """Length of the flat slosh workspace for a state of ``n_x`` entries."""
+    n = slosh_n_modes(n_x)
     tot = 0
-    for k in sizes:
-        tot += k
-    for k in sizes2:
-        tot += k
-    buf = np.zeros(tot)
+    for k in range(len(_SLOSH_SIZES)):
+        tot += _SLOSH_SIZES[k] * n + _SLOSH_FIXED[k]
+    return tot
+
+
+@njit(cache=True)
+def slosh_buffer(n_x):
+    """Zeroed flat slosh workspace W for a state of ``n_x`` entries (fill with
+    :func:`slosh_load`); reused across vehicles and steps."""
+    return np.zeros(slosh_buffer_size(n_x))
+
+
+@njit(cache=True)
+def slosh_views(W, n):
+    """The slosh workspace tuple over buffer ``W`` for ``n`` modes: mode mass, position,
+    directions, stiffness, damping, rigid COM and inertia, total inertia, q, qdot, qddot, the
+    (omega, moment, force) rows, omega_dot, then the six scratch arrays of
+    :func:`~.slosh.slosh_scratch`."""
     o = 0
-    mm = buf[o : o + n]
+    mm = W[o : o + n]
     o += n
-    mp = buf[o : o + 3 * n].reshape((n, 3))
+    mp = W[o : o + 3 * n].reshape((n, 3))
     o += 3 * n
-    md = buf[o : o + 6 * n].reshape((n, 2, 3))
+    md = W[o : o + 6 * n].reshape((n, 2, 3))
     o += 6 * n
-    mk = buf[o : o + 2 * n].reshape((n, 2))
+    mk = W[o : o + 2 * n].reshape((n, 2))
     o += 2 * n
-    mc = buf[o : o + 2 * n].reshape((n, 2))
+    mc = W[o : o + 2 * n].reshape((n, 2))
     o += 2 * n
-    rc = buf[o : o + 3]
+    rc = W[o : o + 3]
     o += 3
-    rj = buf[o : o + 9].reshape((3, 3))
+    rj = W[o : o + 9].reshape((3, 3))
     o += 9
-    jt = buf[o : o + 9].reshape((3, 3))
+    jt = W[o : o + 9].reshape((3, 3))
     o += 9
-    q = buf[o : o + 2 * n].reshape((n, 2))
+    q = W[o : o + 2 * n].reshape((n, 2))
     o += 2 * n
-    qd = buf[o : o + 2 * n].reshape((n, 2))
+    qd = W[o : o + 2 * n].reshape((n, 2))
     o += 2 * n
-    qdd = buf[o : o + 2 * n].reshape((n, 2))
+    qdd = W[o : o + 2 * n].reshape((n, 2))
     o += 2 * n
-    v3 = buf[o : o + 9].reshape((3, 3))  # rows: omega, moment, force
+    v3 = W[o : o + 9].reshape((3, 3))  # rows: omega, moment, force
     o += 9
-    wd = buf[o : o + 3]
+    wd = W[o : o + 3]
     o += 3
-    r = buf[o : o + 3 * n].reshape((n, 3))
+    r = W[o : o + 3 * n].reshape((n, 3))
     o += 3 * n
-    v = buf[o : o + 3 * n].reshape((n, 3))
+    v = W[o : o + 3 * n].reshape((n, 3))
     o += 3 * n
-    w = buf[o : o + 36].reshape((12, 3))
+    w = W[o : o + 36].reshape((12, 3))
     o += 36
-    big = buf[o : o + 36].reshape((6, 6))
+    big = W[o : o + 36].reshape((6, 6))
     o += 36
-    rhs6 = buf[o : o + 6]
+    rhs6 = W[o : o + 6]
     o += 6
-    b2 = buf[o : o + 2 * n].reshape((n, 2))
+    b2 = W[o : o + 2 * n].reshape((n, 2))
     o += 2 * n
-    gl = buf[o : o + 6 * n].reshape((n, 2, 3))
+    gl = W[o : o + 6 * n].reshape((n, 2, 3))
     o += 6 * n
-    cor = buf[o : o + 3 * n].reshape((n, 3))
+    cor = W[o : o + 3 * n].reshape((n, 3))
     return (mm, mp, md, mk, mc, rc, rj, jt, q, qd, qdd, v3, wd, r, v, w, big, rhs6, b2, gl, cor)
 
 
 @njit(cache=True)
-def slosh_load(MT, S):
-    """Copies the slosh block of the mass-table row ``MT`` into the mode arrays of ``S``.
+def slosh_workspace_empty(n_x):
+    """The :func:`slosh_workspace` tuple over a fresh buffer, mode arrays zero."""
+    return slosh_views(slosh_buffer(n_x), slosh_n_modes(n_x))
+
+
+@njit(cache=True)
+def slosh_load(MT, W, n):
+    """Copies the slosh block of the mass-table row ``MT`` into the mode part of buffer ``W``.
 
     The slosh block (after the mass tables) is ``[n, mode_mass (n), mode_pos_b (n, 3),
     mode_dir_b (n, 2, 3), mode_k (n, 2), mode_c (n, 2)]`` (``slosh.pack_modes`` arrays,
-    C order); ``n`` is the size of ``S``'s mode arrays.
+    C order), the same order as the first 14 n entries of :func:`slosh_views`.
     """
-    mm, mp, md, mk, mc = S[0], S[1], S[2], S[3], S[4]
-    n = mm.size
     if n > 0:
         o = 2 + int(MT[0]) + int(MT[1]) + 1
-        for i in range(n):
-            mm[i] = MT[o + i]
-        o += n
-        for i in range(n):
-            for a in range(3):
-                mp[i, a] = MT[o + 3 * i + a]
-        o += 3 * n
-        for i in range(n):
-            for j in range(2):
-                for a in range(3):
-                    md[i, j, a] = MT[o + 6 * i + 3 * j + a]
-        o += 6 * n
-        for i in range(n):
-            for j in range(2):
-                mk[i, j] = MT[o + 2 * i + j]
-        o += 2 * n
-        for i in range(n):
-            for j in range(2):
-                mc[i, j] = MT[o + 2 * i + j]
+        for i in range(14 * n):
+            W[i] = MT[o + i]
 
 
 @njit(cache=True)
@@ -430,14 +520,16 @@ def slosh_workspace(MT, n_x):
     the RHS uses (n = 0: slosh off): mode mass, position, directions, stiffness, damping, then
     rigid-part and scratch arrays, the last six being :func:`~.slosh.slosh_scratch`.
     """
-    S = slosh_workspace_empty(n_x)
-    slosh_load(MT, S)
-    return S
+    n = slosh_n_modes(n_x)
+    W = slosh_buffer(n_x)
+    slosh_load(MT, W, n)
+    return slosh_views(W, n)
 
 
 @njit(cache=True)
-def _slosh_rigid_part(mass, H, S):
-    """Rigid part (vehicle without the slosh masses at their attachment points) into S, H."""
+def _slosh_rigid_part(mass, H, W, n):
+    """Rigid part (vehicle without the slosh masses at their attachment points) into W, H."""
+    S = slosh_views(W, n)
     jt = S[7]
     com = S[11][0]
     for a in range(3):
@@ -448,9 +540,9 @@ def _slosh_rigid_part(mass, H, S):
 
 
 @njit(cache=True)
-def _slosh_accel(x, mx, my, mz, fx, fy, fz, H, S, dx):
-    """omega_dot and the slosh state derivatives from the coupled kernel into ``dx``."""
-    n = S[0].size
+def _slosh_accel(x, mx, my, mz, fx, fy, fz, H, W, n, K, kr):
+    """omega_dot and the slosh state derivatives from the coupled kernel into ``K[kr]``."""
+    S = slosh_views(W, n)
     q_, qd_, qdd_, v3, wd = S[8], S[9], S[10], S[11], S[12]
     for i in range(n):
         for j in range(2):
@@ -490,24 +582,24 @@ def _slosh_accel(x, mx, my, mz, fx, fy, fz, H, S, dx):
         S[19],
         S[20],
     )
-    dx[X_P] = wd[0]
-    dx[X_Q] = wd[1]
-    dx[X_R] = wd[2]
+    K[kr, X_P] = wd[0]
+    K[kr, X_Q] = wd[1]
+    K[kr, X_R] = wd[2]
     for i in range(n):
         for j in range(2):
-            dx[X_SLOSH + 2 * i + j] = qd_[i, j]
-            dx[X_SLOSH + 2 * n + 2 * i + j] = qdd_[i, j]
+            K[kr, X_SLOSH + 2 * i + j] = qd_[i, j]
+            K[kr, X_SLOSH + 2 * n + 2 * i + j] = qdd_[i, j]
 
 
 @njit(cache=True, fastmath=_FAST, inline="always")
-def rhs(x, u, P, AT, MT, H, update_mass, dx, D, S):
-    """State derivative ``dx`` at ``x`` with the engines' directions held in ``H``.
+def rhs(x, u, P, AT, MT, H, update_mass, K, kr, D, W, diag):
+    """State derivative ``K[kr]`` at ``x`` with the engines' directions held in ``H``.
 
     ``update_mass`` recomputes the mass properties in ``H`` from this evaluation's specific force
     (always done in mass-update mode 0, "stage"). The thrust is recomputed here only when it
     fluctuates in time; otherwise the values that ``engine_forces`` put in ``H`` at the start of
     the substep hold (they depend on the gimbal angles and the scale only). Writes diagnostics
-    into ``D``.
+    into ``D`` when ``diag`` (the stage loop needs none of them).
     """
     alpha = x[X_ALPHA]
     beta = x[X_BETA]
@@ -515,10 +607,8 @@ def rhs(x, u, P, AT, MT, H, update_mass, dx, D, S):
     q = x[X_Q]
     r = x[X_R]
     mass = P[P_MASS_FULL] - x[X_USED_OX] - x[X_USED_FUEL]
-    ca = math.cos(alpha)
-    sa = math.sin(alpha)
-    cb = math.cos(beta)
-    sb = math.sin(beta)
+    sa, ca = _sincos_near(alpha, H[H_TRIG], H[H_TRIG + 1], H[H_TRIG + 2])
+    sb, cb = _sincos_near(beta, H[H_TRIG + 3], H[H_TRIG + 4], H[H_TRIG + 5])
 
     # aerodynamic force (body frame) and moment about the moment reference point
     fax = 0.0
@@ -557,7 +647,7 @@ def rhs(x, u, P, AT, MT, H, update_mass, dx, D, S):
             x, P, MT, (fax + ftx) / mass, (fay + fty) / mass, (faz + ftz) / mass, H
         )
         if P[P_SLOSH_ON] != 0.0:
-            _slosh_rigid_part(mass, H, S)
+            _slosh_rigid_part(mass, H, W, slosh_n_modes(x.shape[0]))
     cx = H[H_COM]
     cy = H[H_COM + 1]
     cz = H[H_COM + 2]
@@ -588,7 +678,9 @@ def rhs(x, u, P, AT, MT, H, update_mass, dx, D, S):
     if P[P_SLOSH_ON] != 0.0:
         # coupled rigid body + slosh masses (the slosh package's kernel) replaces Euler's
         # equation; the moment is about the q = 0 COM (the mass model's COM)
-        _slosh_accel(x, mx, my, mz, fax + ftx, fay + fty, faz + ftz, H, S, dx)
+        _slosh_accel(
+            x, mx, my, mz, fax + ftx, fay + fty, faz + ftz, H, W, slosh_n_modes(x.shape[0]), K, kr
+        )
     else:
         # Euler equations (5.14) with the full tensor
         hx = H[H_J] * p + H[H_J + 1] * q + H[H_J + 2] * r
@@ -597,24 +689,26 @@ def rhs(x, u, P, AT, MT, H, update_mass, dx, D, S):
         gx = mx - (q * hz - r * hy)
         gy = my - (r * hx - p * hz)
         gz = mz - (p * hy - q * hx)
-        dx[X_P] = H[H_JINV] * gx + H[H_JINV + 1] * gy + H[H_JINV + 2] * gz
-        dx[X_Q] = H[H_JINV + 3] * gx + H[H_JINV + 4] * gy + H[H_JINV + 5] * gz
-        dx[X_R] = H[H_JINV + 6] * gx + H[H_JINV + 7] * gy + H[H_JINV + 8] * gz
+        K[kr, X_P] = H[H_JINV] * gx + H[H_JINV + 1] * gy + H[H_JINV + 2] * gz
+        K[kr, X_Q] = H[H_JINV + 3] * gx + H[H_JINV + 4] * gy + H[H_JINV + 5] * gz
+        K[kr, X_R] = H[H_JINV + 6] * gx + H[H_JINV + 7] * gy + H[H_JINV + 8] * gz
 
     # single-point kinematics (5.22)
     cpr = ca * p + sa * r
-    dx[X_ALPHA] = q - sb / cb * cpr
-    dx[X_BETA] = sa * p - ca * r
-    dx[X_SIGMA] = -cpr / cb
+    K[kr, X_ALPHA] = q - sb / cb * cpr
+    K[kr, X_BETA] = sa * p - ca * r
+    K[kr, X_SIGMA] = -cpr / cb
 
     of = P[P_OF]
     mdot = H[H_MDOT]
-    dx[X_USED_OX] = mdot * of / (1.0 + of)
-    dx[X_USED_FUEL] = mdot / (1.0 + of)
+    K[kr, X_USED_OX] = mdot * of / (1.0 + of)
+    K[kr, X_USED_FUEL] = mdot / (1.0 + of)
     for i in range(X_GIMBAL, X_TIME):
-        dx[i] = 0.0
-    dx[X_TIME] = 1.0
+        K[kr, i] = 0.0
+    K[kr, X_TIME] = 1.0
 
+    if not diag:
+        return
     D[D_FSPEC] = (fax + ftx) / mass
     D[D_FSPEC + 1] = (fay + fty) / mass
     D[D_FSPEC + 2] = (faz + ftz) / mass
@@ -638,10 +732,16 @@ def rhs(x, u, P, AT, MT, H, update_mass, dx, D, S):
     D[D_M_RCS] = m_rcs
 
 
+@njit(cache=True, fastmath=_FAST, inline="always")
+def _dopri_update(xo, K, h, i):
+    """Entry i of the 5th-order DOPRI solution at the end of a substep."""
+    return xo[i] + h * (B1 * K[0, i] + B3 * K[2, i] + B4 * K[3, i] + B5 * K[4, i] + B6 * K[5, i])
+
+
 @njit(cache=True)
-def rhs_call(x, u, P, AT, MT, H, update_mass, dx, D, S):
+def rhs_call(x, u, P, AT, MT, H, update_mass, K, kr, D, W):
     """``rhs`` behind a call (not inlined): for the evaluations outside the stage loop."""
-    rhs(x, u, P, AT, MT, H, update_mass, dx, D, S)
+    rhs(x, u, P, AT, MT, H, update_mass, K, kr, D, W, True)
 
 
 @njit(cache=True)
@@ -699,37 +799,36 @@ def _state_status(x, P):
 
 
 @njit(cache=True, fastmath=_FAST)
-def advance(x, u, P, AT, MT, xo, aux, K, H, D, S0):
+def advance(x, u, P, AT, MT, xo, aux, K, H, D, W0):
     """One control step of one vehicle: ``P[P_NSUB]`` DOPRI5 substeps with ``u`` held.
 
-    ``K`` (7, n_x), ``H`` (N_HELD,) and ``D`` (N_DIAG,) are workspaces, ``S0`` a slosh workspace
-    (``slosh_workspace_empty(n_x)``; one of another size, e.g. ``slosh_workspace_empty(N_RIGID)``,
-    makes a vehicle with slosh on allocate its own). Writes the new state to
-    ``xo`` and the end-of-step diagnostics to ``aux``. A vehicle whose state is or becomes invalid
-    (|beta| beyond the limit, non-finite) is frozen at its last valid state and flagged.
+    ``K`` (7, n_x), ``H`` (N_HELD,) and ``D`` (N_DIAG,) are workspaces, ``W0`` a flat slosh
+    workspace (``slosh_buffer(n_x)``; a smaller one, e.g. ``slosh_buffer(N_RIGID)``, makes a
+    vehicle with slosh on allocate its own). Writes the new state to ``xo`` and the
+    end-of-step diagnostics to ``aux``. A vehicle whose state is or becomes invalid (|beta|
+    beyond the limit, non-finite) is frozen at its last valid state and flagged.
     """
     n = x.shape[0]
     for i in range(n):
         xo[i] = x[i]
-    # slosh on: the vehicle's modes go into S0 when it is sized for this state (the batch
-    # drivers pass a reusable one), else into a fresh workspace
+    # slosh on: the vehicle's modes go into the caller's buffer (one name for it throughout:
+    # a second, conditionally assigned one defeats numba's reference-count pruning)
+    W = W0
     if P[P_SLOSH_ON] != 0.0:
-        if S0[0].size == (n - N_RIGID) // 4:
-            slosh_load(MT, S0)
-            S = S0
-        else:
-            S = slosh_workspace(MT, n)
-    else:
-        S = S0
+        if W.size < slosh_buffer_size(n):
+            raise ValueError("advance: slosh workspace W0 smaller than slosh_buffer(n_x)")
+        slosh_load(MT, W, slosh_n_modes(n))
     status = _state_status(xo, P)
     H[H_INCL] = 0.0
     h = P[P_DT]
     nsub = int(P[P_NSUB])
-    k1 = K[0]
     xt = K[6]
     blim = P[P_BETA_LIMIT]
     # mass-update mode: 0 every evaluation, 1 every substep, 2 once per control step
     upd_sub = P[P_MASS_UPDATE] <= 1.0
+    # sine and cosine of alpha and beta at the step's start: every later evaluation in the step
+    # is near it (see _sincos_near)
+    _trig_base(xo, H)
     if status == STATUS_OK:
         for _s in range(nsub):
             bmax = 0.0
@@ -750,23 +849,31 @@ def advance(x, u, P, AT, MT, xo, aux, K, H, D, S0):
                 engine_forces(xo, P, H)
             elif xo[X_USED_FUEL] >= P[P_USED_FUEL_MAX]:
                 engine_forces(xo, P, H)
-            # one RHS call site (inlined once): stage st evaluates at xo + h sum_j a_stj k_j
+            # one RHS call site (inlined once): stage st evaluates at xo + h sum_j a_stj k_j;
+            # the gimbal angles are held over the substep (zero derivative), so their stage
+            # values stay the copies made at stage 0
             for st in range(6):
                 if st == 0:
                     for i in range(n):
                         xt[i] = xo[i]
                 else:
-                    for i in range(n):
+                    for i in range(X_GIMBAL):
+                        acc = 0.0
+                        for j in range(st):
+                            acc += _A[st, j] * K[j, i]
+                        xt[i] = xo[i] + h * acc
+                    for i in range(X_TIME, n):
                         acc = 0.0
                         for j in range(st):
                             acc += _A[st, j] * K[j, i]
                         xt[i] = xo[i] + h * acc
                     bmax = max(bmax, abs(xt[X_BETA]))
-                rhs(xt, u, P, AT, MT, H, st == 0 and (upd_sub or _s == 0), K[st], D, S)
-            for i in range(n):
-                xt[i] = xo[i] + h * (
-                    B1 * K[0, i] + B3 * K[2, i] + B4 * K[3, i] + B5 * K[4, i] + B6 * K[5, i]
-                )
+                upd = st == 0 and (upd_sub or _s == 0)
+                rhs(xt, u, P, AT, MT, H, upd, K, st, D, W, False)
+            for i in range(X_GIMBAL):
+                xt[i] = _dopri_update(xo, K, h, i)
+            for i in range(X_TIME, n):
+                xt[i] = _dopri_update(xo, K, h, i)
             st = _state_status(xt, P)
             if st == STATUS_OK and bmax > blim:
                 # an intermediate stage crossed the singular region: the step is meaningless
@@ -776,14 +883,17 @@ def advance(x, u, P, AT, MT, xo, aux, K, H, D, S0):
                 break
             for i in range(n):
                 xo[i] = xt[i]
-    # end-of-step diagnostics (the INDI sensor's angular acceleration, the specific force)
-    engine_directions(xo, P, H)
+    # end-of-step diagnostics (the INDI sensor's angular acceleration, the specific force);
+    # the gimbal angles last moved at the start of a substep, where the directions in H were
+    # recomputed, so they are current unless no substep ran
+    if status != STATUS_OK or nsub == 0:
+        engine_directions(xo, P, H)
     engine_forces(xo, P, H)
-    rhs_call(xo, u, P, AT, MT, H, upd_sub or status != STATUS_OK, k1, D, S)
+    rhs_call(xo, u, P, AT, MT, H, upd_sub or status != STATUS_OK, K, 0, D, W)
     aux[A_STATUS] = status
     for i in range(3):
         aux[A_FSPEC + i] = D[D_FSPEC + i]
-        aux[A_OMEGA_DOT + i] = k1[X_P + i]
+        aux[A_OMEGA_DOT + i] = K[0, X_P + i]
         aux[A_MOMENT + i] = D[D_MOMENT + i]
         aux[A_COM + i] = H[H_COM + i]
     aux[A_MASS] = D[D_MASS]
@@ -792,16 +902,73 @@ def advance(x, u, P, AT, MT, xo, aux, K, H, D, S0):
 
 
 @njit(cache=True)
-def step_batch_serial(X, U, P, AT, MT, XO, AUX):
-    """Advance every vehicle of the batch by one control step, one after the other."""
-    nb = X.shape[0]
+def _advance_row(X, U, P, AT, MT, m, XO, AUX, b, K, H, D, W):
+    """:func:`advance` of vehicle ``b`` of the batch arrays, with mass-table row ``m``."""
+    advance(
+        _row1(X, b),
+        _row1(U, b),
+        _row1(P, b),
+        _row2(AT, b),
+        _row1(MT, m),
+        _row1(XO, b),
+        _row1(AUX, b),
+        K,
+        H,
+        D,
+        W,
+    )
+
+
+@njit(cache=True)
+def _ws_size(n):
+    return 7 * n + N_HELD + N_DIAG + slosh_buffer_size(n)
+
+
+@njit(cache=True, inline="always")
+def _ws_views(WS, n):
+    """K (7, n), H, D and the slosh buffer W over the flat workspace ``WS``, as arrays without a
+    memory-info owner (see :func:`_row1`): numba then takes no atomic reference counts on them
+    in the stage loop (about 9 per RHS evaluation otherwise). ``WS`` must outlive them."""
+    o = 7 * n
+    K = carray(_at_ptr(WS, 0), (7, n))
+    H = carray(_at_ptr(WS, o), N_HELD)
+    o += N_HELD
+    D = carray(_at_ptr(WS, o), N_DIAG)
+    o += N_DIAG
+    W = carray(_at_ptr(WS, o), WS.size - o)
+    return K, H, D, W
+
+
+@njit(cache=True)
+def _keep_alive(a):
+    """A use of ``a`` after the loops that work on its owner-less views (numba frees an array
+    after its last use)."""
+    return a.size
+
+
+@njit(cache=True)
+def _run_chunk(X, U, P, AT, MT, MT_index, XO, AUX, b0, b1):
+    """Vehicles b0 <= b < b1 of the batch, one workspace for all (``MT_index`` None: vehicle b
+    uses mass-table row b)."""
     n = X.shape[1]
-    K = np.empty((7, n))
-    H = np.empty(N_HELD)
-    D = np.empty(N_DIAG)
-    S = slosh_workspace_empty(n)
-    for b in range(nb):
-        advance(X[b], U[b], P[b], AT[b], MT[b], XO[b], AUX[b], K, H, D, S)
+    WS = np.zeros(_ws_size(n))
+    K, H, D, W = _ws_views(WS, n)
+    for b in range(b0, b1):
+        if MT_index is None:
+            m = b
+        else:
+            m = MT_index[b]
+        _advance_row(X, U, P, AT, MT, m, XO, AUX, b, K, H, D, W)
+    return _keep_alive(WS)
+
+
+@njit(cache=True)
+def step_batch_serial(X, U, P, AT, MT, XO, AUX):
+    """Advance every vehicle of the batch by one control step, one after the other.
+
+    Batch arrays are C-contiguous: X, XO (nb, n_x), U (nb, 7), P (nb, N_PARAM), AT (nb,
+    n_alpha, AT_COLS), MT (nb, n_mt), AUX (nb, N_AUX)."""
+    _run_chunk(X, U, P, AT, MT, None, XO, AUX, 0, X.shape[0])
 
 
 # Parallel drivers: the batch is cut into contiguous chunks, each with its own workspaces
@@ -825,58 +992,38 @@ def _n_chunks(nb):
 def step_batch_parallel(X, U, P, AT, MT, XO, AUX):
     """Advance every vehicle of the batch by one control step, in parallel over the batch."""
     nb = X.shape[0]
-    n = X.shape[1]
     nc = _n_chunks(nb)
     for c in prange(nc):
-        K = np.empty((7, n))
-        H = np.empty(N_HELD)
-        D = np.empty(N_DIAG)
-        S = slosh_workspace_empty(n)
-        for b in range(c * nb // nc, (c + 1) * nb // nc):
-            advance(X[b], U[b], P[b], AT[b], MT[b], XO[b], AUX[b], K, H, D, S)
+        _run_chunk(X, U, P, AT, MT, None, XO, AUX, c * nb // nc, (c + 1) * nb // nc)
 
 
 @njit(cache=True)
 def step_batch_indexed_serial(X, U, P, AT, MT, MT_index, XO, AUX):
     """As :func:`step_batch_serial`, with vehicle b's mass-table row ``MT[MT_index[b]]``: a
     few distinct tables (~2 MB each) shared by a large batch."""
-    nb = X.shape[0]
-    n = X.shape[1]
-    K = np.empty((7, n))
-    H = np.empty(N_HELD)
-    D = np.empty(N_DIAG)
-    S = slosh_workspace_empty(n)
-    for b in range(nb):
-        advance(X[b], U[b], P[b], AT[b], MT[MT_index[b]], XO[b], AUX[b], K, H, D, S)
+    _run_chunk(X, U, P, AT, MT, MT_index, XO, AUX, 0, X.shape[0])
 
 
 @njit(cache=True, parallel=True)
 def step_batch_indexed_parallel(X, U, P, AT, MT, MT_index, XO, AUX):
     """As :func:`step_batch_parallel`, with vehicle b's mass-table row ``MT[MT_index[b]]``."""
     nb = X.shape[0]
-    n = X.shape[1]
     nc = _n_chunks(nb)
     for c in prange(nc):
-        K = np.empty((7, n))
-        H = np.empty(N_HELD)
-        D = np.empty(N_DIAG)
-        S = slosh_workspace_empty(n)
-        for b in range(c * nb // nc, (c + 1) * nb // nc):
-            advance(X[b], U[b], P[b], AT[b], MT[MT_index[b]], XO[b], AUX[b], K, H, D, S)
+        _run_chunk(X, U, P, AT, MT, MT_index, XO, AUX, c * nb // nc, (c + 1) * nb // nc)
 
 
 @njit(cache=True)
 def rollout(x0, U, P, AT, MT, XS, AUXS):
     """Open-loop run of one vehicle: ``U`` (n_steps, 7) commands, states into ``XS`` (n+1, n_x)."""
     n = x0.shape[0]
-    K = np.empty((7, n))
-    H = np.empty(N_HELD)
-    D = np.empty(N_DIAG)
-    S0 = slosh_workspace_empty(n)
+    WS = np.zeros(_ws_size(n))
+    K, H, D, W = _ws_views(WS, n)
     for i in range(n):
         XS[0, i] = x0[i]
     for k in range(U.shape[0]):
-        advance(XS[k], U[k], P, AT, MT, XS[k + 1], AUXS[k], K, H, D, S0)
+        advance(XS[k], U[k], P, AT, MT, XS[k + 1], AUXS[k], K, H, D, W)
+    return _keep_alive(WS)
 
 
 @njit(cache=True)
@@ -894,4 +1041,9 @@ def evaluate(x, u, P, AT, MT, apply_actuator, dx, D, H):
                 xa[X_GIMBAL + 2 * i + k] = gimbal_target(u, P, i, k)
     engine_directions(xa, P, H)
     engine_forces(xa, P, H)
-    rhs_call(xa, u, P, AT, MT, H, True, dx, D, slosh_workspace(MT, x.shape[0]))
+    n = x.shape[0]
+    W = slosh_buffer(n)
+    slosh_load(MT, W, slosh_n_modes(n))
+    K = dx.reshape((1, n))
+    _trig_base(xa, H)
+    rhs_call(xa, u, P, AT, MT, H, True, K, 0, D, W)
