@@ -219,6 +219,7 @@ class Fleet:
         self.AC = np.zeros((n, K.N_AC))
         self.flight = np.zeros((n, 2))
         self.mach = np.zeros(n)
+        self._vehicle_set = np.zeros(n, dtype=bool)
         self.alpha_ref = np.zeros(n)
         self.u_trim = np.zeros((n, L.N_CONTROL))
         self.X0 = np.zeros((n, nx))
@@ -248,6 +249,8 @@ class Fleet:
         self.fi.clock = self.time_s
         self.fi.on_apply = self._on_fault
         self._fi_version = -1
+        # rows whose nominal parameters changed since the last _sync_params
+        self._pnom_dirty = np.ones(n, dtype=bool)
         self.history = None  # sensor-delay ring buffer, allocated on first use
         # Trace rows are written by the compiled step into tbuf; EpisodeTrace objects are built
         # from it only when asked for (self.trace(k)), so recording costs almost nothing.
@@ -315,6 +318,8 @@ class Fleet:
         return float(min(hi, max(lo, snapped)))
 
     def set_vehicle(self, k: int, mach: float) -> None:
+        if self._vehicle_set[k] and self.mach[k] == mach:
+            return  # same design point: its rows are in place (faults live in P, not P_nom)
         rows = self.vehicle(mach)
         if rows.x0.size != self.nx:
             raise ValueError(
@@ -338,6 +343,8 @@ class Fleet:
             from baselines.allocation import RollTvcAllocator
 
             self._roll_tvc[k] = RollTvcAllocator(rows.geometry)
+        self._vehicle_set[k] = True
+        self._pnom_dirty[k] = True
         self._fi_version = -1
 
     # ------------------------------------------------------------------ reset
@@ -449,39 +456,47 @@ class Fleet:
                 self.fi.apply_due(k)
 
     def _sync_params(self) -> None:
-        """Plant parameter rows = nominal rows + the fault interface's state."""
+        """Plant parameter rows = nominal rows + the fault interface's state, for the rows whose
+        nominal row or faults changed (all rows when most did)."""
         fi = self.fi
-        P = self.P
-        P[:] = self.P_nom
+        dirty = fi.dirty | self._pnom_dirty
+        rows = np.flatnonzero(dirty)
+        r = slice(None) if rows.size > self.n // 4 else rows
+        fi.dirty[:] = False
+        self._pnom_dirty[:] = False
+        self._fi_version = fi.version
+        if rows.size == 0:
+            return
+        P = self.P_nom[r].copy()  # (rows, N_PARAM); written back below
         for i in range(L.N_ENGINES):
             b = L.P_ENG + i * L.ENG_STRIDE
-            P[:, b + L.E_SCALE] *= fi.thrust_scale[:, i]
-            amp = fi.fluct_amplitude[:, i]
+            P[:, b + L.E_SCALE] *= fi.thrust_scale[r, i]
+            amp = fi.fluct_amplitude[r, i]
             P[:, b + L.E_FLUCT_AMP] = np.where(amp > 0, amp, P[:, b + L.E_FLUCT_AMP])
             P[:, b + L.E_FLUCT_OMEGA] = np.where(
-                amp > 0, 2.0 * math.pi / fi.fluct_period_s[:, i], P[:, b + L.E_FLUCT_OMEGA]
+                amp > 0, 2.0 * math.pi / fi.fluct_period_s[r, i], P[:, b + L.E_FLUCT_OMEGA]
             )
             P[:, b + L.E_FLUCT_PHASE] = np.where(
-                amp > 0, fi.fluct_phase_rad[:, i], P[:, b + L.E_FLUCT_PHASE]
+                amp > 0, fi.fluct_phase_rad[r, i], P[:, b + L.E_FLUCT_PHASE]
             )
-            st = fi.stuck[:, i]
+            st = fi.stuck[r, i]
             P[:, b + L.E_STUCK] = np.where(st, 1.0, P[:, b + L.E_STUCK])
-            P[:, b + L.E_STUCK_EPS] = np.where(st, fi.stuck_rad[:, i, 0], P[:, b + L.E_STUCK_EPS])
-            P[:, b + L.E_STUCK_PSI] = np.where(st, fi.stuck_rad[:, i, 1], P[:, b + L.E_STUCK_PSI])
-        rl = fi.rate_limit_rps
+            P[:, b + L.E_STUCK_EPS] = np.where(st, fi.stuck_rad[r, i, 0], P[:, b + L.E_STUCK_EPS])
+            P[:, b + L.E_STUCK_PSI] = np.where(st, fi.stuck_rad[r, i, 1], P[:, b + L.E_STUCK_PSI])
+        rl = fi.rate_limit_rps[r]
         has_rl = np.isfinite(rl)
         nom_rl = P[:, L.P_RATE_LIMIT]
         P[:, L.P_RATE_LIMIT] = np.where(
             has_rl, np.where(nom_rl > 0, np.minimum(nom_rl, rl), rl), nom_rl
         )
-        lag = fi.lag_s
+        lag = fi.lag_s[r]
         has_lag = lag > 0
         with np.errstate(divide="ignore"):
             gain = -np.expm1(-P[:, L.P_DT] / np.where(has_lag, lag, 1.0))
         P[:, L.P_LAG_GAIN] = np.where(
             has_lag, np.minimum(P[:, L.P_LAG_GAIN], gain), P[:, L.P_LAG_GAIN]
         )
-        self._fi_version = fi.version
+        self.P[r] = P
 
     # ------------------------------------------------------------------ step
     def step(self, actions: np.ndarray, active: np.ndarray | None = None) -> None:

@@ -50,8 +50,10 @@ class FaultInterface:
         self.active: list[list[dict]] = [[] for _ in range(n)]
         # True once any sensor fault is set on any vehicle (the env's fast path checks it).
         self.sensor_corrupt = False
-        # Bumped on every change so the env re-derives plant parameters only when needed.
+        # Bumped on every change so the env re-derives plant parameters only when needed, and
+        # only for the rows marked here (the env clears the marks).
         self.version = 0
+        self.dirty = np.zeros(n, dtype=bool)
         self.pending: list[list[FaultSpec]] = [[] for _ in range(n)]
         # Set by the env: time since reset of vehicle i [s], and a hook called on each onset.
         self.clock = lambda index: 0.0
@@ -75,9 +77,11 @@ class FaultInterface:
         for i in range(self.n) if index is None else [index]:
             self.active[i] = []
             self.pending[i] = []
-        self.sensor_corrupt = bool(
-            self.noise_std.any() or self.bias.any() or self.delay_steps.any()
-        )
+        if self.sensor_corrupt:
+            self.sensor_corrupt = bool(
+                self.noise_std.any() or self.bias.any() or self.delay_steps.any()
+            )
+        self.dirty[idx] = True
         self.version += 1
 
     @property
@@ -134,7 +138,9 @@ class FaultInterface:
         e = check_engine(engine)
         if not (math.isfinite(scale) and 0.0 <= scale <= 2.0):
             raise ValueError(f"scale must be in [0, 2], got {scale!r}")
-        self.thrust_scale[self._check_index(index), e] = scale
+        i = self._check_index(index)
+        self.thrust_scale[i, e] = scale
+        self.dirty[i] = True
         self.version += 1
 
     def set_stuck(self, engine: int, eps_deg: float, psi_deg: float, index: int = 0) -> None:
@@ -147,6 +153,7 @@ class FaultInterface:
         i = self._check_index(index)
         self.stuck[i, e] = True
         self.stuck_rad[i, e] = (math.radians(eps_deg), math.radians(psi_deg))
+        self.dirty[i] = True
         self.version += 1
 
     def set_fluctuation(
@@ -162,6 +169,7 @@ class FaultInterface:
         self.fluct_amplitude[i, e] = amplitude
         self.fluct_period_s[i, e] = period_s
         self.fluct_phase_rad[i, e] = math.radians(phase_deg)
+        self.dirty[i] = True
         self.version += 1
 
     def set_actuator_dynamics(self, rate_limit_dps: float, lag_s: float, index: int = 0) -> None:
@@ -173,6 +181,7 @@ class FaultInterface:
         i = self._check_index(index)
         self.rate_limit_rps[i] = min(self.rate_limit_rps[i], math.radians(rate_limit_dps))
         self.lag_s[i] = max(self.lag_s[i], lag_s)
+        self.dirty[i] = True
         self.version += 1
 
     # -- sensor faults -------------------------------------------------------------------------
@@ -192,6 +201,7 @@ class FaultInterface:
         # Independent noise sources add in variance.
         self.noise_std[i, s] = np.sqrt(self.noise_std[i, s] ** 2 + std**2)
         self.sensor_corrupt = True
+        self.dirty[i] = True
         self.version += 1
 
     def set_sensor_bias(self, signal: str, bias_deg, index: int = 0) -> None:
@@ -200,8 +210,10 @@ class FaultInterface:
         b = np.broadcast_to(np.radians(np.asarray(bias_deg, dtype=float)), (3,))
         if not np.all(np.isfinite(b)):
             raise ValueError(f"bias must be finite, got {bias_deg!r}")
-        self.bias[self._check_index(index), s] += b
+        i = self._check_index(index)
+        self.bias[i, s] += b
         self.sensor_corrupt = True
+        self.dirty[i] = True
         self.version += 1
 
     def set_sensor_delay(self, signal: str, delay_s: float, index: int = 0) -> None:
@@ -213,4 +225,5 @@ class FaultInterface:
         i = self._check_index(index)
         self.delay_steps[i, s] = max(self.delay_steps[i, s], steps)
         self.sensor_corrupt = True
+        self.dirty[i] = True
         self.version += 1
