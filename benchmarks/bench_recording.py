@@ -5,9 +5,11 @@
 
 Prints the wall time (min and median over the repeats) of the episode without recording and with
 ``RecordEpisodes(background=False)`` (the ``.rrd`` written inside the last ``step``: the whole
-cost lands on the episode, on the calling thread and Rerun's own threads alike). The two runs
-alternate episode by episode, so load drift hits them alike. Target (issue 9): recording adds
-less than 20 % to the episode's wall time.
+cost lands on the episode, on the calling thread and Rerun's own threads alike), once with the
+default layout handling (the blueprint written once to ``episode.rbl`` in the folder, the episode
+files without one) and once with ``embed_blueprint=True`` (the blueprint in every file). The
+runs alternate episode by episode, so load drift hits them alike. Target (issue 9): recording
+adds less than 20 % to the episode's wall time.
 
 Then, for the default background writer: blocks of ``repeats`` plain episodes and of
 ``repeats`` recorded episodes (final flush included) alternate twice, and the faster block of
@@ -36,18 +38,23 @@ if str(ROOT) not in sys.path:
     sys.path.insert(0, str(ROOT))
 
 
+KINDS = ("plain", "sync", "sync_embed", "background")
+
+
 def _load() -> str:
     return "load average " + ", ".join(f"{x:.2f}" for x in os.getloadavg())
 
 
-def _time_write(trace, directory: Path, repeats: int) -> tuple[list[float], list[float]]:
+def _time_write(
+    trace, directory: Path, repeats: int, with_blueprint: bool = True
+) -> tuple[list[float], list[float]]:
     """Wall and CPU (process, all threads) seconds of ``write_rrd`` per repeat."""
     from spaceplane_env.viz.rerun_adapter import write_rrd
 
     wall, cpu = [], []
     for i in range(repeats):
         t0, c0 = time.perf_counter(), time.process_time()
-        write_rrd(trace, directory / f"w{i}.rrd")
+        write_rrd(trace, directory / f"w{i}.rrd", with_blueprint=with_blueprint)
         wall.append(time.perf_counter() - t0)
         cpu.append(time.process_time() - c0)
     return wall, cpu
@@ -106,13 +113,16 @@ def main(argv: list[str] | None = None) -> int:
     def build(record: str | None):
         env = make_env(args.mach, None, faults, args.duration, slosh=False)
         if record:
-            env = RecordEpisodes(env, tmp / record, every=1, background=record == "background")
+            env = RecordEpisodes(
+                env,
+                tmp / record,
+                every=1,
+                background=record == "background",
+                embed_blueprint=record == "sync_embed",
+            )
         return env, make_policy(args.controller, None, env)
 
-    runs = {
-        name: build(rec)
-        for name, rec in (("plain", None), ("sync", "sync"), ("background", "background"))
-    }
+    runs = {name: build(None if name == "plain" else name) for name in KINDS}
     # Warm-up: compiled kernels, policy set-up and the first recordings.
     for env, pol in runs.values():
         for seed in range(2):
@@ -127,11 +137,12 @@ def main(argv: list[str] | None = None) -> int:
         return time.perf_counter() - t0, time.process_time() - c0, n, tr
 
     # 1. plain and recorded-in-step episodes, alternating
-    wall: dict[str, list[float]] = {"plain": [], "sync": []}
-    cpu: dict[str, list[float]] = {"plain": [], "sync": []}
+    interleaved = ("plain", "sync", "sync_embed")
+    wall: dict[str, list[float]] = {name: [] for name in interleaved}
+    cpu: dict[str, list[float]] = {name: [] for name in interleaved}
     n_steps, trace = 0, None
     for i in range(args.repeats):
-        for name in ("plain", "sync"):
+        for name in interleaved:
             w, c, n_steps, tr = episode(name, i)
             wall[name].append(w)
             cpu[name].append(c)
@@ -149,27 +160,35 @@ def main(argv: list[str] | None = None) -> int:
                 runs[name][0].flush()
             blocks[name].append(time.perf_counter() - t0)
 
-    # 3. write_rrd alone
-    w_wall, w_cpu = _time_write(trace, tmp, args.repeats)
+    # 3. write_rrd alone, without and with the embedded blueprint
+    w_wall, w_cpu = _time_write(trace, tmp, args.repeats, with_blueprint=False)
+    e_wall, e_cpu = _time_write(trace, tmp, args.repeats, with_blueprint=True)
     for env, _ in runs.values():
         env.close()
 
-    (p_min, p_med), (s_min, s_med) = _stats(wall["plain"]), _stats(wall["sync"])
+    (p_min, p_med) = _stats(wall["plain"])
     print(
         f"episode: {args.controller} at Mach {args.mach:g}, {n_steps} steps "
         f"({n_steps * 0.04:.1f} s simulated), faults {faults or 'none'}; min / median of "
         f"{args.repeats}"
     )
     print(f"  without recording           : {1e3 * p_min:8.1f} / {1e3 * p_med:8.1f} ms")
+    labels = {
+        "sync": "recorded, written in step   ",
+        "sync_embed": "  same, blueprint in file   ",
+    }
+    for name, label in labels.items():
+        s_min, s_med = _stats(wall[name])
+        print(
+            f"  {label}: {1e3 * s_min:8.1f} / {1e3 * s_med:8.1f} ms  "
+            f"-> overhead {100 * (s_min - p_min) / p_min:5.1f} % / "
+            f"{100 * (s_med - p_med) / p_med:5.1f} %  (target < 20 %)"
+        )
+    cp, cs, ce = (statistics.median(cpu[k]) for k in interleaved)
     print(
-        f"  recorded, written in step   : {1e3 * s_min:8.1f} / {1e3 * s_med:8.1f} ms  "
-        f"-> overhead {100 * (s_min - p_min) / p_min:5.1f} % / "
-        f"{100 * (s_med - p_med) / p_med:5.1f} %  (target < 20 %)"
-    )
-    cp, cs = statistics.median(cpu["plain"]), statistics.median(cpu["sync"])
-    print(
-        f"  CPU time (all threads)      : {1e3 * cp:8.1f} ms plain, {1e3 * cs:8.1f} ms recorded "
-        f"in step -> overhead {100 * (cs - cp) / cp:5.1f} % (median)"
+        f"  CPU time (all threads)      : {1e3 * cp:8.1f} ms plain, {1e3 * cs:8.1f} / "
+        f"{1e3 * ce:.1f} ms recorded in step (layout file / embedded) -> overhead "
+        f"{100 * (cs - cp) / cp:5.1f} % / {100 * (ce - cp) / cp:.1f} % (median)"
     )
     pb, bb = min(blocks["plain"]), min(blocks["background"])
     print(
@@ -177,11 +196,14 @@ def main(argv: list[str] | None = None) -> int:
         f"final flush vs {1e3 * pb:8.1f} ms plain -> overhead {100 * (bb - pb) / pb:5.1f} % "
         f"(faster of 2 blocks each)"
     )
-    print(
-        f"  write_rrd alone             : {1e3 * min(w_wall):8.1f} / "
-        f"{1e3 * statistics.median(w_wall):8.1f} ms wall, CPU median "
-        f"{1e3 * statistics.median(w_cpu):.1f} ms ({len(trace)} rows)"
-    )
+    for label, (ww, wc) in (
+        ("write_rrd alone             ", (w_wall, w_cpu)),
+        ("  same, blueprint in file   ", (e_wall, e_cpu)),
+    ):
+        print(
+            f"  {label}: {1e3 * min(ww):8.1f} / {1e3 * statistics.median(ww):8.1f} ms wall, "
+            f"CPU median {1e3 * statistics.median(wc):.1f} ms ({len(trace)} rows)"
+        )
     print(f"after: {_load()}")
     return 0
 

@@ -121,3 +121,22 @@ def test_write_errors_surface(tmp_path):
 def test_bad_arguments(tmp_path, kwargs, match):
     with pytest.raises(ValueError, match=match):
         RecordEpisodes(_NoisyIntegrator(), tmp_path, **kwargs)
+
+
+@pytest.mark.parametrize("embed", [False, True])
+def test_layout_once_per_folder_or_in_every_file(tmp_path, embed):
+    from rerun.chunk import RrdReader
+
+    env = RecordEpisodes(
+        _NoisyIntegrator(n_steps=3), tmp_path, every=1, background=False, embed_blueprint=embed
+    )
+    _run(env, episodes=2)
+    env.close()
+    assert len(env.paths) == 2
+    assert [read_rrd(p).blueprints for p in env.paths] == [int(embed)] * 2
+    if embed:
+        assert env.blueprint_path is None and not list(tmp_path.glob("*.rbl"))
+    else:
+        assert env.blueprint_path == tmp_path / "episode.rbl"
+        layout = RrdReader(env.blueprint_path)
+        assert len(layout.blueprints()) == 1 and not layout.recordings()

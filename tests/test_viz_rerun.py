@@ -41,7 +41,6 @@ def test_expected_entities_one_row_per_step(trace, recording):
     for path in expected:
         ent = recording.temporal[path]
         assert ent.n_rows == n, path
-        np.testing.assert_array_equal(ent.index["step"], np.arange(n))
         np.testing.assert_allclose(ent.index["time"], trace.t_s, atol=1e-9)
     assert recording.application_id == ra.APPLICATION_ID
     assert recording.blueprints == 1
@@ -68,16 +67,16 @@ def test_attitude_and_gimbal_geometry(trace, recording):
     # One nozzle mesh, drawn once per engine at its gimbal point, rotated R_z(psi) R_y(eps).
     poses = recording.temporal["world/vehicle/body/nozzles"]
     qg = poses.values("InstancePoses3D:quaternions")
-    pos = poses.values("InstancePoses3D:translations")
-    assert qg.shape == (n, 3, 4) and pos.shape == (n, 3, 3)
+    pos = recording.static["world/vehicle/body/nozzles"].values("InstancePoses3D:translations")
+    assert qg.shape == (n, 3, 4) and pos.shape == (1, 3, 3)
     d = thrust_direction_b(trace.gimbal_rad)  # (n, 3, 3)
     got = np.array([[_rotate(qq, np.array([1.0, 0.0, 0.0])) for qq in row] for row in qg])
     np.testing.assert_allclose(got, d, atol=1e-6)
-    np.testing.assert_allclose(pos, np.broadcast_to(trace.engine_positions_b, pos.shape))
+    np.testing.assert_allclose(pos[0], trace.engine_positions_b)
     # Plumes: from each nozzle exit, opposite the thrust direction, length ~ thrust (0 when out).
-    plumes = recording.temporal["world/vehicle/body/plumes"]
-    vec = plumes.values("Arrows3D:vectors")
-    origins = plumes.values("Arrows3D:origins")
+    thrusters = recording.temporal["world/vehicle/body/thrusters"]
+    vec = thrusters.values("Arrows3D:vectors")[:, :3]
+    origins = thrusters.values("Arrows3D:origins")[:, :3]
     assert vec.shape == origins.shape == (n, 3, 3)
     length = np.linalg.norm(vec, axis=-1)
     ratio = trace.thrust_n / trace.thrust_n.max()
@@ -86,13 +85,17 @@ def test_attitude_and_gimbal_geometry(trace, recording):
     np.testing.assert_allclose(vec[on] / length[on][:, None], -d[on], atol=1e-5)
     exit_centre = trace.engine_positions_b[None] - ra._NOZZLE_LENGTH_M * d
     np.testing.assert_allclose(origins, exit_centre, atol=1e-5)
-    labels = recording.static["world/vehicle/body/plumes"].components["Arrows3D:labels"][0]
-    assert list(labels) == ["engine 1", "engine 2", "engine 3"]
+    labels = recording.static["world/vehicle/body/thrusters"].components["Arrows3D:labels"][0]
+    assert list(labels)[:3] == ["engine 1", "engine 2", "engine 3"]
 
 
 def test_rcs_and_slosh(trace, recording):
-    rcs = recording.temporal["world/vehicle/body/rcs"].values("Arrows3D:vectors")
+    thrusters = recording.temporal["world/vehicle/body/thrusters"]
+    rcs = thrusters.values("Arrows3D:vectors")[:, 3:]
     assert rcs.shape == (len(trace), 2, 3)
+    tips = thrusters.values("Arrows3D:origins")[:, 3:]
+    np.testing.assert_allclose(tips[:, 0, 1], -tips[:, 1, 1])  # right and left wing tip
+    assert np.all(tips[:, 0, 1] > 8.0)
     # Force pair: opposite z on the two wing tips, sign of the roll torque on the right wing.
     np.testing.assert_allclose(rcs[:, 0, 2], -rcs[:, 1, 2])
     nz = np.abs(trace.m_rcs_x_nm) > 0
@@ -108,12 +111,21 @@ def test_fault_events(trace, recording):
     assert "engine_out" in str(ev.components["TextLog:text"][0][0])
 
 
-def test_same_episode_same_data(tmp_path):
+@pytest.mark.parametrize("with_blueprint", [True, False])
+def test_same_episode_same_data(tmp_path, with_blueprint):
     a = second_order_step_trace(duration_s=3.0, seed=5)
     b = second_order_step_trace(duration_s=3.0, seed=5)
-    ra_, rb_ = (ra.read_rrd(ra.write_rrd(t, tmp_path / f"{i}.rrd")) for i, t in enumerate((a, b)))
+    ra_, rb_ = (
+        ra.read_rrd(ra.write_rrd(t, tmp_path / f"{i}.rrd", with_blueprint=with_blueprint))
+        for i, t in enumerate((a, b))
+    )
     assert ra_.recording_id == rb_.recording_id
     assert set(ra_.temporal) == set(rb_.temporal)
+    assert set(ra_.static) == set(rb_.static)
+    for path, ent in ra_.static.items():
+        for comp, rows in ent.components.items():
+            for r1, r2 in zip(rows, rb_.static[path].components[comp], strict=True):
+                np.testing.assert_array_equal(r1, r2)
     for path, ent in ra_.temporal.items():
         other = rb_.temporal[path]
         for tl, v in ent.index.items():
@@ -124,6 +136,27 @@ def test_same_episode_same_data(tmp_path):
     # A different episode gets a different id.
     c = second_order_step_trace(duration_s=3.0, seed=6)
     assert ra.recording_id_for(c) != ra_.recording_id
+
+
+def test_without_blueprint_same_recording(trace, recording, tmp_path):
+    bare = ra.read_rrd(ra.write_rrd(trace, tmp_path / "bare.rrd", with_blueprint=False))
+    assert bare.blueprints == 0
+    assert bare.recording_id == recording.recording_id
+    assert set(bare.temporal) == set(recording.temporal)
+    assert set(bare.static) == set(recording.static)
+    for path, ent in recording.temporal.items():
+        for comp, rows in ent.components.items():
+            for r1, r2 in zip(rows, bare.temporal[path].components[comp], strict=True):
+                np.testing.assert_array_equal(r1, r2)
+    name = bare.static["__properties"].components["RecordingInfo:name"][0][0]
+    assert str(name) == "Mach 15"
+
+
+def test_blueprint_file(tmp_path):
+    from rerun.chunk import RrdReader
+
+    layout = RrdReader(ra.write_blueprint(tmp_path / "sub" / "layout.rbl"))
+    assert len(layout.blueprints()) == 1 and not layout.recordings()
 
 
 def test_no_slosh_no_slosh_entities(tmp_path):

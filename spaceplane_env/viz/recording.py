@@ -15,10 +15,17 @@ file is written.
 With ``background=True`` (the default) the file is written by one worker thread from a copy of
 the trace, so the next episode starts at once; :meth:`flush` (called by ``close``) waits for the
 pending writes and re-raises any error they met.
+
+The viewer layout (:func:`~spaceplane_env.viz.rerun_adapter.blueprint`) goes once into
+``{name_prefix}.rbl`` in the same folder (``rerun episode-00000.rrd episode.rbl``; the native
+viewer keeps it for the application id afterwards), and the episode files carry none: embedding
+it needs a Rerun recording stream per file and doubles a recording's cost.
+``embed_blueprint=True`` embeds it in every file instead.
 """
 
 from __future__ import annotations
 
+import copy
 from concurrent.futures import Future, ThreadPoolExecutor
 from pathlib import Path
 from typing import Any
@@ -42,9 +49,13 @@ class RecordEpisodes(gym.Wrapper, gym.utils.RecordConstructorArgs):
             (e.g. controller name, fault scenario).
         slosh_exaggeration: factor on slosh displacements in the 3D view (see the adapter).
         background: write files on a worker thread (default) instead of inside ``step``.
+        embed_blueprint: embed the viewer layout in every file instead of writing it once to
+            ``{name_prefix}.rbl`` in ``directory``.
 
     Attributes:
         paths: the files written (or being written, with ``background``) so far, in order.
+        blueprint_path: the layout file (``None`` with ``embed_blueprint`` or before the first
+            recording).
     """
 
     def __init__(
@@ -56,6 +67,7 @@ class RecordEpisodes(gym.Wrapper, gym.utils.RecordConstructorArgs):
         metadata: dict[str, Any] | None = None,
         slosh_exaggeration: float = 1.0,
         background: bool = True,
+        embed_blueprint: bool = False,
     ) -> None:
         if int(every) != every or every < 1:
             raise ValueError(f"every must be an integer >= 1, got {every!r}")
@@ -69,6 +81,7 @@ class RecordEpisodes(gym.Wrapper, gym.utils.RecordConstructorArgs):
             metadata=metadata,
             slosh_exaggeration=slosh_exaggeration,
             background=background,
+            embed_blueprint=embed_blueprint,
         )
         gym.Wrapper.__init__(self, env)
         if not isinstance(getattr(env.unwrapped, "trace", None), EpisodeTrace | type(None)):
@@ -79,7 +92,9 @@ class RecordEpisodes(gym.Wrapper, gym.utils.RecordConstructorArgs):
         self.extra_metadata = dict(metadata or {})
         self.slosh_exaggeration = float(slosh_exaggeration)
         self.background = bool(background)
+        self.embed_blueprint = bool(embed_blueprint)
         self.paths: list[Path] = []
+        self.blueprint_path: Path | None = None
         self._episode = -1
         self._pending = False
         self._pool: ThreadPoolExecutor | None = None
@@ -93,17 +108,28 @@ class RecordEpisodes(gym.Wrapper, gym.utils.RecordConstructorArgs):
         trace = getattr(self.env.unwrapped, "trace", None)
         if not isinstance(trace, EpisodeTrace) or len(trace) == 0:
             return
-        from spaceplane_env.viz.rerun_adapter import require_rerun, write_rrd
+        from spaceplane_env.viz.rerun_adapter import require_rerun, write_blueprint, write_rrd
 
         require_rerun()  # import on this thread: a missing install fails here, not later
-        # A private copy: the env's trace is the env's state and may be refilled next episode.
-        trace = EpisodeTrace.from_dict(trace.to_dict())
+        if self.background:
+            # A private copy: the env's trace is the env's state and may be refilled next episode.
+            trace = EpisodeTrace.from_dict(trace.to_dict())
+        else:
+            # Written before the env runs again: sharing the arrays is safe; only the metadata
+            # (extended below) must not be the env's own dict.
+            trace = copy.copy(trace)
+            trace.metadata = dict(trace.metadata)
         if self.extra_metadata:
             trace.metadata.update(self.extra_metadata)
             trace.metadata["episode"] = self._episode
         path = self.directory / f"{self.name_prefix}-{self._episode:05d}.rrd"
         self.paths.append(path)
-        kwargs = {"slosh_exaggeration": self.slosh_exaggeration}
+        if not self.embed_blueprint and self.blueprint_path is None:
+            self.blueprint_path = write_blueprint(self.directory / f"{self.name_prefix}.rbl")
+        kwargs = {
+            "slosh_exaggeration": self.slosh_exaggeration,
+            "with_blueprint": self.embed_blueprint,
+        }
         if not self.background:
             write_rrd(trace, path, **kwargs)
             return
@@ -135,10 +161,10 @@ class RecordEpisodes(gym.Wrapper, gym.utils.RecordConstructorArgs):
         return self.env.reset(seed=seed, options=options)
 
     def step(self, action):
-        obs, reward, terminated, truncated, info = self.env.step(action)
-        if self._pending and (terminated or truncated):
+        out = self.env.step(action)  # (obs, reward, terminated, truncated, info), passed through
+        if self._pending and (out[2] or out[3]):
             self._write()
-        return obs, reward, terminated, truncated, info
+        return out
 
     def close(self) -> None:
         if self._pending:

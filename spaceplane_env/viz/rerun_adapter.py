@@ -67,14 +67,15 @@ __all__ = [
     "recording_id_for",
     "require_rerun",
     "temporal_entity_paths",
+    "trace_chunks",
     "warm_up",
+    "write_blueprint",
     "write_rrd",
 ]
 
 APPLICATION_ID = "spaceplane_env"
 RERUN_MINOR = "0.41"
 TIMELINE = "time"
-STEP_TIMELINE = "step"
 
 _DEFAULT_COM_B = np.array([-24.23, 0.0, 0.0])  # thesis eq. 2.1 dry COM, x from the nose
 _PLUME_LENGTH_M = 8.0  # exhaust arrow length at reference thrust
@@ -85,6 +86,7 @@ _RCS_STATION_B = np.array([-31.0, WING_SEMI_SPAN_M - 0.8, 1.7])
 _ENGINE_COLORS = np.array([(230, 85, 60), (60, 140, 230), (70, 180, 90)], dtype=np.uint8)
 _AXIS_COLORS = np.array([(220, 60, 60), (60, 170, 60), (60, 100, 230)], dtype=np.uint8)
 _CMD_COLOR = (120, 120, 120)
+_RCS_COLOR = (200, 80, 220)
 
 _rr_cache: tuple[Any, Any] | None = None
 
@@ -119,8 +121,7 @@ def require_rerun():
 # ---------------------------------------------------------------------- paths
 _HULL = "world/vehicle/body/hull"
 _NOZZLES = "world/vehicle/body/nozzles"
-_PLUMES = "world/vehicle/body/plumes"
-_RCS = "world/vehicle/body/rcs"
+_THRUSTERS = "world/vehicle/body/thrusters"
 _SLOSH = "world/vehicle/body/slosh"
 
 _ANGLE_NAMES = ("alpha", "beta", "sigma")
@@ -171,7 +172,7 @@ _PLOTS = tuple(
             tuple(map(_rgb, _ENGINE_COLORS)),
             (1.5,) * N_ENGINES,
         ),
-        _Plot("plots/rcs", ("M_x roll thrusters",), ((200, 80, 220),), (1.5,)),
+        _Plot("plots/rcs", ("M_x roll thrusters",), (_RCS_COLOR,), (1.5,)),
         _Plot("plots/reward", ("reward",), ((90, 90, 90),), (1.5,)),
     ]
 )
@@ -188,7 +189,7 @@ def _slosh_plot(n_modes: int) -> _Plot:
 
 def temporal_entity_paths(trace: EpisodeTrace) -> list[str]:
     """Entity paths that carry exactly one row per control step for this trace."""
-    paths = ["world/vehicle", _NOZZLES, _PLUMES, _RCS]
+    paths = ["world/vehicle", _NOZZLES, _THRUSTERS]
     if trace.n_slosh_modes:
         paths.append(_SLOSH)
     paths += [p.path for p in _PLOTS]
@@ -266,8 +267,6 @@ def _static_scene() -> tuple[tuple[str, tuple], ...]:
     rr, _ = require_rerun()
     hull = horus_mesh()
     nozzle = nozzle_mesh(length_m=_NOZZLE_LENGTH_M)
-    right = _RCS_STATION_B
-    left = right * np.array([1.0, -1.0, 1.0])
     scene = [
         ("world", (rr.ViewCoordinates.FRD,)),
         (
@@ -289,7 +288,6 @@ def _static_scene() -> tuple[tuple[str, tuple], ...]:
                     vertex_positions=hull.positions,
                     vertex_normals=hull.normals,
                     vertex_colors=hull.colors,
-                    triangle_indices=hull.triangles,
                 ),
             ),
         ),
@@ -301,23 +299,20 @@ def _static_scene() -> tuple[tuple[str, tuple], ...]:
                     vertex_positions=nozzle.positions,
                     vertex_normals=nozzle.normals,
                     vertex_colors=nozzle.colors,
-                    triangle_indices=nozzle.triangles,
                 ),
             ),
         ),
+        # Arrows 1-3: each engine's exhaust; 4-5: the roll-thruster forces at the wing tips.
         (
-            _PLUMES,
+            _THRUSTERS,
             (
                 rr.Arrows3D.from_fields(
-                    colors=_ENGINE_COLORS,
-                    radii=0.3,
-                    labels=[f"engine {k}" for k in range(1, N_ENGINES + 1)],
+                    colors=np.vstack([_ENGINE_COLORS, [_RCS_COLOR] * 2]),
+                    radii=[0.3] * N_ENGINES + [0.2, 0.2],
+                    labels=[f"engine {k}" for k in range(1, N_ENGINES + 1)]
+                    + ["roll thruster", "roll thruster"],
                 ),
             ),
-        ),
-        (
-            _RCS,
-            (rr.Arrows3D.from_fields(origins=[right, left], colors=[(200, 80, 220)], radii=0.2),),
         ),
     ]
     scene += [(p.path, (_series_lines(p),)) for p in _PLOTS]
@@ -454,9 +449,6 @@ def log_trace(
 ) -> None:
     """Log one episode into an open recording stream (static geometry and per-step columns).
 
-    One ``send_columns`` per temporal entity (whole episode in one chunk) and no Python loop
-    over rows: a recording's cost is a fixed number of calls, whatever the episode's length.
-
     Args:
         trace: the episode (at least one row).
         rec: an open ``rerun.RecordingStream``.
@@ -464,23 +456,38 @@ def log_trace(
             centimetres on a 37 m vehicle); the plots always show true values.
     """
     rr, _ = require_rerun()
+    rr.send_chunks(trace_chunks(trace, slosh_exaggeration=slosh_exaggeration), recording=rec)
+
+
+def trace_chunks(trace: EpisodeTrace, *, slosh_exaggeration: float = 1.0) -> list:
+    """The recording's content as ``rerun.chunk.Chunk`` objects (see :func:`log_trace`).
+
+    One chunk per entity (a temporal entity holds the whole episode in one chunk) and no Python
+    loop over rows: a recording costs a fixed number of calls, whatever the episode's length.
+    The shared static scene comes from a per-process cache.
+    """
+    rr, _ = require_rerun()
     n = len(trace)
     if n == 0:
         raise ValueError("trace has no rows; nothing to record")
     if not (np.isfinite(slosh_exaggeration) and slosh_exaggeration > 0):
         raise ValueError(f"slosh_exaggeration must be > 0, got {slosh_exaggeration!r}")
+    from rerun.chunk import Chunk
 
-    idx = [
-        rr.TimeColumn(TIMELINE, duration=np.asarray(trace.t_s, dtype=np.float64)),
-        rr.TimeColumn(STEP_TIMELINE, sequence=np.arange(n, dtype=np.int64)),
-    ]
-    send = rec.send_columns
+    idx = [rr.TimeColumn(TIMELINE, duration=np.asarray(trace.t_s, dtype=np.float64))]
+    chunks = list(_static_scene_chunks())
+
+    def per_step(path: str, columns) -> None:
+        chunks.append(Chunk.from_columns(path, indexes=idx, columns=columns))
+
+    def static(path: str, *archetypes) -> None:
+        chunks.append(_static_chunk(path, archetypes))
+
     m = trace.n_slosh_modes
 
-    # --- static: the shared scene, then what depends on this trace
-    rr.send_chunks(_static_scene_chunks(), recording=rec)
+    # --- static parts that depend on this trace
     com_b = _DEFAULT_COM_B if trace.com_b is None else trace.com_b
-    rec.log("world/vehicle/body", rr.Transform3D(translation=-np.asarray(com_b)), static=True)
+    static("world/vehicle/body", rr.Transform3D(translation=-np.asarray(com_b, dtype=np.float64)))
     meta_lines = [
         f"# Episode at Mach {trace.mach:g}",
         "",
@@ -488,81 +495,75 @@ def log_trace(
         f"- rows: {n}",
     ]
     meta_lines += [f"- {k}: {json.dumps(_jsonable(v))}" for k, v in sorted(trace.metadata.items())]
-    rec.log(
-        "info",
-        rr.TextDocument("\n".join(meta_lines), media_type=rr.MediaType.MARKDOWN),
-        static=True,
-    )
+    static("info", rr.TextDocument("\n".join(meta_lines), media_type=rr.MediaType.MARKDOWN))
 
     # --- attitude
-    send("world/vehicle", idx, rr.Transform3D.columns(quaternion=trace.quat_bt_xyzw))
+    per_step("world/vehicle", rr.Transform3D.columns(quaternion=trace.quat_bt_xyzw))
 
     # --- engines: nozzles gimbal about their gimbal points (R_z(psi) R_y(eps)); the exhaust
     # leaves the nozzle exit opposite the thrust direction, length ~ thrust
     three = np.full(n, N_ENGINES)
     pos = np.asarray(trace.engine_positions_b, dtype=np.float64)
-    send(
+    static(_NOZZLES, rr.InstancePoses3D(translations=pos))
+    per_step(
         _NOZZLES,
-        idx,
         rr.InstancePoses3D.columns(
-            translations=np.broadcast_to(pos, (n, N_ENGINES, 3)).reshape(-1, 3),
-            quaternions=_gimbal_quat_xyzw(trace.gimbal_rad).reshape(-1, 4),
+            quaternions=_gimbal_quat_xyzw(trace.gimbal_rad).reshape(-1, 4)
         ).partition(three),
     )
     thrust = trace.thrust_n
     t_ref = _ref_scale(thrust, trace.metadata.get("thrust_nominal_n"))
     d = thrust_direction_b(trace.gimbal_rad)  # (n, 3, 3)
-    send(
-        _PLUMES,
-        idx,
-        rr.Arrows3D.columns(
-            origins=(pos[None] - _NOZZLE_LENGTH_M * d).reshape(-1, 3),
-            vectors=(d * (-_PLUME_LENGTH_M / t_ref * thrust)[..., None]).reshape(-1, 3),
-        ).partition(three),
-    )
-
-    # --- roll thrusters: a force pair at the wing tips, +Z_b on the right for +M_x
+    origins = np.empty((n, N_ENGINES + 2, 3))
+    vectors = np.zeros((n, N_ENGINES + 2, 3))
+    origins[:, :N_ENGINES] = pos[None] - _NOZZLE_LENGTH_M * d
+    vectors[:, :N_ENGINES] = d * (-_PLUME_LENGTH_M / t_ref * thrust)[..., None]
+    # roll thrusters: a force pair at the wing tips, +Z_b on the right for +M_x
+    origins[:, N_ENGINES] = _RCS_STATION_B
+    origins[:, N_ENGINES + 1] = _RCS_STATION_B * np.array([1.0, -1.0, 1.0])
     m_x = trace.m_rcs_x_nm
     length = _RCS_LENGTH_M * m_x / _ref_scale(m_x, trace.metadata.get("rcs_torque_max_nm"))
-    rcs_vec = np.zeros((n, 2, 3))
-    rcs_vec[:, 0, 2] = length
-    rcs_vec[:, 1, 2] = -length
-    send(_RCS, idx, rr.Arrows3D.columns(vectors=rcs_vec.reshape(-1, 3)).partition(np.full(n, 2)))
+    vectors[:, N_ENGINES, 2] = length
+    vectors[:, N_ENGINES + 1, 2] = -length
+    per_step(
+        _THRUSTERS,
+        rr.Arrows3D.columns(
+            origins=origins.reshape(-1, 3), vectors=vectors.reshape(-1, 3)
+        ).partition(np.full(n, N_ENGINES + 2)),
+    )
 
     # --- slosh masses
+    plots = _PLOTS
     if m:
         disp = trace.slosh_disp_m * slosh_exaggeration
         spos = trace.slosh_rest_b[None] + disp @ trace.slosh_axes_b
         mass = trace.slosh_mass_kg
         radii = 0.25 + 0.6 * np.cbrt(mass / max(float(np.max(mass)), 1e-12))
-        rec.log(_SLOSH, rr.Points3D.from_fields(radii=radii, colors=[(40, 200, 230)]), static=True)
-        send(
-            _SLOSH,
-            idx,
-            rr.Points3D.columns(positions=spos.reshape(-1, 3)).partition(np.full(n, m)),
+        static(_SLOSH, rr.Points3D.from_fields(radii=radii, colors=[(40, 200, 230)]))
+        per_step(
+            _SLOSH, rr.Points3D.columns(positions=spos.reshape(-1, 3)).partition(np.full(n, m))
         )
+        slosh_plot = _slosh_plot(m)
+        static(slosh_plot.path, _series_lines(slosh_plot))
+        plots = (*_PLOTS, slosh_plot)
 
     # --- time series: one entity per plot, one scalar instance per line
-    plots = _PLOTS
-    if m:
-        slosh_plot = _slosh_plot(m)
-        rec.log(slosh_plot.path, _series_lines(slosh_plot), static=True)
-        plots = (*_PLOTS, slosh_plot)
     for plot, values in zip(plots, _plot_values(trace), strict=True):
-        cols = rr.Scalars.columns(scalars=values.reshape(-1))
-        k = values.shape[1]
-        send(plot.path, idx, cols.partition(np.full(n, k)) if k > 1 else cols)
+        per_step(plot.path, rr.Scalars.columns(scalars=values))
 
     # --- faults as events
     if trace.events:
-        send(
-            "events",
-            [rr.TimeColumn(TIMELINE, duration=np.array([e.t_s for e in trace.events]))],
-            rr.TextLog.columns(
-                text=[e.describe() for e in trace.events],
-                level=["WARN"] * len(trace.events),
-            ),
+        chunks.append(
+            Chunk.from_columns(
+                "events",
+                indexes=[rr.TimeColumn(TIMELINE, duration=[e.t_s for e in trace.events])],
+                columns=rr.TextLog.columns(
+                    text=[e.describe() for e in trace.events],
+                    level=["WARN"] * len(trace.events),
+                ),
+            )
         )
+    return chunks
 
 
 def write_rrd(
@@ -577,29 +578,52 @@ def write_rrd(
     """Write one episode to an ``.rrd`` file (parents created) and return its path.
 
     The recording id defaults to :func:`recording_id_for` (content-derived), and no wall-clock
-    recording properties are sent, so the same episode gives the same recorded data. The file
-    carries :func:`blueprint` as its default layout unless ``with_blueprint`` is false.
+    recording properties are sent, so the same episode gives the same recorded data.
+
+    ``with_blueprint`` (default) embeds :func:`blueprint` as the file's default layout; that
+    needs a ``RecordingStream`` with a blueprint store beside the recording. Without it the
+    chunks go to Rerun's file encoder in one synchronous call (no stream, no sink threads),
+    about half the cost; give the viewer the layout from a blueprint file
+    (:func:`write_blueprint`) or let it choose one.
     """
     rr, _ = require_rerun()
-    from rerun import bindings
-
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     rid = recording_id or recording_id_for(trace)
+    chunks = trace_chunks(trace, slosh_exaggeration=slosh_exaggeration)
+    name = trace.metadata.get("name") or f"Mach {trace.mach:g}"
+    # What ``send_recording_name`` sends: the recording's name as a static property.
+    info = rr.archetypes.RecordingInfo(name=str(name))
+    chunks.append(_static_chunk("/__properties", [info]))
+    if not with_blueprint:
+        from rerun.chunk import LazyChunkStream
+
+        LazyChunkStream.from_iter(chunks).write_rrd(
+            path, application_id=application_id, recording_id=rid
+        )
+        return path
+    from rerun import bindings
+
     rec = rr.RecordingStream(application_id, recording_id=rid, send_properties=False)
     try:
         bindings.save(
             path=str(path),
-            default_blueprint=_blueprint_storage(application_id) if with_blueprint else None,
+            default_blueprint=_blueprint_storage(application_id),
             recording=rec.to_native(),
             write_footer=True,
         )
-        name = trace.metadata.get("name") or f"Mach {trace.mach:g}"
-        rec.send_recording_name(str(name))
-        log_trace(trace, rec, slosh_exaggeration=slosh_exaggeration)
-        rec.flush()
+        rr.send_chunks(chunks, recording=rec)
     finally:
-        rec.disconnect()
+        rec.disconnect()  # flushes: the file is complete when this returns
+    return path
+
+
+def write_blueprint(path: str | Path, application_id: str = APPLICATION_ID) -> Path:
+    """Write :func:`blueprint` to a ``.rbl`` file (parents created); open it in the viewer
+    with recordings written without one (``rerun episode-00000.rrd layout.rbl``)."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    blueprint().save(application_id, path)
     return path
 
 
@@ -661,7 +685,7 @@ def _iter_list(col) -> list[np.ndarray]:
 def read_rrd(path: str | Path) -> RecordingData:
     """Read a recording back with Rerun's chunk reader (``rerun.chunk.RrdReader``).
 
-    Chunks of the same entity are merged and sorted by the ``step`` timeline (else ``time``).
+    Chunks of the same entity are merged and sorted by the ``time`` timeline.
     """
     rr, _ = require_rerun()
     from rerun.chunk import RrdReader
@@ -697,8 +721,9 @@ def read_rrd(path: str | Path) -> RecordingData:
     out: dict[str, EntityData] = {}
     for ent, acc in temporal.items():
         index = {tl: np.concatenate(v) for tl, v in acc["index"].items()}
-        key = STEP_TIMELINE if STEP_TIMELINE in index else TIMELINE
-        order = np.argsort(index[key], kind="stable")
+        order = np.argsort(
+            index[TIMELINE if TIMELINE in index else next(iter(index))], kind="stable"
+        )
         index = {tl: v[order] for tl, v in index.items()}
         if TIMELINE in index:
             index[TIMELINE] = index[TIMELINE] * 1e-9
