@@ -7,9 +7,13 @@ a terminal, so a ``nohup`` log stays short).
 
 from __future__ import annotations
 
+import csv
 import sys
 import time
+from dataclasses import dataclass, field
+from pathlib import Path
 
+import numpy as np
 from stable_baselines3.common.callbacks import BaseCallback
 
 
@@ -67,3 +71,315 @@ class WallClock(BaseCallback):
 
     def _on_training_end(self) -> None:
         self.wall_s = time.perf_counter() - self.t0
+
+
+# --------------------------------------------------------------------- grid validation
+#: Design points of the validation grid [Mach] (issue 8 scores the nominal steps at these).
+GRID_MACH = (5.0, 10.0, 15.0, 20.0)
+#: Selection rules of ``eval_selection``: SB3's ``EvalCallback`` (best mean return over
+#: ``n_eval_episodes`` random-Mach episodes) or :class:`GridValidation` (best success rate).
+SELECTIONS = ("success", "return")
+#: Keys of the single env that the vector env does not take (it records no render, and its
+#: horizon is ``max_episode_steps``).
+_SINGLE_ONLY = ("mach", "render_mode", "horizon_steps", "record_trace")
+
+
+@dataclass(frozen=True)
+class GridPoint:
+    """One episode of the validation grid: a scenario of the suite at one Mach number, seed."""
+
+    scenario: str
+    faults: tuple
+    mach: float
+    seed: int
+
+
+@dataclass
+class GridScore:
+    """One evaluation over the grid. ``success_rate`` [-], ``mean_return`` (env reward),
+    ``mean_int_angle_err_deg_s``: mean over episodes of the integrated absolute alpha + beta +
+    sigma errors (thesis eq. 9.1a) [deg s]; episodes that lose control end early, so their
+    integrals cover less time (``loss_of_control`` counts them); ``wall_s`` [s]."""
+
+    success_rate: float
+    mean_return: float
+    mean_int_angle_err_deg_s: float
+    loss_of_control: int
+    n: int
+    wall_s: float = 0.0
+    episodes: list = field(default_factory=list)
+
+    def key(self) -> tuple[float, float]:
+        """Selection order: higher success rate first, then lower integrated angle error."""
+        return (self.success_rate, -self.mean_int_angle_err_deg_s)
+
+
+def is_better(new: GridScore, best: GridScore | None) -> bool:
+    """Whether ``new`` replaces ``best`` as the kept checkpoint: a strictly higher success
+    rate, or the same success rate and a strictly lower mean integrated angle error (a full tie
+    keeps the earlier checkpoint)."""
+    return best is None or new.key() > best.key()
+
+
+def validation_grid(suite: str, machs=GRID_MACH, seeds=(0,)) -> list[GridPoint]:
+    """Every scenario of ``suite`` (a name of ``configs/faults/`` or a YAML path) x each Mach
+    number of ``machs`` x each seed of ``seeds``; the held-out suite is refused
+    (:func:`train.config.check_eval_suite`)."""
+    from spaceplane_env.faults import load_suite
+    from train.config import check_eval_suite
+
+    if suite in (None, "none"):
+        raise ValueError("eval_faults must name a suite for grid validation, got 'none'")
+    check_eval_suite(suite)
+    machs = [float(m) for m in np.atleast_1d(np.asarray(machs, dtype=float))]
+    if not machs or not all(5.0 <= m <= 20.0 for m in machs):
+        raise ValueError(f"eval_grid_mach must be Mach numbers in [5, 20], got {machs}")
+    seeds = list(np.atleast_1d(seeds))
+    if not seeds or not all(isinstance(s, (int, np.integer)) and s >= 0 for s in seeds):
+        raise ValueError(f"eval_grid_seeds must be integers >= 0, got {seeds}")
+    loaded = load_suite(suite)
+    return [
+        GridPoint(name, faults, m, int(s))
+        for name, faults in zip(loaded.scenario_names, loaded.scenarios, strict=True)
+        for m in machs
+        for s in seeds
+    ]
+
+
+class GridEvaluator:
+    """Flies a deterministic policy over a validation grid in one batched vector env.
+
+    All grid episodes are sub-envs of one :class:`spaceplane_env.envs.vector.TVCAttitudeVectorEnv`
+    (one compiled plant call per control step for the whole grid, one batched network forward),
+    each with its own design point, fault scenario (from t = 0 of its schedule, as in
+    :mod:`train.evaluate`) and seed, so two calls with the same policy give the same score.
+    ``residual`` (``{base: indi, scale: 0.5}``) adds the classic controller's action as in
+    training (:class:`train.envs.ResidualBase`); ``env_kwargs`` are the training env's (its
+    ``mach`` is replaced by the grid's).
+    """
+
+    def __init__(
+        self,
+        grid: list[GridPoint],
+        env_kwargs: dict | None = None,
+        residual: dict | None = None,
+        max_episode_steps: int = 250,
+    ):
+        from spaceplane_env.envs.vector import TVCAttitudeVectorEnv
+
+        if not grid:
+            raise ValueError("the validation grid is empty")
+        self.grid = list(grid)
+        kw = {k: v for k, v in dict(env_kwargs or {}).items() if k not in _SINGLE_ONLY}
+        n = len(self.grid)
+        self.env = TVCAttitudeVectorEnv(
+            num_envs=n,
+            # Per-sub-env design points as [lo, hi] pairs (a flat pair would read as one range).
+            mach=[[p.mach, p.mach] for p in self.grid],
+            faults=[list(p.faults) for p in self.grid],
+            max_episode_steps=max_episode_steps,
+            record_trace=True,
+            **kw,
+        )
+        task = self.env.fleet.task.type
+        if task != "step":
+            raise ValueError(f"grid validation needs a step task (success envelope), got {task!r}")
+        self.action_mode = kw.get("action_mode", "moment_fractions")
+        self.residual = None
+        if residual:
+            from train.envs import ResidualBase
+
+            self.residual = ResidualBase(
+                **residual,
+                action_mode=self.action_mode,
+                allocation=kw.get("allocation", "thesis"),
+            )
+        self.max_episode_steps = int(max_episode_steps)
+
+    def evaluate_model(self, model, vec_normalize=None) -> GridScore:
+        """Score an SB3 ``model`` (deterministic actions), its observations normalised by
+        ``vec_normalize``'s running statistics (not updated)."""
+
+        def act(obs):
+            if vec_normalize is not None:
+                obs = vec_normalize.normalize_obs(obs)
+            return model.predict(obs, deterministic=True)[0]
+
+        return self.evaluate(act)
+
+    def evaluate(self, act) -> GridScore:
+        """Score ``act``: (n, n_obs [+ n_action for a residual]) observations -> (n, n_action)
+        actions in [-1, 1] (the residual's, for a residual agent)."""
+        t0 = time.perf_counter()
+        env = self.env
+        n = len(self.grid)
+        obs, _ = env.reset(seed=[p.seed for p in self.grid])
+        obs0 = obs.copy()
+        if self.residual is not None:
+            self.residual.policy.reset()
+        done = np.zeros(n, dtype=bool)
+        start = np.ones(n, dtype=bool)
+        ret = np.zeros(n)
+        episodes: list = [None] * n
+        for _ in range(self.max_episode_steps):
+            # A finished sub-env's next observation is its autoreset (or a non-finite state at
+            # a loss of control); its first observation keeps the batch finite.
+            obs = np.where(done[:, None], obs0, obs)
+            if self.residual is not None:
+                base = self.residual.base_action(obs, start)
+                a = self.residual.combine(base, act(np.concatenate([obs, base], axis=1)))
+            else:
+                a = np.clip(np.asarray(act(obs), np.float32), -1.0, 1.0)
+            start[:] = False
+            obs, reward, terminated, truncated, _ = env.step(a)
+            ret[~done] += reward[~done]
+            ended = (terminated | truncated) & ~done
+            for k in np.flatnonzero(ended):
+                episodes[k] = self._episode(k, float(ret[k]))
+            done |= ended
+            if done.all():
+                break
+        if not done.all():
+            raise RuntimeError("grid episodes did not end within max_episode_steps")
+        succ = np.array([e["success"] for e in episodes], dtype=float)
+        err = np.array([e["int_angle_err_deg_s"] for e in episodes])
+        return GridScore(
+            success_rate=float(succ.mean()),
+            mean_return=float(ret.mean()),
+            mean_int_angle_err_deg_s=float(err.mean()),
+            loss_of_control=int(sum(e["lost_control"] for e in episodes)),
+            n=n,
+            wall_s=time.perf_counter() - t0,
+            episodes=episodes,
+        )
+
+    def _episode(self, k: int, ret: float) -> dict:
+        # The metrics of TVCAttitudeEnv.episode_metrics, from sub-env k's trace buffer (the
+        # vector env returns no infos); tests/test_train_validation.py checks them against the
+        # single env's info["metrics"] episode by episode.
+        from spaceplane_env.envs import _kernels as Kn
+        from spaceplane_env.metrics import episode_metrics
+
+        fl = self.env.fleet
+        b = fl.trace_columns(k)
+        u = np.concatenate([b[:, Kn.T_GIMBAL : Kn.T_GIMBAL + 6], b[:, Kn.T_RCS : Kn.T_RCS + 1]], 1)
+        ang = b[:, Kn.T_ANG : Kn.T_ANG + 3]
+        m = episode_metrics(
+            b[:, Kn.T_T],
+            ang,
+            b[:, Kn.T_CMD : Kn.T_CMD + 3],
+            b[:, Kn.T_OMEGA : Kn.T_OMEGA + 3],
+            b[:, Kn.T_ETA : Kn.T_ETA + 3],
+            u,
+            axis=fl.task.axis,
+            theta_0_rad=float(ang[0, fl.task.axis]),
+            gimbal_limit_rad=fl.gimbal_limit_rad,
+            t_step_s=fl.task.time_s,
+        )
+        p = self.grid[k]
+        return {
+            "scenario": p.scenario,
+            "mach": p.mach,
+            "seed": p.seed,
+            "steps": int(fl.steps[k]),
+            "return": ret,
+            "success": bool(m["success"]),
+            "lost_control": bool(m["lost_control"]),
+            "int_alpha_err_deg_s": float(m["int_alpha_err_deg_s"]),
+            "int_angle_err_deg_s": float(
+                m["int_alpha_err_deg_s"] + m["int_beta_err_deg_s"] + m["int_sigma_err_deg_s"]
+            ),
+        }
+
+
+class GridValidation(BaseCallback):
+    """Every ``eval_freq`` calls (one call steps all training sub-envs), scores the current
+    policy with a :class:`GridEvaluator` and keeps ``best_model.zip`` (and
+    ``best_vecnormalize.pkl``) by :func:`is_better`: success rate first, then mean integrated
+    angle error.
+
+    Logged per evaluation (SB3 logger, so ``progress.csv``): ``eval/success_rate``,
+    ``eval/mean_reward`` (mean return), ``eval/mean_int_angle_err_deg_s``,
+    ``eval/loss_of_control``, ``eval/wall_s``, ``eval/best_success_rate``; one row per evaluation
+    in ``validation.csv`` (with ``is_best``) and, as SB3's ``EvalCallback``, ``evaluations.npz``
+    (``timesteps``, ``results`` = returns, ``ep_lengths``, ``successes``).
+    """
+
+    def __init__(self, evaluator: GridEvaluator, eval_freq: int, out: str | Path):
+        super().__init__()
+        if not isinstance(eval_freq, int) or eval_freq < 1:
+            raise ValueError(f"eval_freq must be an integer >= 1, got {eval_freq!r}")
+        self.evaluator = evaluator
+        self.eval_freq = eval_freq
+        self.out = Path(out)
+        self.best: GridScore | None = None
+        self.best_timesteps = -1
+        self.history: list[tuple[int, GridScore, bool]] = []
+
+    def _on_step(self) -> bool:
+        if self.n_calls % self.eval_freq == 0:
+            self.run_evaluation()
+        return True
+
+    def run_evaluation(self) -> GridScore:
+        vn = self.model.get_vec_normalize_env()
+        score = self.evaluator.evaluate_model(self.model, vn)
+        t = int(self.model.num_timesteps)
+        new_best = is_better(score, self.best)
+        if new_best:
+            self.best, self.best_timesteps = score, t
+            self.model.save(str(self.out / "best_model.zip"))
+            if vn is not None:
+                vn.save(str(self.out / "best_vecnormalize.pkl"))
+        self.history.append((t, score, new_best))
+        self._write(t, score, new_best)
+        for key, value in (
+            ("eval/success_rate", score.success_rate),
+            ("eval/mean_reward", score.mean_return),
+            ("eval/mean_int_angle_err_deg_s", score.mean_int_angle_err_deg_s),
+            ("eval/loss_of_control", score.loss_of_control),
+            ("eval/wall_s", round(score.wall_s, 2)),
+            ("eval/best_success_rate", self.best.success_rate),
+        ):
+            self.logger.record(key, value)
+        self.logger.record("time/total_timesteps", t, exclude="tensorboard")
+        self.logger.dump(t)
+        return score
+
+    def _write(self, t: int, score: GridScore, new_best: bool) -> None:
+        path = self.out / "validation.csv"
+        cols = (
+            "timesteps",
+            "success_rate",
+            "mean_return",
+            "mean_int_angle_err_deg_s",
+            "loss_of_control",
+            "n",
+            "wall_s",
+            "is_best",
+        )
+        first = not path.is_file() or len(self.history) == 1
+        with path.open("w" if first else "a", newline="") as f:
+            w = csv.writer(f)
+            if first:
+                w.writerow(cols)
+            w.writerow(
+                [
+                    t,
+                    f"{score.success_rate:.6g}",
+                    f"{score.mean_return:.6g}",
+                    f"{score.mean_int_angle_err_deg_s:.6g}",
+                    score.loss_of_control,
+                    score.n,
+                    f"{score.wall_s:.3f}",
+                    int(new_best),
+                ]
+            )
+        eps = [[e["return"] for e in s.episodes] for _, s, _ in self.history]
+        np.savez(
+            self.out / "evaluations.npz",
+            timesteps=np.array([h[0] for h in self.history]),
+            results=np.array(eps),
+            ep_lengths=np.array([[e["steps"] for e in s.episodes] for _, s, _ in self.history]),
+            successes=np.array([[e["success"] for e in s.episodes] for _, s, _ in self.history]),
+        )

@@ -26,6 +26,13 @@ META_DEFAULTS: dict[str, Any] = {
     "train_faults": "training",
     # The EvalCallback's suite picks best_model.zip: never the held-out suite (check_eval_suite).
     "eval_faults": "validation",
+    # best_model.zip by: "success" (train.callbacks.GridValidation: success rate over every
+    # eval_faults scenario x eval_grid_mach x eval_grid_seeds, tie-broken by the integrated angle
+    # error) or "return" (SB3's EvalCallback: best mean return over n_eval_episodes episodes,
+    # Mach drawn in eval_mach).
+    "eval_selection": "success",
+    "eval_grid_mach": [5.0, 10.0, 15.0, 20.0],
+    "eval_grid_seeds": [0],
     "eval_mach": [5.0, 20.0],
     "eval_freq": 10000,
     "n_eval_episodes": 16,
@@ -88,6 +95,15 @@ def check_eval_suite(eval_faults: str | None) -> None:
             "results are scored; choosing best_model.zip on it leaks the test set into the "
             "selection. Use eval_faults: validation (configs/faults/validation.yaml) or 'none'"
         )
+
+
+EVAL_SELECTIONS = ("success", "return")
+
+
+def check_eval_selection(selection: str) -> None:
+    """Raise ValueError unless ``selection`` is one of :data:`EVAL_SELECTIONS`."""
+    if selection not in EVAL_SELECTIONS:
+        raise ValueError(f"eval_selection must be one of {EVAL_SELECTIONS}, got {selection!r}")
 
 
 def _looks_like_number(text: str) -> bool:

@@ -41,6 +41,7 @@ from train.config import (
     ALGOS,
     algo_class,
     build_algo_kwargs,
+    check_eval_selection,
     check_eval_suite,
     load_hyperparams,
     split_hyperparams,
@@ -102,6 +103,44 @@ def _wrap_normalize(venv, normalize: Any, gamma: float, training: bool):
     )
 
 
+def _eval_callback(meta, env_id, env_kwargs, seed, gamma, out, per_call):
+    """SB3's ``EvalCallback`` (``eval_selection: return``): best mean return over
+    ``n_eval_episodes`` episodes of the ``eval_faults`` suite in turn, Mach drawn in
+    ``eval_mach``."""
+    from stable_baselines3.common.callbacks import BaseCallback, EvalCallback
+
+    eval_kwargs = dict(env_kwargs)
+    eval_kwargs["mach"] = meta["eval_mach"]
+    eval_env = make_vec_env(
+        1,
+        seed + 10_000,
+        env_id,
+        eval_kwargs,
+        train_faults=None,
+        eval_faults=meta["eval_faults"],
+        residual=meta["residual"],
+    )
+    eval_env = _wrap_normalize(eval_env, meta["normalize"], gamma, training=False)
+
+    class _SaveNormalize(BaseCallback):
+        def _on_step(self) -> bool:
+            vn = self.model.get_vec_normalize_env()
+            if vn is not None:
+                vn.save(str(out / "best_vecnormalize.pkl"))
+            return True
+
+    return EvalCallback(
+        eval_env,
+        callback_on_new_best=_SaveNormalize(),
+        n_eval_episodes=int(meta["n_eval_episodes"]),
+        eval_freq=per_call,
+        log_path=str(out),
+        best_model_save_path=str(out),
+        deterministic=True,
+        verbose=0,
+    )
+
+
 def train(
     algo: str,
     env_id: str = ENV_ID,
@@ -115,15 +154,17 @@ def train(
 ) -> Path:
     """Train one agent; return the output directory (contents in the module docstring)."""
     import torch
-    from stable_baselines3.common.callbacks import (
-        BaseCallback,
-        CallbackList,
-        EvalCallback,
-    )
+    from stable_baselines3.common.callbacks import BaseCallback, CallbackList
     from stable_baselines3.common.logger import configure
     from stable_baselines3.common.utils import set_random_seed
 
-    from train.callbacks import TqdmProgress, WallClock
+    from train.callbacks import (
+        GridEvaluator,
+        GridValidation,
+        TqdmProgress,
+        WallClock,
+        validation_grid,
+    )
     from train.plot import plot_learning_curves
 
     cls = algo_class(algo)
@@ -140,6 +181,7 @@ def train(
     if n_timesteps < 1:
         raise ValueError(f"total timesteps must be >= 1, got {n_timesteps}")
     meta, kwargs = split_hyperparams(hp)
+    check_eval_selection(meta["eval_selection"])
     if int(meta["eval_freq"]) > 0:
         check_eval_suite(meta["eval_faults"])
     out = Path(out) if out is not None else REPO_ROOT / "runs" / algo / f"seed{seed}"
@@ -180,39 +222,18 @@ def train(
     if progress:
         callbacks.append(TqdmProgress())
     eval_freq = int(meta["eval_freq"])
+    grid_cb = None
     if eval_freq > 0 and meta["eval_faults"] not in (None, "none"):
-        eval_kwargs = dict(env_kwargs)
-        eval_kwargs["mach"] = meta["eval_mach"]
-        eval_env = make_vec_env(
-            1,
-            seed + 10_000,
-            env_id,
-            eval_kwargs,
-            train_faults=None,
-            eval_faults=meta["eval_faults"],
-            residual=meta["residual"],
-        )
-        eval_env = _wrap_normalize(eval_env, meta["normalize"], gamma, training=False)
-
-        class _SaveNormalize(BaseCallback):
-            def _on_step(self) -> bool:
-                vn = self.model.get_vec_normalize_env()
-                if vn is not None:
-                    vn.save(str(out / "best_vecnormalize.pkl"))
-                return True
-
-        callbacks.append(
-            EvalCallback(
-                eval_env,
-                callback_on_new_best=_SaveNormalize(),
-                n_eval_episodes=int(meta["n_eval_episodes"]),
-                eval_freq=max(eval_freq // int(meta["n_envs"]), 1),
-                log_path=str(out),
-                best_model_save_path=str(out),
-                deterministic=True,
-                verbose=0,
+        per_call = max(eval_freq // int(meta["n_envs"]), 1)
+        if meta["eval_selection"] == "success":
+            grid = validation_grid(
+                meta["eval_faults"], meta["eval_grid_mach"], meta["eval_grid_seeds"]
             )
-        )
+            evaluator = GridEvaluator(grid, env_kwargs, meta["residual"])
+            grid_cb = GridValidation(evaluator, per_call, out)
+            callbacks.append(grid_cb)
+        else:
+            callbacks.append(_eval_callback(meta, env_id, env_kwargs, seed, gamma, out, per_call))
     wall = callbacks[0]
     t0 = time.perf_counter()
     model.learn(total_timesteps=n_timesteps, callback=CallbackList(callbacks))
@@ -226,6 +247,17 @@ def train(
     resolved["timesteps_done"] = int(model.num_timesteps)
     resolved["wall_s"] = round(wall_s, 1)
     resolved["learn_wall_s"] = round(wall.wall_s, 1)
+    if grid_cb is not None and grid_cb.best is not None:
+        resolved["selection"] = {
+            "rule": "success rate, then mean integrated angle error (validation grid)",
+            "grid_episodes": grid_cb.best.n,
+            "evaluations": len(grid_cb.history),
+            "eval_wall_s_total": round(sum(h[1].wall_s for h in grid_cb.history), 1),
+            "best_timesteps": grid_cb.best_timesteps,
+            "best_success_rate": grid_cb.best.success_rate,
+            "best_mean_int_angle_err_deg_s": round(grid_cb.best.mean_int_angle_err_deg_s, 4),
+            "best_loss_of_control": grid_cb.best.loss_of_control,
+        }
     (out / "config.yaml").write_text(yaml.safe_dump(resolved, sort_keys=False))
     if (out / "progress.csv").is_file():
         plot_learning_curves([out], out / "learning_curve.png")

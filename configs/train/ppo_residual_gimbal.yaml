@@ -11,8 +11,14 @@ spaceplane_env/TVCAttitude-v0:
   env_kwargs: {mach: [5.0, 20.0], action_mode: gimbal}
   train_faults: training
   eval_faults: validation
+  # best_model.zip by success rate over the grid: every validation scenario x eval_grid_mach x
+  # eval_grid_seeds, tie-broken by the integrated angle error (eval_selection: return keeps
+  # SB3's EvalCallback: best mean return over n_eval_episodes, Mach drawn in eval_mach).
+  eval_selection: success
+  eval_grid_mach: [5.0, 10.0, 15.0, 20.0]
+  eval_grid_seeds: [0]
   eval_mach: [5.0, 20.0]
-  eval_freq: 40000
+  eval_freq: 20000
   n_eval_episodes: 16
   torch_threads: 1
   residual: {base: indi, scale: 0.5}
