@@ -23,9 +23,9 @@ Array conventions (float64, C-contiguous; flat parameter vectors can be reshaped
     omega_b (3,) [rad/s]; moment_ext_b (3,) [N m] about ``sigma0``, the system COM with every
     slosh mass at its attachment point (q = 0), i.e. the vehicle COM of the mass model;
     force_ext_b (3,) [N] total external non-gravitational force on the vehicle;
-    rigid_mass [kg]; rigid_com_b (3,) [m]; rigid_inertia_b (3, 3) about rigid_com_b [kg m^2];
-    mode_mass (n,) [kg]; mode_pos_b (n, 3) attachment points [m]; mode_dir_b (n, 2, 3) unit
-    directions; mode_k (n, 2) [N/m]; mode_c (n, 2) [N s/m]; q, qdot (n, 2) [m, m/s].
+    rigid_mass [kg]; rigid_com_b (3,) [m]; rigid_inertia_b (3, 3) symmetric, about rigid_com_b
+    [kg m^2]; mode_mass (n,) [kg]; mode_pos_b (n, 3) attachment points [m]; mode_dir_b (n, 2, 3)
+    unit directions; mode_k (n, 2) [N/m]; mode_c (n, 2) [N s/m]; q, qdot (n, 2) [m, m/s].
 With n = 0 (slosh off) the kernels reduce to Euler's equations of the rigid part.
 
 Energy (``slosh_energy``): kinetic energy about the COM + spring energy - F . (r_F - sigma), which
@@ -40,8 +40,9 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-# Fast-math flags that keep IEEE NaN / inf semantics, as in dynamics/kernel.py (which imports
-# this module, so the set is repeated here).
+# The fast-math flags of dynamics/kernel.py (which imports this module, so the set is repeated
+# here): no nnan / ninf, so NaN and inf propagate through the arithmetic; math.isfinite is
+# nevertheless unreliable under them (it returned True for NaN), so the kernels do not use it.
 _FAST = {"contract", "arcp", "nsz", "reassoc", "afn"}
 
 __all__ = [
@@ -135,8 +136,8 @@ def _kinematics(
 @njit(cache=True)
 def slosh_scratch(n_modes):
     """Scratch arrays of :func:`slosh_coupled_rhs_ws` for ``n_modes`` modes: ``(r (n, 3),
-    v (n, 3), w (12, 3), big (6, 6), rhs6 (6,), b2 (n, 2), gl (n, 2, 3), cor (n, 3))``;
-    allocate once, reuse per call."""
+    v (n, 3), w (12, 3), big (6, 6), rhs6 (6,), b2 (n, 2), gl (n, 2, 3), cor (n, 3))``.
+    The solve no longer needs them; they stay so that existing callers keep working."""
     return (
         np.empty((n_modes, 3)),
         np.empty((n_modes, 3)),
@@ -149,7 +150,7 @@ def slosh_scratch(n_modes):
     )
 
 
-@njit(cache=True)
+@njit(cache=True, fastmath=_FAST)
 def slosh_coupled_rhs(
     omega_b,
     moment_ext_b,
@@ -170,13 +171,13 @@ def slosh_coupled_rhs(
     """Angular acceleration (3,) [rad/s^2] and slosh accelerations (n, 2) [m/s^2] into the outs.
 
     See the module docstring for the arguments; ``moment_ext_b`` is about sigma0 (q = 0 COM).
-    The (3 + 2n) system is solved in O(n): the slosh block is diagonal minus the rank-3 COM
-    reaction, so eliminating q_ddot with s = sigma_ddot leaves a 6x6 system in
-    (omega_dot, sigma_ddot). Allocates its scratch; hot loops call :func:`slosh_coupled_rhs_ws`
-    with :func:`slosh_scratch` arrays (same arithmetic).
+    The (3 + 2n) system is solved in O(n) without forming it: eliminating q_ddot leaves a
+    6x6 system in (omega_dot, sigma_ddot) whose blocks are sums of per-mode rank-1 terms
+    (I - E_n E_n^T = u_n u_n^T, u_n the mode's normal); its Schur complement onto omega_dot is
+    a 3x3 symmetric positive-definite solve (see :func:`_coupled_core`). No allocation; the
+    plant's hot loop calls :func:`slosh_rhs_flat` (same arithmetic, flat arrays).
     """
-    r, v, w, big, rhs6, b2, gl, cor = slosh_scratch(mode_mass.size)
-    slosh_coupled_rhs_ws(
+    _rhs_shaped(
         omega_b,
         moment_ext_b,
         force_ext_b,
@@ -192,14 +193,6 @@ def slosh_coupled_rhs(
         qdot,
         omega_dot_out,
         qddot_out,
-        r,
-        v,
-        w,
-        big,
-        rhs6,
-        b2,
-        gl,
-        cor,
     )
 
 
@@ -388,22 +381,14 @@ def _coupled_core(
         hx += m * (ry * pz - rz * py)
         hy += m * (rz * px - rx * pz)
         hz += m * (rx * py - ry * px)
-        # Coriolis moment 2 m r x (omega x v)
-        cx = wy * vz - wz * vy
-        cy = wz * vx - wx * vz
-        cz = wx * vy - wy * vx
-        m2 = 2.0 * m
-        r1x -= m2 * (ry * cz - rz * cy)
-        r1y -= m2 * (rz * cx - rx * cz)
-        r1z -= m2 * (rx * cy - ry * cx)
         # acceleration of mass n in the COM frame: field f, Coriolis with the velocity relative
-        # to the COM, centripetal omega x p
-        tx = vx - sdx
-        ty = vy - sdy
-        tz = vz - sdz
-        ax = ffx + 2.0 * (wy * tz - wz * ty) + (wy * pz - wz * py)
-        ay = ffy + 2.0 * (wz * tx - wx * tz) + (wz * px - wx * pz)
-        az = ffz + 2.0 * (wx * ty - wy * tx) + (wx * py - wy * px)
+        # to the COM and centripetal, f / M + omega x (2 (v - sigma_dot) + p)
+        tx = 2.0 * (vx - sdx) + px
+        ty = 2.0 * (vy - sdy) + py
+        tz = 2.0 * (vz - sdz) + pz
+        ax = ffx + (wy * tz - wz * ty)
+        ay = ffy + (wz * tx - wx * tz)
+        az = ffz + (wx * ty - wy * tx)
         k = ok + 2 * n
         c = oc + 2 * n
         f1 = -mk[k] * q1 - mc[c] * u1 - m * (e1x * ax + e1y * ay + e1z * az)
@@ -416,6 +401,11 @@ def _coupled_core(
         r2x += ex
         r2y += ey
         r2z += ez
+        # moment of the generalized forces and the Coriolis moment, r x (E b2 + 2 m omega x v)
+        m2 = 2.0 * m
+        ex += m2 * (wy * vz - wz * vy)
+        ey += m2 * (wz * vx - wx * vz)
+        ez += m2 * (wx * vy - wy * vx)
         r1x -= ry * ez - rz * ey
         r1y -= rz * ex - rx * ez
         r1z -= rx * ey - ry * ex
@@ -564,37 +554,75 @@ def slosh_coupled_rhs_ws(
     gl,
     cor,
 ):
-    """:func:`slosh_coupled_rhs` without allocations. ``r, v, w, big, rhs6, b2, gl, cor`` (the
-    arrays of :func:`slosh_scratch`) are kept for the interface and not touched; the solve
-    needs no scratch. Same arithmetic as :func:`slosh_rhs_flat`."""
+    """:func:`slosh_coupled_rhs` with the scratch arrays of :func:`slosh_scratch` (kept for
+    the interface and not touched: the solve needs none)."""
+    _rhs_shaped(
+        omega_b,
+        moment_ext_b,
+        force_ext_b,
+        rigid_mass,
+        rigid_com_b,
+        rigid_inertia_b,
+        mode_mass,
+        mode_pos_b,
+        mode_dir_b,
+        mode_k,
+        mode_c,
+        q,
+        qdot,
+        omega_dot_out,
+        qddot_out,
+    )
+
+
+@njit(cache=True, fastmath=_FAST, inline="always")
+def _rhs_shaped(
+    omega_b,
+    moment_ext_b,
+    force_ext_b,
+    rigid_mass,
+    rigid_com_b,
+    rigid_inertia_b,
+    mode_mass,
+    mode_pos_b,
+    mode_dir_b,
+    mode_k,
+    mode_c,
+    q,
+    qdot,
+    omega_dot_out,
+    qddot_out,
+):
     n = mode_mass.size
+    # .flat indexes a C-contiguous array directly (and works for any layout); a reshape view
+    # per argument went through numba's reshape helper and cost ~0.1 us per call.
     _coupled_core(
         n,
         mode_mass,
         0,
-        mode_pos_b.reshape(3 * n),
+        mode_pos_b.flat,
         0,
-        mode_dir_b.reshape(6 * n),
+        mode_dir_b.flat,
         0,
-        mode_k.reshape(2 * n),
+        mode_k.flat,
         0,
-        mode_c.reshape(2 * n),
+        mode_c.flat,
         0,
         rigid_mass,
         rigid_com_b,
         0,
-        rigid_inertia_b.reshape(9),
+        rigid_inertia_b.flat,
         0,
         (omega_b[0], omega_b[1], omega_b[2]),
         (moment_ext_b[0], moment_ext_b[1], moment_ext_b[2]),
         (force_ext_b[0], force_ext_b[1], force_ext_b[2]),
-        q.reshape(2 * n),
+        q.flat,
         0,
-        qdot.reshape(2 * n),
+        qdot.flat,
         0,
         omega_dot_out,
         0,
-        qddot_out.reshape(2 * n),
+        qddot_out.flat,
         0,
     )
 
@@ -1090,16 +1118,83 @@ def _bench_loop(n_calls, w, m, f, mr, cr, jr, mm, pos, dirs, k, c, q, qd, wd, qd
     return acc
 
 
-def _benchmark(n_calls: int = 200_000) -> None:
-    """Prints the in-kernel cost of one rhs evaluation for 0 (rigid Euler), 3, 6 and 9 modes."""
+@njit(cache=True)
+def _bench_loop_ws(n_calls, w, m, f, mr, cr, jr, mm, pos, dirs, k, c, q, qd, wd, qdd):
+    r, v, ws, big, rhs6, b2, gl, cor = slosh_scratch(mm.size)
+    acc = 0.0
+    for i in range(n_calls):
+        w[0] = 1e-3 * (i % 7)
+        slosh_coupled_rhs_ws(
+            w,
+            m,
+            f,
+            mr,
+            cr,
+            jr,
+            mm,
+            pos,
+            dirs,
+            k,
+            c,
+            q,
+            qd,
+            wd,
+            qdd,
+            r,
+            v,
+            ws,
+            big,
+            rhs6,
+            b2,
+            gl,
+            cor,
+        )
+        acc += wd[1]
+    return acc
+
+
+@njit(cache=True)
+def _bench_loop_flat(n_calls, w, m, f, mr, cr, jr, mm, pos, dirs, k, c, q, qd, wd, qdd):
+    # the plant's layout: modes (the mass table's slosh block) and the rigid part in one
+    # buffer, the state and its derivative as flat vectors, slosh states after 15 entries
+    n = mm.size
+    o_rigid = 14 * n
+    W = np.empty(o_rigid + 12)
+    W[:o_rigid] = np.concatenate((mm, pos.ravel(), dirs.ravel(), k.ravel(), c.ravel()))
+    W[o_rigid : o_rigid + 3] = cr
+    W[o_rigid + 3 :] = jr.ravel()
+    y = np.zeros(15 + 4 * n)
+    y[15 : 15 + 2 * n] = q.ravel()
+    y[15 + 2 * n :] = qd.ravel()
+    out = np.empty_like(y)
+    acc = 0.0
+    for i in range(n_calls):
+        # a changing state, so that nothing can be hoisted out of the loop
+        y[3] = 1e-3 * (i % 7)
+        slosh_rhs_flat(
+            W, n, mr, o_rigid, y[3], w[1], w[2], m[0], m[1], m[2], f[0], f[1], f[2], y, 15, out, 3
+        )
+        acc += out[4]
+    return acc
+
+
+def _benchmark(n_calls: int = 300_000) -> None:
+    """Prints the cost of one rhs evaluation [us, CPU time, best of 3] for 0 (rigid Euler), 3,
+    6 and 9 modes through the three entry points."""
+    import os
     import time
     from types import SimpleNamespace
 
     from spaceplane_env.mass.slosh import slosh_modes
 
+    print(f"load average {os.getloadavg()[0]:.2f}, {os.cpu_count()} CPUs")
     tank = SimpleNamespace(length=5.2, radius=2.0, density=1080.0, position=(-23.14, 0.0, 1.31))
     used = 0.3 * 1080.0 * np.pi * 4.0 * 5.2
-    base = None
+    loops = (
+        ("slosh_coupled_rhs (allocating)", _bench_loop),
+        ("slosh_coupled_rhs_ws", _bench_loop_ws),
+        ("slosh_rhs_flat", _bench_loop_flat),
+    )
     for n_tanks in (0, 1, 2, 3):
         arrs = pack_modes([slosh_modes(tank, used, (15.0, 0.0, -1.0))] * n_tanks)
         n = arrs[0].size
@@ -1116,12 +1211,16 @@ def _benchmark(n_calls: int = 200_000) -> None:
             np.empty(3),
             np.empty((n, 2)),
         )
-        _bench_loop(10, *args)
-        t0 = time.perf_counter()
-        _bench_loop(n_calls, *args)
-        us = (time.perf_counter() - t0) / n_calls * 1e6
-        base = us if base is None else base
-        print(f"slosh modes {n:2d}: {us:6.3f} us per rhs evaluation, {us / base:5.2f} x rigid")
+        line = []
+        for name, loop in loops:
+            loop(10, *args)
+            best = np.inf
+            for _ in range(3):
+                t0 = time.process_time()
+                loop(n_calls, *args)
+                best = min(best, (time.process_time() - t0) / n_calls * 1e6)
+            line.append(f"{name} {best:6.3f}")
+        print(f"slosh modes {n:2d}: " + ", ".join(line) + " us per rhs evaluation")
 
 
 if __name__ == "__main__":
