@@ -107,6 +107,55 @@ def gimbal_action_to_u(a, ac, u_out):
         u_out[k, 6] = min(1.0, max(-1.0, a[k, 6])) * ac[k, AC_RCS]
 
 
+@njit(cache=True, inline="always")
+def _observe_row(
+    k, x, aux, cmd, rates_meas, acc_meas, flight, u, action, ac, rc, lo, hi, obs, reward, lost
+):
+    """Row ``k`` of :func:`observe` (full arrays in, no per-row views: numba reference-counts
+    every view, which made a 1024-row step spend a quarter of a millisecond on them)."""
+    m = action.shape[1]
+    tr = 0.0
+    bad = aux[k, A_STATUS] != 0.0
+    for j in range(3):
+        e = cmd[k, j] - x[k, j]
+        if j == 2:
+            e = wrap_pi(e)
+        if not math.isfinite(e):
+            bad = True
+            e = 0.0
+        if abs(e) > rc[RC_ERR_MAX]:
+            bad = True
+        if not abs(x[k, X_P + j]) <= rc[RC_RATE_MAX]:
+            bad = True
+        tr += (e / rc[RC_ANGLE_SCALE]) ** 2
+        obs[k, O_ANGLES + j] = x[k, j] if j != 2 else wrap_pi(x[k, j])
+        obs[k, O_RATES + j] = rates_meas[k, j]
+        obs[k, O_OMEGA_DOT + j] = acc_meas[k, j]
+        obs[k, O_CMD + j] = cmd[k, j]
+        obs[k, O_ERR + j] = e
+    eff = 0.0
+    for j in range(m):
+        eff += action[k, j] * action[k, j]
+        obs[k, O_PREV + j] = action[k, j]
+    r = -(rc[RC_W_TRACK] * math.tanh(tr) + rc[RC_W_EFFORT] * eff / m)
+    if bad:
+        r -= rc[RC_PENALTY]
+    reward[k] = r
+    lost[k] = bad
+    obs[k, O_MACH] = flight[k, 0]
+    obs[k, O_QBAR] = flight[k, 1]
+    for j in range(6):
+        obs[k, O_GIMBAL + j] = x[k, X_GIMBAL + j]
+    obs[k, O_RCS] = u[k, U_RCS_X] / ac[k, AC_RCS] if ac[k, AC_RCS] > 0.0 else 0.0
+    for j in range(obs.shape[1]):
+        v = obs[k, j]
+        if not v >= lo[j]:  # also catches NaN
+            v = lo[j]
+        elif v > hi[j]:
+            v = hi[j]
+        obs[k, j] = v
+
+
 @njit(cache=True)
 def observe(
     x, aux, cmd, rates_meas, acc_meas, flight, u, action, ac, rc, lo, hi, obs, reward, lost
@@ -120,49 +169,25 @@ def observe(
     ``-(w_track tanh(sum (e_k / scale)^2) + w_effort mean(action^2))`` minus the penalty when
     control is lost.
     """
-    n = x.shape[0]
-    m = action.shape[1]
-    for k in range(n):
-        tr = 0.0
-        bad = aux[k, A_STATUS] != 0.0
-        for j in range(3):
-            e = cmd[k, j] - x[k, j]
-            if j == 2:
-                e = wrap_pi(e)
-            if not math.isfinite(e):
-                bad = True
-                e = 0.0
-            if abs(e) > rc[RC_ERR_MAX]:
-                bad = True
-            if not abs(x[k, X_P + j]) <= rc[RC_RATE_MAX]:
-                bad = True
-            tr += (e / rc[RC_ANGLE_SCALE]) ** 2
-            obs[k, O_ANGLES + j] = x[k, j] if j != 2 else wrap_pi(x[k, j])
-            obs[k, O_RATES + j] = rates_meas[k, j]
-            obs[k, O_OMEGA_DOT + j] = acc_meas[k, j]
-            obs[k, O_CMD + j] = cmd[k, j]
-            obs[k, O_ERR + j] = e
-        eff = 0.0
-        for j in range(m):
-            eff += action[k, j] * action[k, j]
-            obs[k, O_PREV + j] = action[k, j]
-        r = -(rc[RC_W_TRACK] * math.tanh(tr) + rc[RC_W_EFFORT] * eff / m)
-        if bad:
-            r -= rc[RC_PENALTY]
-        reward[k] = r
-        lost[k] = bad
-        obs[k, O_MACH] = flight[k, 0]
-        obs[k, O_QBAR] = flight[k, 1]
-        for j in range(6):
-            obs[k, O_GIMBAL + j] = x[k, X_GIMBAL + j]
-        obs[k, O_RCS] = u[k, U_RCS_X] / ac[k, AC_RCS] if ac[k, AC_RCS] > 0.0 else 0.0
-        for j in range(obs.shape[1]):
-            v = obs[k, j]
-            if not v >= lo[j]:  # also catches NaN
-                v = lo[j]
-            elif v > hi[j]:
-                v = hi[j]
-            obs[k, j] = v
+    for k in range(x.shape[0]):
+        _observe_row(
+            k,
+            x,
+            aux,
+            cmd,
+            rates_meas,
+            acc_meas,
+            flight,
+            u,
+            action,
+            ac,
+            rc,
+            lo,
+            hi,
+            obs,
+            reward,
+            lost,
+        )
 
 
 def observation_bounds(n_action: int, gimbal_limit_rad: float) -> tuple[np.ndarray, np.ndarray]:
@@ -339,23 +364,23 @@ def finish_step(
     n = x.shape[0]
     for k in range(n):
         if active[k]:
-            s = slice(k, k + 1)
-            observe(
-                x[s],
-                aux[s],
-                cmd[s],
-                rates_meas[s],
-                acc_meas[s],
-                flight[s],
-                u[s],
-                action[s],
-                ac[s],
+            _observe_row(
+                k,
+                x,
+                aux,
+                cmd,
+                rates_meas,
+                acc_meas,
+                flight,
+                u,
+                action,
+                ac,
                 rc,
                 lo,
                 hi,
-                obs[s],
-                reward[s],
-                lost[s],
+                obs,
+                reward,
+                lost,
             )
             if record:
                 record_row(k, steps[k], x, cmd, acc_meas, eta, u, p, reward, tbuf)
