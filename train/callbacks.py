@@ -109,15 +109,19 @@ class GridScore:
     wall_s: float = 0.0
     episodes: list = field(default_factory=list)
 
-    def key(self) -> tuple[float, float]:
-        """Selection order: higher success rate first, then lower integrated angle error."""
-        return (self.success_rate, -self.mean_int_angle_err_deg_s)
+    def key(self) -> tuple[float, int, float]:
+        """Selection order: higher success rate, then fewer losses of control, then lower mean
+        integrated angle error. The losses come before the error because an episode that loses
+        control stops integrating at the loss: by error alone, losing control early would
+        look better than keeping control and drifting."""
+        return (self.success_rate, -self.loss_of_control, -self.mean_int_angle_err_deg_s)
 
 
 def is_better(new: GridScore, best: GridScore | None) -> bool:
     """Whether ``new`` replaces ``best`` as the kept checkpoint: a strictly higher success
-    rate, or the same success rate and a strictly lower mean integrated angle error (a full tie
-    keeps the earlier checkpoint)."""
+    rate; at the same success rate fewer losses of control; at the same success rate and
+    losses a strictly lower mean integrated angle error (a full tie keeps the earlier
+    checkpoint)."""
     return best is None or new.key() > best.key()
 
 
@@ -295,8 +299,8 @@ class GridEvaluator:
 class GridValidation(BaseCallback):
     """Every ``eval_freq`` calls (one call steps all training sub-envs), scores the current
     policy with a :class:`GridEvaluator` and keeps ``best_model.zip`` (and
-    ``best_vecnormalize.pkl``) by :func:`is_better`: success rate first, then mean integrated
-    angle error.
+    ``best_vecnormalize.pkl``) by :func:`is_better`: success rate first, then losses of control,
+    then mean integrated angle error.
 
     Logged per evaluation (SB3 logger, so ``progress.csv``): ``eval/success_rate``,
     ``eval/mean_reward`` (mean return), ``eval/mean_int_angle_err_deg_s``,

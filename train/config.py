@@ -27,9 +27,9 @@ META_DEFAULTS: dict[str, Any] = {
     # The EvalCallback's suite picks best_model.zip: never the held-out suite (check_eval_suite).
     "eval_faults": "validation",
     # best_model.zip by: "success" (train.callbacks.GridValidation: success rate over every
-    # eval_faults scenario x eval_grid_mach x eval_grid_seeds, tie-broken by the integrated angle
-    # error) or "return" (SB3's EvalCallback: best mean return over n_eval_episodes episodes,
-    # Mach drawn in eval_mach).
+    # eval_faults scenario x eval_grid_mach x eval_grid_seeds; ties broken by fewer losses of
+    # control, then lower integrated angle error) or "return" (SB3's EvalCallback: best mean
+    # return over n_eval_episodes episodes, Mach drawn in eval_mach).
     "eval_selection": "success",
     "eval_grid_mach": [5.0, 10.0, 15.0, 20.0],
     "eval_grid_seeds": [0],

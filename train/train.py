@@ -249,7 +249,7 @@ def train(
     resolved["learn_wall_s"] = round(wall.wall_s, 1)
     if grid_cb is not None and grid_cb.best is not None:
         resolved["selection"] = {
-            "rule": "success rate, then mean integrated angle error (validation grid)",
+            "rule": "success rate, then losses of control, then mean integrated angle error",
             "grid_episodes": grid_cb.best.n,
             "evaluations": len(grid_cb.history),
             "eval_wall_s_total": round(sum(h[1].wall_s for h in grid_cb.history), 1),

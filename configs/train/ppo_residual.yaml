@@ -10,8 +10,9 @@ spaceplane_env/TVCAttitude-v0:
   train_faults: training
   eval_faults: validation
   # best_model.zip by success rate over the grid: every validation scenario x eval_grid_mach x
-  # eval_grid_seeds, tie-broken by the integrated angle error (eval_selection: return keeps
-  # SB3's EvalCallback: best mean return over n_eval_episodes, Mach drawn in eval_mach).
+  # eval_grid_seeds; ties by fewer losses of control, then lower integrated angle error
+  # (eval_selection: return keeps SB3's EvalCallback: best mean return over n_eval_episodes,
+  # Mach drawn in eval_mach).
   eval_selection: success
   eval_grid_mach: [5.0, 10.0, 15.0, 20.0]
   eval_grid_seeds: [0]
