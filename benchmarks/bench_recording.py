@@ -8,8 +8,11 @@ Prints the wall time (min and median over the repeats) of the episode without re
 cost lands on the episode, on the calling thread and Rerun's own threads alike), once with the
 default layout handling (the blueprint written once to ``episode.rbl`` in the folder, the episode
 files without one) and once with ``embed_blueprint=True`` (the blueprint in every file). The
-runs alternate episode by episode, so load drift hits them alike. Target (issue 9): recording
-adds less than 20 % to the episode's wall time.
+runs alternate episode by episode, so load drift hits them alike; besides min and median of
+each, the median over repeats of (recorded - plain) / plain for the plain episode run just
+before is printed ("paired"). Target (issue 9): recording adds less than 20 % to the episode's
+wall time. On a loaded machine Rerun's own threads (file writer, encoder runtime) wait for a core
+and the wall-time overhead grows while the CPU time (all threads, printed too) does not.
 
 Then, for the default background writer: blocks of ``repeats`` plain episodes and of
 ``repeats`` recorded episodes (final flush included) alternate twice, and the faster block of
@@ -179,10 +182,15 @@ def main(argv: list[str] | None = None) -> int:
     }
     for name, label in labels.items():
         s_min, s_med = _stats(wall[name])
+        # Each recorded episode against the plain one run just before it: load drift cancels.
+        paired = statistics.median(
+            (s - p) / p for s, p in zip(wall[name], wall["plain"], strict=True)
+        )
         print(
             f"  {label}: {1e3 * s_min:8.1f} / {1e3 * s_med:8.1f} ms  "
             f"-> overhead {100 * (s_min - p_min) / p_min:5.1f} % / "
-            f"{100 * (s_med - p_med) / p_med:5.1f} %  (target < 20 %)"
+            f"{100 * (s_med - p_med) / p_med:5.1f} %, paired median {100 * paired:5.1f} %  "
+            f"(target < 20 %)"
         )
     cp, cs, ce = (statistics.median(cpu[k]) for k in interleaved)
     print(

@@ -67,12 +67,12 @@ def test_attitude_and_gimbal_geometry(trace, recording):
     # One nozzle mesh, drawn once per engine at its gimbal point, rotated R_z(psi) R_y(eps).
     poses = recording.temporal["world/vehicle/body/nozzles"]
     qg = poses.values("InstancePoses3D:quaternions")
-    pos = recording.static["world/vehicle/body/nozzles"].values("InstancePoses3D:translations")
-    assert qg.shape == (n, 3, 4) and pos.shape == (1, 3, 3)
+    pos = poses.values("InstancePoses3D:translations")
+    assert qg.shape == (n, 3, 4) and pos.shape == (n, 3, 3)
     d = thrust_direction_b(trace.gimbal_rad)  # (n, 3, 3)
     got = np.array([[_rotate(qq, np.array([1.0, 0.0, 0.0])) for qq in row] for row in qg])
     np.testing.assert_allclose(got, d, atol=1e-6)
-    np.testing.assert_allclose(pos[0], trace.engine_positions_b)
+    np.testing.assert_allclose(pos, np.broadcast_to(trace.engine_positions_b, pos.shape))
     # Plumes: from each nozzle exit, opposite the thrust direction, length ~ thrust (0 when out).
     thrusters = recording.temporal["world/vehicle/body/thrusters"]
     vec = thrusters.values("Arrows3D:vectors")[:, :3]

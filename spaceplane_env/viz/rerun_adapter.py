@@ -3,8 +3,8 @@
 Rerun's Python API changes between minor releases, so every ``rerun`` call of the project lives
 here, and ``rerun`` is imported lazily (:func:`require_rerun`): the core and the env never need it.
 
-What a recording holds (entity paths; "per step" = one row per control step on the timelines
-``time`` (duration, s since reset) and ``step`` (sequence, the row index))::
+What a recording holds (entity paths; "per step" = one row per control step on the timeline
+``time``, a duration in s since reset)::
 
     world                          static  ViewCoordinates FRD: the trajectory frame T
                                            (X along the velocity, Y right, Z down)
@@ -12,13 +12,16 @@ What a recording holds (entity paths; "per step" = one row per control step on t
     world/vehicle                  per step Transform3D: attitude quaternion body -> T (xyzw)
     world/vehicle/body             static  Transform3D: shifts B so the COM sits at the origin
     world/vehicle/body/hull        static  Mesh3D: HORUS-like fuselage, delta wing, tip fins
-    world/vehicle/body/engine_k    per step Transform3D: engine k's gimbal point and rotation
-                                           R_z(psi) R_y(eps) (thrust direction, eq. 5.8)
-    world/vehicle/body/engine_k/nozzle  static Mesh3D
-    world/vehicle/body/engine_k/plume   per step Arrows3D: the exhaust, length ~ thrust
-                                           (it points aft, opposite the thrust force)
-    world/vehicle/body/rcs         per step Arrows3D: roll-thruster forces at the wing tips,
-                                           length ~ roll torque
+    world/vehicle/body/nozzles     static  Mesh3D: one nozzle, drawn once per instance pose
+                                   per step InstancePoses3D: per engine its gimbal point and
+                                           R_z(psi) R_y(eps) (thrust direction, eq. 5.8); the
+                                           viewer needs translations and rotations in the same
+                                           row (static translations are not combined)
+    world/vehicle/body/thrusters   per step Arrows3D, 5 arrows: 1-3 each engine's exhaust from
+                                           its nozzle exit, length ~ thrust (aft, opposite the
+                                           thrust force, so it gimbals with the nozzle); 4-5
+                                           the roll-thruster force pair at the wing tips,
+                                           length ~ roll torque; colours, radii, labels static
     world/vehicle/body/slosh       per step Points3D: slosh-mass positions (if any)
     plots/alpha                    per step Scalars [deg]: (response, command); same for
                                            plots/beta and plots/sigma
@@ -31,11 +34,19 @@ What a recording holds (entity paths; "per step" = one row per control step on t
     plots/reward                   per step Scalars
     plots/slosh                    per step Scalars [m]: (a, b) displacement per slosh mode
                                            (only with slosh modes)
+    (each plots/* entity also has a static SeriesLines: names, colours, widths)
     events                         one row per fault event: TextLog at its onset time
     info                           static  TextDocument: design point, metadata
+    __properties                   static  RecordingInfo: the recording's name
 
-All per-step data goes out with ``send_columns`` (one chunk per entity), so a recording costs a
-few milliseconds for a 750-step episode.
+Cost (``benchmarks/bench_recording.py``): a recording is a fixed number of chunks, one per
+entity, whatever the episode's length, built without Python loops over rows; the parts that are
+the same in every recording (meshes, series styles, the blueprint's chunks) are built once per
+process. Rerun's per-chunk cost dominates (Arrow IPC + LZ4 + the file footer, ~0.1-0.2 ms per
+chunk). Embedding the blueprint needs a ``RecordingStream`` (sink and batcher threads) and a
+second store, about doubling the cost; :func:`write_rrd` without it hands the chunks to Rerun's
+file encoder in one call (``LazyChunkStream.write_rrd``), and ``RecordEpisodes`` writes the
+layout once per folder instead (:func:`write_blueprint`).
 """
 
 from __future__ import annotations
@@ -504,11 +515,11 @@ def trace_chunks(trace: EpisodeTrace, *, slosh_exaggeration: float = 1.0) -> lis
     # leaves the nozzle exit opposite the thrust direction, length ~ thrust
     three = np.full(n, N_ENGINES)
     pos = np.asarray(trace.engine_positions_b, dtype=np.float64)
-    static(_NOZZLES, rr.InstancePoses3D(translations=pos))
     per_step(
         _NOZZLES,
         rr.InstancePoses3D.columns(
-            quaternions=_gimbal_quat_xyzw(trace.gimbal_rad).reshape(-1, 4)
+            translations=np.tile(pos, (n, 1)),
+            quaternions=_gimbal_quat_xyzw(trace.gimbal_rad).reshape(-1, 4),
         ).partition(three),
     )
     thrust = trace.thrust_n
