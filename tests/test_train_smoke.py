@@ -48,7 +48,8 @@ def runs(tmp_path_factory):
             "eval_freq=128",
             "n_eval_episodes=1",
             "env_kwargs={mach: 15.0}",
-            "eval_mach=15.0",
+            # Grid selection (the default) on a one-Mach grid: 8 validation episodes.
+            "eval_grid_mach=[15.0]",
         ]
     )
     out["ppo"] = root / "ppo"
@@ -68,6 +69,8 @@ def runs(tmp_path_factory):
             "gradient_steps=1",
             "train_freq=4",
             "eval_freq=200",
+            # SB3's EvalCallback, the other selection rule.
+            "eval_selection=return",
             "n_eval_episodes=1",
             "buffer_size=1000",
             "env_kwargs={mach: [10.0, 12.0]}",
@@ -103,6 +106,19 @@ def test_training_writes_model_config_logs_and_curve(runs, algo):
         header = next(csv.reader(f))
     assert "time/total_timesteps" in header and "eval/mean_reward" in header
     assert "eval/success_rate" in header
+    if algo == "ppo":
+        # Grid selection: two evaluations (128 and 256 steps) of 8 validation episodes.
+        with (out / "validation.csv").open() as f:
+            rows = list(csv.DictReader(f))
+        assert [int(r["timesteps"]) for r in rows] == [128, 256]
+        assert all(int(r["n"]) == 8 for r in rows) and int(rows[0]["is_best"]) == 1
+        sel = cfg["selection"]
+        assert sel["evaluations"] == 2 and sel["grid_episodes"] == 8
+        assert sel["best_timesteps"] in (128, 256)
+        assert "eval/mean_int_angle_err_deg_s" in header
+    else:
+        assert cfg["hyperparams"]["eval_selection"] == "return"
+        assert not (out / "validation.csv").exists() and "selection" not in cfg
 
 
 def test_overrides_reach_the_algorithm(runs):
