@@ -157,6 +157,7 @@ def test_blueprint_file(tmp_path):
 
     layout = RrdReader(ra.write_blueprint(tmp_path / "sub" / "layout.rbl"))
     assert len(layout.blueprints()) == 1 and not layout.recordings()
+    assert [p.name for p in (tmp_path / "sub").iterdir()] == ["layout.rbl"]  # no temp file left
 
 
 def test_no_slosh_no_slosh_entities(tmp_path):

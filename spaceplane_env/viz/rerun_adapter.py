@@ -53,6 +53,7 @@ from __future__ import annotations
 
 import hashlib
 import json
+import os
 import uuid
 import warnings
 from dataclasses import dataclass, field
@@ -634,7 +635,13 @@ def write_blueprint(path: str | Path, application_id: str = APPLICATION_ID) -> P
     with recordings written without one (``rerun episode-00000.rrd layout.rbl``)."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    blueprint().save(application_id, path)
+    # Written beside and renamed: wrappers of several (sub-)envs may share one folder.
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.{uuid.uuid4().hex[:8]}")
+    try:
+        blueprint().save(application_id, tmp)
+        os.replace(tmp, path)
+    finally:
+        tmp.unlink(missing_ok=True)
     return path
 
 
