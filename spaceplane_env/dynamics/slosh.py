@@ -1191,7 +1191,7 @@ def _benchmark(n_calls: int = 300_000) -> None:
     tank = SimpleNamespace(length=5.2, radius=2.0, density=1080.0, position=(-23.14, 0.0, 1.31))
     used = 0.3 * 1080.0 * np.pi * 4.0 * 5.2
     loops = (
-        ("slosh_coupled_rhs (allocating)", _bench_loop),
+        ("slosh_coupled_rhs", _bench_loop),
         ("slosh_coupled_rhs_ws", _bench_loop_ws),
         ("slosh_rhs_flat", _bench_loop_flat),
     )
