@@ -111,7 +111,7 @@ from .layout import (
     X_USED_FUEL,
     X_USED_OX,
 )
-from .slosh import rigid_part, slosh_coupled_rhs_ws
+from .slosh import rigid_part, slosh_rhs_flat
 
 # Threading layer of the parallel batch drivers. Numba's default picks OpenMP, whose threads
 # spin-wait between launches: on a loaded machine (more runnable threads than cores) a batch of
@@ -541,54 +541,30 @@ def _slosh_rigid_part(mass, H, W, n):
 
 @njit(cache=True)
 def _slosh_accel(x, mx, my, mz, fx, fy, fz, H, W, n, K, kr):
-    """omega_dot and the slosh state derivatives from the coupled kernel into ``K[kr]``."""
-    S = slosh_views(W, n)
-    q_, qd_, qdd_, v3, wd = S[8], S[9], S[10], S[11], S[12]
-    for i in range(n):
-        for j in range(2):
-            q_[i, j] = x[X_SLOSH + 2 * i + j]
-            qd_[i, j] = x[X_SLOSH + 2 * n + 2 * i + j]
-    v3[0, 0] = x[X_P]
-    v3[0, 1] = x[X_Q]
-    v3[0, 2] = x[X_R]
-    v3[1, 0] = mx
-    v3[1, 1] = my
-    v3[1, 2] = mz
-    v3[2, 0] = fx
-    v3[2, 1] = fy
-    v3[2, 2] = fz
-    slosh_coupled_rhs_ws(
-        v3[0],
-        v3[1],
-        v3[2],
+    """omega_dot and the slosh state derivatives from the coupled kernel into ``K[kr]``.
+
+    The flat entry point reads the modes from ``W[0 : 14 n]`` (:func:`slosh_load`) and the rigid
+    part from ``W[14 n : 14 n + 12]`` (rc, rj of :func:`slosh_views`, written by
+    :func:`_slosh_rigid_part`), q and qdot from the state: no views, no copies."""
+    slosh_rhs_flat(
+        W,
+        n,
         H[H_RIGID_MASS],
-        S[5],
-        S[6],
-        S[0],
-        S[1],
-        S[2],
-        S[3],
-        S[4],
-        q_,
-        qd_,
-        wd,
-        qdd_,
-        S[13],
-        S[14],
-        S[15],
-        S[16],
-        S[17],
-        S[18],
-        S[19],
-        S[20],
+        14 * n,
+        x[X_P],
+        x[X_Q],
+        x[X_R],
+        mx,
+        my,
+        mz,
+        fx,
+        fy,
+        fz,
+        x,
+        X_SLOSH,
+        K[kr],
+        X_P,
     )
-    K[kr, X_P] = wd[0]
-    K[kr, X_Q] = wd[1]
-    K[kr, X_R] = wd[2]
-    for i in range(n):
-        for j in range(2):
-            K[kr, X_SLOSH + 2 * i + j] = qd_[i, j]
-            K[kr, X_SLOSH + 2 * n + 2 * i + j] = qdd_[i, j]
 
 
 @njit(cache=True, fastmath=_FAST, inline="always")
