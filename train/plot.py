@@ -6,9 +6,11 @@
 
 Three panels against environment steps: the training episodes' mean return
 (``rollout/ep_rew_mean``, over SB3's last 100 episodes, random training faults), the
-EvalCallback's mean return (``eval/mean_reward``) and its success rate (``eval/success_rate``)
-on the run's ``eval_faults`` suite (validation since commit 022b486; older runs in ``models/``
-evaluated on the held-out suite: see their ``config.yaml``).
+checkpoint-selection evaluations' mean return (``eval/mean_reward``) and success rate
+(``eval/success_rate``) on the run's ``eval_faults`` suite (validation since commit 022b486;
+older runs in ``models/`` evaluated on the held-out suite: see their ``config.yaml``): the fixed
+validation grid with ``eval_selection: success`` (train.callbacks.GridValidation), SB3's
+EvalCallback with ``eval_selection: return``.
 The return is the env's reward summed over an episode (at most 0, -250 extra on loss of
 control; 250 steps).
 """
@@ -22,8 +24,8 @@ from pathlib import Path
 
 PANELS = (
     ("rollout/ep_rew_mean", "training return (mean of last 100 episodes)"),
-    ("eval/mean_reward", "eval-callback return (mean, eval_faults suite)"),
-    ("eval/success_rate", "eval-callback success rate (eval_faults suite)"),
+    ("eval/mean_reward", "selection-eval return (mean, eval_faults suite)"),
+    ("eval/success_rate", "selection-eval success rate (eval_faults suite)"),
 )
 
 
