@@ -20,10 +20,17 @@ from spaceplane_env.dynamics.layout import (
     E_FLUCT_OMEGA,
     E_FLUCT_PHASE,
     E_SCALE,
+    E_STUCK,
+    E_STUCK_EPS,
+    E_STUCK_PSI,
     E_THRUST,
     ENG_STRIDE,
+    N_ENGINES,
     N_RIGID,
+    P_DT,
     P_ENG,
+    P_LAG_GAIN,
+    P_RATE_LIMIT,
     U_RCS_X,
     X_GIMBAL,
     X_P,
@@ -384,3 +391,33 @@ def finish_step(
             )
             if record:
                 record_row(k, steps[k], x, cmd, acc_meas, eta, u, p, reward, tbuf)
+
+
+@njit(cache=True)
+def sync_params(
+    rows, P, P_nom, scale, fl_amp, fl_period, fl_phase, stuck, stuck_rad, rate_limit, lag
+):
+    """Plant parameter rows ``rows`` = nominal rows + the fault interface's state (thrust
+    scale, sine fluctuation, stuck gimbal, gimbal rate limit [rad/s] and first-order lag [s]:
+    the tighter of the nominal and the fault's value)."""
+    for k in rows:
+        for j in range(P.shape[1]):
+            P[k, j] = P_nom[k, j]
+        for i in range(N_ENGINES):
+            b = P_ENG + i * ENG_STRIDE
+            P[k, b + E_SCALE] *= scale[k, i]
+            if fl_amp[k, i] > 0.0:
+                P[k, b + E_FLUCT_AMP] = fl_amp[k, i]
+                P[k, b + E_FLUCT_OMEGA] = 2.0 * math.pi / fl_period[k, i]
+                P[k, b + E_FLUCT_PHASE] = fl_phase[k, i]
+            if stuck[k, i]:
+                P[k, b + E_STUCK] = 1.0
+                P[k, b + E_STUCK_EPS] = stuck_rad[k, i, 0]
+                P[k, b + E_STUCK_PSI] = stuck_rad[k, i, 1]
+        rl = rate_limit[k]
+        if math.isfinite(rl):
+            nom = P[k, P_RATE_LIMIT]
+            P[k, P_RATE_LIMIT] = min(nom, rl) if nom > 0.0 else rl
+        if lag[k] > 0.0:
+            gain = -math.expm1(-P[k, P_DT] / lag[k])
+            P[k, P_LAG_GAIN] = min(P[k, P_LAG_GAIN], gain)

@@ -350,24 +350,31 @@ class Fleet:
     # ------------------------------------------------------------------ reset
     def reset_row(self, k: int, rng: np.random.Generator) -> None:
         """Start a new episode for vehicle ``k``, all randomness from ``rng``."""
-        mach = self.sample_mach(k, rng)
-        self.set_vehicle(k, mach)
-        self.X[k] = self.X0[k]
-        self.XO[k] = self.X0[k]
-        self.U[k] = self.u_trim[k]
-        self.AUX[k] = 0.0
-        self.steps[k] = 0
-        self.action[k] = 0.0
-        self._schedule(k, rng)
-        self.fi.clear(k)
+        self.reset_rows(np.array([k]), [rng])
+
+    def reset_rows(self, rows: np.ndarray, rngs) -> None:
+        """Start new episodes for the vehicles ``rows`` (int array), vehicle ``rows[i]``'s
+        randomness from ``rngs[i]`` (design point, then command schedule). The per-row Python
+        work is only what draws from a generator; the rest is done for all rows at once (a
+        vector env resets many rows in one step)."""
+        for k, rng in zip(rows.tolist(), rngs, strict=True):
+            self.set_vehicle(k, self.sample_mach(k, rng))
+            self._schedule(k, rng)
+            if self._roll_tvc[k] is not None:
+                self._roll_tvc[k].reset()
+            self.events[k] = []
+        self.X[rows] = self.X0[rows]
+        self.XO[rows] = self.X0[rows]
+        self.U[rows] = self.u_trim[rows]
+        self.AUX[rows] = 0.0
+        self.steps[rows] = 0
+        self.action[rows] = 0.0
+        self.eta[rows] = 0.0
+        self.episode[rows] += 1
+        self.fi.clear(rows)
         if self.history is not None:
-            self.history[k] = 0.0
-        if self._roll_tvc[k] is not None:
-            self._roll_tvc[k].reset()
-        self.events[k] = []
-        self.episode[k] += 1
-        self.eta[k] = 0.0
-        self._observe_reset(k)
+            self.history[rows] = 0.0
+        self._observe_reset(rows)
 
     def _schedule(self, k: int, rng: np.random.Generator) -> None:
         ref = np.array([self.alpha_ref[k], 0.0, 0.0])
@@ -392,48 +399,53 @@ class Fleet:
                 time += rng.uniform(*t.hold_s)
         self.cmd[k] = self.cmd_vals[k, 0]
 
-    def _observe_reset(self, k: int) -> None:
-        s = slice(k, k + 1)
-        self.AUX[k, L.A_OMEGA_DOT : L.A_OMEGA_DOT + 3] = 0.0
-        K.exact_sensors(self.X[s], self.AUX[s], self.rates_meas[s], self.acc_meas[s])
+    def _observe_reset(self, rows: np.ndarray) -> None:
+        """Observations of freshly reset vehicles ``rows`` (exact sensors, zero angular
+        acceleration, no reward); the trace's first row when recording."""
+        mask = np.zeros(self.n, dtype=bool)
+        mask[rows] = True
+        self.AUX[rows, L.A_OMEGA_DOT : L.A_OMEGA_DOT + 3] = 0.0
+        self.rates_meas[rows] = self.X[rows, L.X_P : L.X_P + 3]
+        self.acc_meas[rows] = 0.0
         K.finish_step(
-            self.X[s],
-            self.AUX[s],
-            self.cmd[s],
-            self.rates_meas[s],
-            self.acc_meas[s],
-            self.flight[s],
-            self.U[s],
-            self.action[s],
-            self.AC[s],
+            self.X,
+            self.AUX,
+            self.cmd,
+            self.rates_meas,
+            self.acc_meas,
+            self.flight,
+            self.U,
+            self.action,
+            self.AC,
             self.RC,
             self.obs_low,
             self.obs_high,
-            self._all[:1],
-            self.obs[s],
-            self.reward[s],
-            self.lost[s],
+            mask,
+            self.obs,
+            self.reward,
+            self.lost,
             False,
-            self.steps[s],
-            self.eta[s],
-            self.P_nom[s],
-            self.tbuf[s],
+            self.steps,
+            self.eta,
+            self.P_nom,
+            self.tbuf,
         )
-        self.reward[k] = 0.0
-        self.lost[k] = False
+        self.reward[rows] = 0.0
+        self.lost[rows] = False
         if self.record_trace:
-            K.record_row(
-                0,
-                0,
-                self.X[s],
-                self.cmd[s],
-                self.acc_meas[s],
-                self.eta[s],
-                self.U[s],
-                self.P_nom[s],
-                self.reward[s],
-                self.tbuf[s],
-            )
+            for k in rows.tolist():
+                K.record_row(
+                    k,
+                    0,
+                    self.X,
+                    self.cmd,
+                    self.acc_meas,
+                    self.eta,
+                    self.U,
+                    self.P_nom,
+                    self.reward,
+                    self.tbuf,
+                )
 
     # ------------------------------------------------------------------ faults
     def time_s(self, k: int) -> float:
@@ -457,46 +469,27 @@ class Fleet:
 
     def _sync_params(self) -> None:
         """Plant parameter rows = nominal rows + the fault interface's state, for the rows whose
-        nominal row or faults changed (all rows when most did)."""
+        nominal row or faults changed."""
         fi = self.fi
-        dirty = fi.dirty | self._pnom_dirty
-        rows = np.flatnonzero(dirty)
-        r = slice(None) if rows.size > self.n // 4 else rows
+        rows = np.flatnonzero(fi.dirty | self._pnom_dirty)
         fi.dirty[:] = False
         self._pnom_dirty[:] = False
         self._fi_version = fi.version
         if rows.size == 0:
             return
-        P = self.P_nom[r].copy()  # (rows, N_PARAM); written back below
-        for i in range(L.N_ENGINES):
-            b = L.P_ENG + i * L.ENG_STRIDE
-            P[:, b + L.E_SCALE] *= fi.thrust_scale[r, i]
-            amp = fi.fluct_amplitude[r, i]
-            P[:, b + L.E_FLUCT_AMP] = np.where(amp > 0, amp, P[:, b + L.E_FLUCT_AMP])
-            P[:, b + L.E_FLUCT_OMEGA] = np.where(
-                amp > 0, 2.0 * math.pi / fi.fluct_period_s[r, i], P[:, b + L.E_FLUCT_OMEGA]
-            )
-            P[:, b + L.E_FLUCT_PHASE] = np.where(
-                amp > 0, fi.fluct_phase_rad[r, i], P[:, b + L.E_FLUCT_PHASE]
-            )
-            st = fi.stuck[r, i]
-            P[:, b + L.E_STUCK] = np.where(st, 1.0, P[:, b + L.E_STUCK])
-            P[:, b + L.E_STUCK_EPS] = np.where(st, fi.stuck_rad[r, i, 0], P[:, b + L.E_STUCK_EPS])
-            P[:, b + L.E_STUCK_PSI] = np.where(st, fi.stuck_rad[r, i, 1], P[:, b + L.E_STUCK_PSI])
-        rl = fi.rate_limit_rps[r]
-        has_rl = np.isfinite(rl)
-        nom_rl = P[:, L.P_RATE_LIMIT]
-        P[:, L.P_RATE_LIMIT] = np.where(
-            has_rl, np.where(nom_rl > 0, np.minimum(nom_rl, rl), rl), nom_rl
+        K.sync_params(
+            rows,
+            self.P,
+            self.P_nom,
+            fi.thrust_scale,
+            fi.fluct_amplitude,
+            fi.fluct_period_s,
+            fi.fluct_phase_rad,
+            fi.stuck,
+            fi.stuck_rad,
+            fi.rate_limit_rps,
+            fi.lag_s,
         )
-        lag = fi.lag_s[r]
-        has_lag = lag > 0
-        with np.errstate(divide="ignore"):
-            gain = -np.expm1(-P[:, L.P_DT] / np.where(has_lag, lag, 1.0))
-        P[:, L.P_LAG_GAIN] = np.where(
-            has_lag, np.minimum(P[:, L.P_LAG_GAIN], gain), P[:, L.P_LAG_GAIN]
-        )
-        self.P[r] = P
 
     # ------------------------------------------------------------------ step
     def step(self, actions: np.ndarray, active: np.ndarray | None = None) -> None:

@@ -60,8 +60,9 @@ class FaultInterface:
         self.on_apply = None
 
     # -- lifecycle -----------------------------------------------------------------------------
-    def clear(self, index: int | None = None) -> None:
-        """Back to the nominal vehicle (all vehicles when ``index`` is None)."""
+    def clear(self, index=None) -> None:
+        """Back to the nominal vehicle: vehicle ``index`` (an int or an int array of vehicles),
+        all vehicles when None."""
         idx = slice(None) if index is None else index
         self.thrust_scale[idx] = 1.0
         self.fluct_amplitude[idx] = 0.0
@@ -74,7 +75,7 @@ class FaultInterface:
         self.noise_std[idx] = 0.0
         self.bias[idx] = 0.0
         self.delay_steps[idx] = 0
-        for i in range(self.n) if index is None else [index]:
+        for i in range(self.n) if index is None else np.atleast_1d(index).tolist():
             self.active[i] = []
             self.pending[i] = []
         if self.sensor_corrupt:

@@ -119,16 +119,19 @@ class TVCAttitudeVectorEnv(VectorEnv):
     def traces(self):
         return self.fleet.traces
 
-    def _reset_row(self, k: int) -> None:
+    def _reset_rows(self, rows: np.ndarray) -> None:
+        """New episodes for sub-envs ``rows``: the fleet's reset, then each row's fault
+        scenario (drawn from its own generator after the fleet's draws, as a single env)."""
         fl = self.fleet
-        rng = self._rngs[k]
-        fl.reset_row(k, rng)
-        if self._suite is not None:
-            j = self._suite.draw(rng)
-            self.scenario_index[k] = j
-            fl.schedule_faults(k, self._suite.scenarios[j])
-        elif self._scenarios is not None:
-            fl.schedule_faults(k, self._scenarios[k])
+        rngs = [self._rngs[k] for k in rows.tolist()]
+        fl.reset_rows(rows, rngs)
+        for k, rng in zip(rows.tolist(), rngs, strict=True):
+            if self._suite is not None:
+                j = self._suite.draw(rng)
+                self.scenario_index[k] = j
+                fl.schedule_faults(k, self._suite.scenarios[j])
+            elif self._scenarios is not None:
+                fl.schedule_faults(k, self._scenarios[k])
 
     def reset(self, *, seed: int | Sequence[int] | None = None, options: dict | None = None):
         n = self.num_envs
@@ -144,10 +147,11 @@ class TVCAttitudeVectorEnv(VectorEnv):
         mask = np.ones(n, dtype=bool) if mask is None else np.asarray(mask, dtype=bool)
         if mask.shape != (n,):
             raise ValueError(f"options['reset_mask'] must be a bool array of shape ({n},)")
-        for k in np.flatnonzero(mask):
+        rows = np.flatnonzero(mask)
+        for k in rows.tolist():
             if seeds[k] is not None or not self._has_reset:
                 self._rngs[k] = seeding.np_random(seeds[k])[0]
-            self._reset_row(k)
+        self._reset_rows(rows)
         self.fleet.rngs = self._rngs
         self._autoreset[mask] = False
         self._has_reset = True
@@ -160,8 +164,7 @@ class TVCAttitudeVectorEnv(VectorEnv):
         ar = self._autoreset
         active = None
         if ar.any():
-            for k in np.flatnonzero(ar):
-                self._reset_row(k)
+            self._reset_rows(np.flatnonzero(ar))
             active = ~ar
         a = actions if isinstance(actions, np.ndarray) else np.asarray(actions)
         if a.dtype != np.float32 and a.dtype != np.float64:
