@@ -118,8 +118,16 @@ def gimbal_action_to_u(a, ac, u_out):
 def _observe_row(
     k, x, aux, cmd, rates_meas, acc_meas, flight, u, action, ac, rc, lo, hi, obs, reward, lost
 ):
-    """Row ``k`` of :func:`observe` (full arrays in, no per-row views: numba reference-counts
-    every view, which made a 1024-row step spend a quarter of a millisecond on them)."""
+    """Observation (float32, clipped to [lo, hi]), reward and loss-of-control flag of row ``k``.
+
+    x (n, nx) true state after the step; aux (n, N_AUX) plant outputs (status at 0);
+    cmd (n, 3) commanded angles [rad]; rates_meas, acc_meas (n, 3) sensor outputs;
+    flight (n, 2) Mach and qbar [Pa]; u (n, 7) the applied command; action (n, m) the
+    (clipped) action; rc reward constants. The reward is
+    ``-(w_track tanh(sum (e_k / scale)^2) + w_effort mean(action^2))`` minus the penalty when
+    control is lost. Full arrays and a row index, no per-row views (numba reference-counts every
+    view: 13 per row were a quarter of a 1024-row step).
+    """
     m = action.shape[1]
     tr = 0.0
     bad = aux[k, A_STATUS] != 0.0
@@ -161,40 +169,6 @@ def _observe_row(
         elif v > hi[j]:
             v = hi[j]
         obs[k, j] = v
-
-
-@njit(cache=True)
-def observe(
-    x, aux, cmd, rates_meas, acc_meas, flight, u, action, ac, rc, lo, hi, obs, reward, lost
-):
-    """Fill observations (float32, clipped to [lo, hi]), rewards and loss-of-control flags.
-
-    x (n, nx) true state after the step; aux (n, N_AUX) plant outputs (status at 0);
-    cmd (n, 3) commanded angles [rad]; rates_meas, acc_meas (n, 3) sensor outputs;
-    flight (n, 2) Mach and qbar [Pa]; u (n, 7) the applied command; action (n, m) the
-    (clipped) action; rc reward constants. The reward is
-    ``-(w_track tanh(sum (e_k / scale)^2) + w_effort mean(action^2))`` minus the penalty when
-    control is lost.
-    """
-    for k in range(x.shape[0]):
-        _observe_row(
-            k,
-            x,
-            aux,
-            cmd,
-            rates_meas,
-            acc_meas,
-            flight,
-            u,
-            action,
-            ac,
-            rc,
-            lo,
-            hi,
-            obs,
-            reward,
-            lost,
-        )
 
 
 def observation_bounds(n_action: int, gimbal_limit_rad: float) -> tuple[np.ndarray, np.ndarray]:

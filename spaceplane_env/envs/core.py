@@ -407,29 +407,7 @@ class Fleet:
         self.AUX[rows, L.A_OMEGA_DOT : L.A_OMEGA_DOT + 3] = 0.0
         self.rates_meas[rows] = self.X[rows, L.X_P : L.X_P + 3]
         self.acc_meas[rows] = 0.0
-        K.finish_step(
-            self.X,
-            self.AUX,
-            self.cmd,
-            self.rates_meas,
-            self.acc_meas,
-            self.flight,
-            self.U,
-            self.action,
-            self.AC,
-            self.RC,
-            self.obs_low,
-            self.obs_high,
-            mask,
-            self.obs,
-            self.reward,
-            self.lost,
-            False,
-            self.steps,
-            self.eta,
-            self.P_nom,
-            self.tbuf,
-        )
+        self._finish(mask, False)
         self.reward[rows] = 0.0
         self.lost[rows] = False
         if self.record_trace:
@@ -537,6 +515,15 @@ class Fleet:
         )
         if self.fi.sensor_corrupt:
             self._corrupt_sensors(active)
+        self._finish(act, self.record_trace)
+        if active is not None:
+            idle = ~active
+            self.reward[idle] = 0.0
+            self.lost[idle] = False
+
+    def _finish(self, active: np.ndarray, record: bool) -> None:
+        """Observations, rewards and loss-of-control flags of the ``active`` rows (compiled);
+        with ``record``, their trace rows."""
         K.finish_step(
             self.X,
             self.AUX,
@@ -550,20 +537,16 @@ class Fleet:
             self.RC,
             self.obs_low,
             self.obs_high,
-            act,
+            active,
             self.obs,
             self.reward,
             self.lost,
-            self.record_trace,
+            record,
             self.steps,
             self.eta,
             self.P,
             self.tbuf,
         )
-        if active is not None:
-            idle = ~active
-            self.reward[idle] = 0.0
-            self.lost[idle] = False
 
     def _corrupt_sensors(self, active: np.ndarray | None = None) -> None:
         """Delay, bias and noise from the fault interface on top of the exact sensors."""
