@@ -140,3 +140,31 @@ def test_env_batch_driver_equals_the_plant_kernel():
         kernel.step_batch_indexed_serial(x2, u, p, at, mt_one, idx, xo2, a2)
         x1[:], x2[:] = xo1, xo2
     assert np.array_equal(x1, x2) and np.array_equal(a1, a2)
+
+
+@pytest.mark.parametrize("action_mode", ["moment_fractions", "gimbal"])
+def test_fused_parallel_step_equals_single_envs(action_mode):
+    """Large batches take the one-pass parallel step (K.fused_step); without sensor faults it
+    runs, and every sub-env still equals its single env bit for bit, traces included."""
+    n = 20
+    scen = [
+        [],
+        [{"type": "engine_out", "engine": 3, "onset_s": 0.12}],
+        [{"type": "stuck_nozzle", "engine": 2, "eps_deg": -3.0, "psi_deg": 2.0}],
+        [{"type": "thrust_fluctuation", "amplitude": 0.2, "period_s": 0.5}],
+        [{"type": "gimbal_dynamics", "rate_limit_dps": 5.0, "lag_s": 0.05}],
+    ]
+    scenarios = [scen[i % len(scen)] for i in range(n)]
+    kw = dict(action_mode=action_mode, task="random", max_episode_steps=9, record_trace=True)
+    vec = TVCAttitudeVectorEnv(n, mach=[6.0, 18.0], faults=scenarios, **kw)
+    assert vec.fleet.fused
+    singles = [
+        FaultScenario(gym.make(ENV_ID, mach=[6.0, 18.0], **kw), scenarios[i]) for i in range(n)
+    ]
+    n_ends = side_by_side(vec, singles, seed=3, n_steps=20, rng=np.random.default_rng(2))
+    assert n_ends >= n  # autoresets happened
+    assert not vec.fleet.fi.sensor_corrupt  # the fused path ran throughout
+    for i in (0, 7, 19):
+        tv = vec.fleet.trace_columns(i)
+        ts = singles[i].unwrapped.fleet.trace_columns(0)
+        assert np.array_equal(tv, ts)

@@ -11,8 +11,9 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
+from numba import njit, prange
 
+from spaceplane_env.dynamics.kernel import _advance_row, _keep_alive, _n_chunks, _ws_size, _ws_views
 from spaceplane_env.dynamics.layout import (
     A_OMEGA_DOT,
     A_STATUS,
@@ -85,33 +86,43 @@ def thesis_allocate(eta, ac, u_out):
     by the roll thrusters only (eq. 5.11 exactly when the engines are not canted). Same
     arithmetic as :class:`baselines.allocation.ThesisAllocator` on the nominal vehicle.
     """
-    n = eta.shape[0]
-    for k in range(n):
-        ex = min(1.0, max(-1.0, eta[k, 0]))
-        ey = min(1.0, max(-1.0, eta[k, 1]))
-        ez = min(1.0, max(-1.0, eta[k, 2]))
-        m_x = ex * ac[k, AC_MMAX]
-        m_y = ey * ac[k, AC_MMAX + 1]
-        m_z = ez * ac[k, AC_MMAX + 2]
-        rcs = ac[k, AC_RCS]
-        u_out[k, 6] = min(max(m_x, -rcs), rcs)
-        d_eps = (m_y - ac[k, AC_M0Y]) / ac[k, AC_DE]
-        d_psi = (m_z - ac[k, AC_M0Z]) / ac[k, AC_DP]
-        for i in range(3):
-            le = ac[k, AC_LIM + 2 * i]
-            lp = ac[k, AC_LIM + 2 * i + 1]
-            u_out[k, 2 * i] = min(max(d_eps, -le), le)
-            u_out[k, 2 * i + 1] = min(max(d_psi, -lp), lp)
+    for k in range(eta.shape[0]):
+        _thesis_row(k, eta, ac, u_out)
+
+
+@njit(cache=True, inline="always")
+def _thesis_row(k, eta, ac, u_out):
+    """Row ``k`` of :func:`thesis_allocate`."""
+    ex = min(1.0, max(-1.0, eta[k, 0]))
+    ey = min(1.0, max(-1.0, eta[k, 1]))
+    ez = min(1.0, max(-1.0, eta[k, 2]))
+    m_x = ex * ac[k, AC_MMAX]
+    m_y = ey * ac[k, AC_MMAX + 1]
+    m_z = ez * ac[k, AC_MMAX + 2]
+    rcs = ac[k, AC_RCS]
+    u_out[k, 6] = min(max(m_x, -rcs), rcs)
+    d_eps = (m_y - ac[k, AC_M0Y]) / ac[k, AC_DE]
+    d_psi = (m_z - ac[k, AC_M0Z]) / ac[k, AC_DP]
+    for i in range(3):
+        le = ac[k, AC_LIM + 2 * i]
+        lp = ac[k, AC_LIM + 2 * i + 1]
+        u_out[k, 2 * i] = min(max(d_eps, -le), le)
+        u_out[k, 2 * i + 1] = min(max(d_psi, -lp), lp)
 
 
 @njit(cache=True)
 def gimbal_action_to_u(a, ac, u_out):
     """Normalised actions (n, 7) in [-1, 1] (clipped) -> u (n, 7): limits times action."""
-    n = a.shape[0]
-    for k in range(n):
-        for j in range(6):
-            u_out[k, j] = min(1.0, max(-1.0, a[k, j])) * ac[k, AC_LIM + j]
-        u_out[k, 6] = min(1.0, max(-1.0, a[k, 6])) * ac[k, AC_RCS]
+    for k in range(a.shape[0]):
+        _gimbal_row(k, a, ac, u_out)
+
+
+@njit(cache=True, inline="always")
+def _gimbal_row(k, a, ac, u_out):
+    """Row ``k`` of :func:`gimbal_action_to_u`."""
+    for j in range(6):
+        u_out[k, j] = min(1.0, max(-1.0, a[k, j])) * ac[k, AC_LIM + j]
+    u_out[k, 6] = min(1.0, max(-1.0, a[k, 6])) * ac[k, AC_RCS]
 
 
 @njit(cache=True, inline="always")
@@ -214,14 +225,20 @@ MODE_EXTERNAL = 2  # u computed outside (roll-tvc least squares)
 @njit(cache=True)
 def update_commands(cmd_times, cmd_vals, steps, dt, cmd):
     """Command in force at each vehicle's time: the last segment that has started."""
-    n, m = cmd_times.shape
-    for k in range(n):
-        t = steps[k] * dt + 1e-9
-        j = 0
-        while j + 1 < m and cmd_times[k, j + 1] <= t:
-            j += 1
-        for i in range(3):
-            cmd[k, i] = cmd_vals[k, j, i]
+    for k in range(cmd_times.shape[0]):
+        _commands_row(k, cmd_times, cmd_vals, steps, dt, cmd)
+
+
+@njit(cache=True, inline="always")
+def _commands_row(k, cmd_times, cmd_vals, steps, dt, cmd):
+    """Row ``k`` of :func:`update_commands`."""
+    m = cmd_times.shape[1]
+    t = steps[k] * dt + 1e-9
+    j = 0
+    while j + 1 < m and cmd_times[k, j + 1] <= t:
+        j += 1
+    for i in range(3):
+        cmd[k, i] = cmd_vals[k, j, i]
 
 
 @njit(cache=True)
@@ -395,3 +412,100 @@ def sync_params(
         if lag[k] > 0.0:
             gain = -math.expm1(-P[k, P_DT] / lag[k])
             P[k, P_LAG_GAIN] = min(P[k, P_LAG_GAIN], gain)
+
+
+@njit(cache=True, parallel=True)
+def fused_step(
+    a_in,
+    mode,
+    ac,
+    active,
+    action,
+    eta,
+    u,
+    x,
+    p,
+    at,
+    mt,
+    mt_index,
+    xo,
+    aux,
+    steps,
+    task_static,
+    cmd_times,
+    cmd_vals,
+    dt,
+    cmd,
+    rates_meas,
+    acc_meas,
+    flight,
+    rc,
+    lo,
+    hi,
+    obs,
+    reward,
+    lost,
+    record,
+    tbuf,
+):
+    """:func:`pre_step`, the plant step, :func:`post_step` and :func:`finish_step` of a whole
+    batch in one parallel pass over chunks of rows (thesis or gimbal action mode, exact
+    sensors): each row goes through the same arithmetic as the separate calls, so the results
+    are identical, but the env's own work is shared between the cores and the threads are woken
+    once per step. Returns False (nothing written) if an active row's action is not finite."""
+    n, m = action.shape
+    for k in range(n):
+        if active[k]:
+            for j in range(m):
+                if not math.isfinite(a_in[k, j]):
+                    return False
+    nb = x.shape[0]
+    nx = x.shape[1]
+    nc = _n_chunks(nb)
+    for c in prange(nc):
+        WS = np.zeros(_ws_size(nx))
+        K, H, D, W = _ws_views(WS, nx)
+        for k in range(c * nb // nc, (c + 1) * nb // nc):
+            if active[k]:
+                for j in range(m):
+                    action[k, j] = min(1.0, max(-1.0, a_in[k, j]))
+            if mode == MODE_GIMBAL:
+                _gimbal_row(k, action, ac, u)
+            elif mode == MODE_THESIS:
+                _thesis_row(k, action, ac, u)
+                if active[k]:
+                    for i in range(3):
+                        eta[k, i] = action[k, i]
+            _advance_row(x, u, p, at, mt, mt_index[k], xo, aux, k, K, H, D, W)
+            if active[k]:
+                for i in range(nx):
+                    x[k, i] = xo[k, i]
+                steps[k] += 1
+            if not task_static:
+                _commands_row(k, cmd_times, cmd_vals, steps, dt, cmd)
+            for i in range(3):
+                rates_meas[k, i] = x[k, X_P + i]
+                acc_meas[k, i] = aux[k, A_OMEGA_DOT + i]
+            if active[k]:
+                _observe_row(
+                    k,
+                    x,
+                    aux,
+                    cmd,
+                    rates_meas,
+                    acc_meas,
+                    flight,
+                    u,
+                    action,
+                    ac,
+                    rc,
+                    lo,
+                    hi,
+                    obs,
+                    reward,
+                    lost,
+                )
+                if record:
+                    record_row(k, steps[k], x, cmd, acc_meas, eta, u, p, reward, tbuf)
+        _keep_alive(WS)
+    return True

@@ -262,6 +262,8 @@ class Fleet:
         self._all = np.ones(n, dtype=bool)
         self._roll_tvc: list = [None] * n
         self.step_fn = None
+        # the vector env's large batches: one parallel pass per step (see K.fused_step)
+        self.fused = False
         self.mode = (
             K.MODE_GIMBAL
             if action_mode == "gimbal"
@@ -492,6 +494,47 @@ class Fleet:
             grown = np.zeros((self.n, 2 * self.tbuf.shape[1], self.tbuf.shape[2]))
             grown[:, : self.tbuf.shape[1]] = self.tbuf
             self.tbuf = grown
+        if self.fused and self.mode != K.MODE_EXTERNAL and not self.fi.sensor_corrupt:
+            # one parallel pass: actions, plant, clocks, commands, sensors, observations
+            if not K.fused_step(
+                a,
+                self.mode,
+                self.AC,
+                act,
+                self.action,
+                self.eta,
+                self.U,
+                self.X,
+                self.P,
+                self.AT,
+                self.MT,
+                self.MT_index,
+                self.XO,
+                self.AUX,
+                self.steps,
+                self.task_static,
+                self.cmd_times,
+                self.cmd_vals,
+                self.dt_s,
+                self.cmd,
+                self.rates_meas,
+                self.acc_meas,
+                self.flight,
+                self.RC,
+                self.obs_low,
+                self.obs_high,
+                self.obs,
+                self.reward,
+                self.lost,
+                self.record_trace,
+                self.tbuf,
+            ):
+                raise _nan_error()
+            if active is not None:
+                idle = ~active
+                self.reward[idle] = 0.0
+                self.lost[idle] = False
+            return
         if not K.pre_step(a, self.mode, self.AC, act, self.action, self.eta, self.U):
             raise _nan_error()
         if self.mode == K.MODE_EXTERNAL:
