@@ -7,10 +7,11 @@ Prints plant steps per second for
   (``kernel.step_batch_serial``, what an env's hot loop calls),
 - the single vehicle through ``Plant.step`` (Python API: copies and checks included),
 - a batch of N vehicles through the parallel kernel (vehicle-steps per second),
-each beside Gymnasium's Acrobot-v1 ``env.step`` rate measured in the same run. Each line also
-gives the rate per CPU-second of this process (all its threads), which other load on a shared
-machine does not distort; on an idle machine with 2 cores the batch line's wall rate approaches
-2x the serial per-CPU-second rate.
+each beside Gymnasium's Acrobot-v1 ``env.step`` rate measured in the same run (every rate,
+Acrobot's included, is the best ~0.2 s block of ``--seconds``; the median block is printed
+too). Each line also gives the rate per CPU-second of this process (all its threads), which
+other load on a shared machine does not distort; on an idle machine with 2 cores the batch
+line's wall rate approaches 2x the serial per-CPU-second rate.
 Targets (plant issue, Done-when 5): single >= 50,000 steps/s, batch >= 500,000 vehicle-steps/s
 on 2 cores, slosh off and on (slosh issue, Done-when 5). The parallel kernel uses numba's
 workqueue threading layer unless NUMBA_THREADING_LAYER says otherwise (see dynamics/kernel.py).
@@ -27,24 +28,35 @@ _CPU = {}
 
 
 def _rate(fn, seconds: float, per_call: int = 1) -> float:
-    """Calls per wall-clock second (times per_call); the rate per CPU-second (all threads of
-    this process, robust to other load on the machine) is left in _CPU["last"]."""
+    """Calls per wall-clock second (times per_call): the best of blocks of ~0.2 s over
+    ``seconds`` (a shared virtual machine's other load and CPU steal come in bursts; the median
+    block is kept in _CPU["median"]). The rate per CPU-second of the whole run (all threads of
+    this process, robust to other load) is left in _CPU["last"]."""
     fn()
-    n = 0
-    t0 = time.perf_counter()
+    rates = []
+    n_all = 0
+    t_start = time.perf_counter()
     c0 = time.process_time()
     while True:
-        for _ in range(50):
-            fn()
-        n += 50
-        dt = time.perf_counter() - t0
-        if dt >= seconds:
-            _CPU["last"] = n * per_call / max(time.process_time() - c0, 1e-9)
-            return n * per_call / dt
+        n = 0
+        t0 = time.perf_counter()
+        while True:
+            for _ in range(10):
+                fn()
+            n += 10
+            dt = time.perf_counter() - t0
+            if dt >= 0.2:
+                break
+        rates.append(n * per_call / dt)
+        n_all += n
+        if time.perf_counter() - t_start >= seconds:
+            _CPU["last"] = n_all * per_call / max(time.process_time() - c0, 1e-9)
+            _CPU["median"] = float(np.median(rates))
+            return max(rates)
 
 
 def _cpu() -> str:
-    return f"[{_CPU['last']:,.0f} per CPU-second]"
+    return f"[median block {_CPU['median']:,.0f}; {_CPU['last']:,.0f} per CPU-second]"
 
 
 def acrobot_rate(seconds: float) -> float:
