@@ -334,6 +334,39 @@ def post_step(
     exact_sensors(x, aux, rates_meas, acc_meas)
 
 
+@njit(cache=True, inline="always")
+def _finish_row(
+    k,
+    x,
+    aux,
+    cmd,
+    rates_meas,
+    acc_meas,
+    flight,
+    u,
+    action,
+    ac,
+    rc,
+    lo,
+    hi,
+    obs,
+    reward,
+    lost,
+    record,
+    steps,
+    eta,
+    p,
+    tbuf,
+):
+    """Observation, reward and loss-of-control flag of row ``k``; its trace row with
+    ``record``."""
+    _observe_row(
+        k, x, aux, cmd, rates_meas, acc_meas, flight, u, action, ac, rc, lo, hi, obs, reward, lost
+    )
+    if record:
+        record_row(k, steps[k], x, cmd, acc_meas, eta, u, p, reward, tbuf)
+
+
 @njit(cache=True)
 def finish_step(
     x,
@@ -362,7 +395,7 @@ def finish_step(
     n = x.shape[0]
     for k in range(n):
         if active[k]:
-            _observe_row(
+            _finish_row(
                 k,
                 x,
                 aux,
@@ -379,9 +412,12 @@ def finish_step(
                 obs,
                 reward,
                 lost,
+                record,
+                steps,
+                eta,
+                p,
+                tbuf,
             )
-            if record:
-                record_row(k, steps[k], x, cmd, acc_meas, eta, u, p, reward, tbuf)
 
 
 @njit(cache=True)
@@ -487,7 +523,7 @@ def fused_step(
                 rates_meas[k, i] = x[k, X_P + i]
                 acc_meas[k, i] = aux[k, A_OMEGA_DOT + i]
             if active[k]:
-                _observe_row(
+                _finish_row(
                     k,
                     x,
                     aux,
@@ -504,8 +540,11 @@ def fused_step(
                     obs,
                     reward,
                     lost,
+                    record,
+                    steps,
+                    eta,
+                    p,
+                    tbuf,
                 )
-                if record:
-                    record_row(k, steps[k], x, cmd, acc_meas, eta, u, p, reward, tbuf)
         _keep_alive(WS)
     return True

@@ -495,46 +495,53 @@ class Fleet:
             grown[:, : self.tbuf.shape[1]] = self.tbuf
             self.tbuf = grown
         if self.fused and self.mode != K.MODE_EXTERNAL and not self.fi.sensor_corrupt:
-            # one parallel pass: actions, plant, clocks, commands, sensors, observations
-            if not K.fused_step(
-                a,
-                self.mode,
-                self.AC,
-                act,
-                self.action,
-                self.eta,
-                self.U,
-                self.X,
-                self.P,
-                self.AT,
-                self.MT,
-                self.MT_index,
-                self.XO,
-                self.AUX,
-                self.steps,
-                self.task_static,
-                self.cmd_times,
-                self.cmd_vals,
-                self.dt_s,
-                self.cmd,
-                self.rates_meas,
-                self.acc_meas,
-                self.flight,
-                self.RC,
-                self.obs_low,
-                self.obs_high,
-                self.obs,
-                self.reward,
-                self.lost,
-                self.record_trace,
-                self.tbuf,
-            ):
-                raise _nan_error()
-            if active is not None:
-                idle = ~active
-                self.reward[idle] = 0.0
-                self.lost[idle] = False
-            return
+            self._step_fused(a, act)
+        else:
+            self._step_separate(a, act, active)
+        if active is not None:
+            idle = ~active
+            self.reward[idle] = 0.0
+            self.lost[idle] = False
+
+    def _step_fused(self, a: np.ndarray, act: np.ndarray) -> None:
+        # one parallel pass: actions, plant, clocks, commands, sensors, observations
+        if not K.fused_step(
+            a,
+            self.mode,
+            self.AC,
+            act,
+            self.action,
+            self.eta,
+            self.U,
+            self.X,
+            self.P,
+            self.AT,
+            self.MT,
+            self.MT_index,
+            self.XO,
+            self.AUX,
+            self.steps,
+            self.task_static,
+            self.cmd_times,
+            self.cmd_vals,
+            self.dt_s,
+            self.cmd,
+            self.rates_meas,
+            self.acc_meas,
+            self.flight,
+            self.RC,
+            self.obs_low,
+            self.obs_high,
+            self.obs,
+            self.reward,
+            self.lost,
+            self.record_trace,
+            self.tbuf,
+        ):
+            raise _nan_error()
+
+    def _step_separate(self, a: np.ndarray, act: np.ndarray, active) -> None:
+        # actions, plant, clocks and sensors as separate calls, with Python in between
         if not K.pre_step(a, self.mode, self.AC, act, self.action, self.eta, self.U):
             raise _nan_error()
         if self.mode == K.MODE_EXTERNAL:
@@ -559,10 +566,6 @@ class Fleet:
         if self.fi.sensor_corrupt:
             self._corrupt_sensors(active)
         self._finish(act, self.record_trace)
-        if active is not None:
-            idle = ~active
-            self.reward[idle] = 0.0
-            self.lost[idle] = False
 
     def _finish(self, active: np.ndarray, record: bool) -> None:
         """Observations, rewards and loss-of-control flags of the ``active`` rows (compiled);
