@@ -142,10 +142,14 @@ def test_env_batch_driver_equals_the_plant_kernel():
     assert np.array_equal(x1, x2) and np.array_equal(a1, a2)
 
 
-@pytest.mark.parametrize("action_mode", ["moment_fractions", "gimbal"])
-def test_fused_parallel_step_equals_single_envs(action_mode):
-    """Large batches take the one-pass parallel step (K.fused_step); without sensor faults it
-    runs, and every sub-env still equals its single env bit for bit, traces included."""
+@pytest.mark.parametrize(
+    "action_mode, sensor_faults",
+    [("moment_fractions", False), ("gimbal", False), ("moment_fractions", True)],
+)
+def test_fused_parallel_step_equals_single_envs(action_mode, sensor_faults):
+    """Large batches take the one-pass parallel step (K.fused_step); every sub-env still equals
+    its single env (which takes the separate calls) bit for bit, traces included, with sensor
+    noise (drawn from the same generators), delay and bias too."""
     n = 20
     scen = [
         [],
@@ -154,6 +158,15 @@ def test_fused_parallel_step_equals_single_envs(action_mode):
         [{"type": "thrust_fluctuation", "amplitude": 0.2, "period_s": 0.5}],
         [{"type": "gimbal_dynamics", "rate_limit_dps": 5.0, "lag_s": 0.05}],
     ]
+    if sensor_faults:
+        scen += [
+            [{"type": "sensor_noise", "signal": "angular_acceleration", "std": 0.7}],
+            [
+                {"type": "sensor_delay", "signal": "rates", "delay_s": 0.08, "onset_s": 0.04},
+                {"type": "sensor_bias", "signal": "rates", "bias": [0.0, 0.1, 0.0]},
+            ],
+            [{"type": "sensor_noise", "signal": "rates", "std": [0.1, 0.2, 0.0], "onset_s": 0.1}],
+        ]
     scenarios = [scen[i % len(scen)] for i in range(n)]
     kw = dict(action_mode=action_mode, task="random", max_episode_steps=9, record_trace=True)
     vec = TVCAttitudeVectorEnv(n, mach=[6.0, 18.0], faults=scenarios, **kw)
@@ -163,7 +176,7 @@ def test_fused_parallel_step_equals_single_envs(action_mode):
     ]
     n_ends = side_by_side(vec, singles, seed=3, n_steps=20, rng=np.random.default_rng(2))
     assert n_ends >= n  # autoresets happened
-    assert not vec.fleet.fi.sensor_corrupt  # the fused path ran throughout
+    assert vec.fleet.fi.sensor_corrupt == sensor_faults
     for i in (0, 7, 19):
         tv = vec.fleet.trace_columns(i)
         ts = singles[i].unwrapped.fleet.trace_columns(0)

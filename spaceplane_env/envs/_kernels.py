@@ -450,6 +450,45 @@ def sync_params(
             P[k, P_LAG_GAIN] = min(P[k, P_LAG_GAIN], gain)
 
 
+@njit(cache=True, inline="always")
+def _corrupt_row(
+    k, active_k, use_delay, steps, history, delay_steps, bias, noise_std, z, rates_meas, acc_meas
+):
+    """Sensor delay, bias and noise of row ``k`` on top of its exact readings: the arithmetic
+    of ``Fleet._corrupt_sensors`` for one row (delay ring buffer written for every row when any
+    row has a delay, read where this row's delay > 0; noise on active rows only)."""
+    nh = history.shape[1]
+    if use_delay:
+        slot = steps[k] % nh
+        for i in range(3):
+            history[k, slot, 0, i] = rates_meas[k, i]
+            history[k, slot, 1, i] = acc_meas[k, i]
+        for sig in range(2):
+            ds = min(delay_steps[k, sig], nh - 1)
+            if ds > 0:
+                idx = (steps[k] - ds) % nh
+                if steps[k] - ds < 1:
+                    idx = 1 % nh  # before the delay has filled, the first reading is held
+                for i in range(3):
+                    if sig == 0:
+                        rates_meas[k, i] = history[k, idx, 0, i]
+                    else:
+                        acc_meas[k, i] = history[k, idx, 1, i]
+    for i in range(3):
+        rates_meas[k, i] += bias[k, 0, i]
+        acc_meas[k, i] += bias[k, 1, i]
+    if active_k:
+        noisy = False
+        for sig in range(2):
+            for i in range(3):
+                if noise_std[k, sig, i] != 0.0:
+                    noisy = True
+        if noisy:
+            for i in range(3):
+                rates_meas[k, i] += noise_std[k, 0, i] * z[k, 0, i]
+                acc_meas[k, i] += noise_std[k, 1, i] * z[k, 1, i]
+
+
 @njit(cache=True, parallel=True)
 def fused_step(
     a_in,
@@ -483,12 +522,26 @@ def fused_step(
     lost,
     record,
     tbuf,
+    corrupt,
+    history,
+    delay_steps,
+    bias,
+    noise_std,
+    noise_z,
 ):
-    """:func:`pre_step`, the plant step, :func:`post_step` and :func:`finish_step` of a whole
-    batch in one parallel pass over chunks of rows (thesis or gimbal action mode, exact
-    sensors): each row goes through the same arithmetic as the separate calls, so the results
-    are identical, but the env's own work is shared between the cores and the threads are woken
-    once per step. Returns False (nothing written) if an active row's action is not finite."""
+    """:func:`pre_step`, the plant step, :func:`post_step`, the sensor faults and
+    :func:`finish_step` of a whole batch in one parallel pass over chunks of rows (thesis or
+    gimbal action mode): each row goes through the same arithmetic as the separate calls, so
+    the results are identical, but the env's own work is shared between the cores and the
+    threads are woken once per step. Returns False (nothing written) if an active row's action
+    is not finite.
+
+    Sensor faults (``corrupt``): ``history`` (n, H, 2, 3) the delay ring buffer (written only
+    when ``delay_steps`` (n, 2) has an entry > 0; any array otherwise), ``bias`` and
+    ``noise_std`` (n, 2, 3) [rad/s, rad/s^2], ``noise_z`` (n, 2, 3) the standard normal draws of
+    this step for the active rows with noise (drawn by the caller from each row's generator,
+    as the separate path does after the plant step).
+    """
     n, m = action.shape
     for k in range(n):
         if active[k]:
@@ -497,6 +550,11 @@ def fused_step(
                     return False
     nb = x.shape[0]
     nx = x.shape[1]
+    use_delay = False
+    if corrupt:
+        for k in range(nb):
+            if delay_steps[k, 0] > 0 or delay_steps[k, 1] > 0:
+                use_delay = True
     nc = _n_chunks(nb)
     for c in prange(nc):
         WS = np.zeros(_ws_size(nx))
@@ -522,6 +580,20 @@ def fused_step(
             for i in range(3):
                 rates_meas[k, i] = x[k, X_P + i]
                 acc_meas[k, i] = aux[k, A_OMEGA_DOT + i]
+            if corrupt:
+                _corrupt_row(
+                    k,
+                    active[k],
+                    use_delay,
+                    steps,
+                    history,
+                    delay_steps,
+                    bias,
+                    noise_std,
+                    noise_z,
+                    rates_meas,
+                    acc_meas,
+                )
             if active[k]:
                 _finish_row(
                     k,

@@ -264,6 +264,8 @@ class Fleet:
         self.step_fn = None
         # the vector env's large batches: one parallel pass per step (see K.fused_step)
         self.fused = False
+        self._noise_z = np.zeros((n, 2, 3))
+        self._no_history = np.zeros((1, 1, 2, 3))
         self.mode = (
             K.MODE_GIMBAL
             if action_mode == "gimbal"
@@ -494,7 +496,7 @@ class Fleet:
             grown = np.zeros((self.n, 2 * self.tbuf.shape[1], self.tbuf.shape[2]))
             grown[:, : self.tbuf.shape[1]] = self.tbuf
             self.tbuf = grown
-        if self.fused and self.mode != K.MODE_EXTERNAL and not self.fi.sensor_corrupt:
+        if self.fused and self.mode != K.MODE_EXTERNAL:
             self._step_fused(a, act)
         else:
             self._step_separate(a, act, active)
@@ -505,6 +507,16 @@ class Fleet:
 
     def _step_fused(self, a: np.ndarray, act: np.ndarray) -> None:
         # one parallel pass: actions, plant, clocks, commands, sensors, observations
+        fi = self.fi
+        corrupt = fi.sensor_corrupt
+        if corrupt:
+            if fi.delay_steps.any() and self.history is None:
+                self.history = np.zeros((self.n, HISTORY, 2, 3))
+            # this step's noise, drawn from each noisy active row's generator in row order as
+            # _corrupt_sensors draws it (the plant step draws nothing in between)
+            for k in np.flatnonzero(fi.noise_std.reshape(self.n, 6).any(axis=1) & act):
+                self._noise_z[k] = self.rngs[k].standard_normal(6).reshape(2, 3)
+        history = self.history if self.history is not None else self._no_history
         if not K.fused_step(
             a,
             self.mode,
@@ -537,6 +549,12 @@ class Fleet:
             self.lost,
             self.record_trace,
             self.tbuf,
+            corrupt,
+            history,
+            fi.delay_steps,
+            fi.bias,
+            fi.noise_std,
+            self._noise_z,
         ):
             raise _nan_error()
 
