@@ -444,10 +444,12 @@ class Fleet:
         self.events[k].append((t, spec.type, d))
 
     def apply_due(self, active: np.ndarray | None = None) -> None:
-        pend = self.fi.pending
-        for k in range(self.n):
-            if pend[k] and (active is None or active[k]):
-                self.fi.apply_due(k)
+        """Apply the pending faults whose onset has come (vehicles in index order)."""
+        due = self.fi.next_onset_s <= self.steps * self.dt_s + 1e-9
+        if active is not None:
+            due &= active
+        for k in np.flatnonzero(due).tolist():
+            self.fi.apply_due(k)
 
     def _sync_params(self) -> None:
         """Plant parameter rows = nominal rows + the fault interface's state, for the rows whose

@@ -55,6 +55,9 @@ class FaultInterface:
         self.version = 0
         self.dirty = np.zeros(n, dtype=bool)
         self.pending: list[list[FaultSpec]] = [[] for _ in range(n)]
+        # earliest onset among each vehicle's pending faults [s] (inf: none), so the env finds
+        # the vehicles with a fault due without visiting every vehicle's list
+        self.next_onset_s = np.full(n, math.inf)
         # Set by the env: time since reset of vehicle i [s], and a hook called on each onset.
         self.clock = lambda index: 0.0
         self.on_apply = None
@@ -78,6 +81,7 @@ class FaultInterface:
         for i in range(self.n) if index is None else np.atleast_1d(index).tolist():
             self.active[i] = []
             self.pending[i] = []
+        self.next_onset_s[idx] = math.inf
         if self.sensor_corrupt:
             self.sensor_corrupt = bool(
                 self.noise_std.any() or self.bias.any() or self.delay_steps.any()
@@ -88,7 +92,7 @@ class FaultInterface:
     @property
     def pending_any(self) -> bool:
         """Whether any vehicle has a fault waiting for its onset."""
-        return any(self.pending)
+        return bool(np.isfinite(self.next_onset_s).any())
 
     def record(self, spec: FaultSpec, time_s: float, index: int = 0) -> None:
         """Note an applied fault for ``info['faults']`` and the episode trace's events."""
@@ -113,6 +117,7 @@ class FaultInterface:
                 apply_fault(self, spec, index=index, time_s=now)
             else:
                 self.pending[index].append(spec)
+                self.next_onset_s[index] = min(self.next_onset_s[index], spec.onset_s)
 
     def apply_due(self, index: int) -> None:
         """Apply the pending faults of vehicle ``index`` whose onset has come."""
@@ -124,7 +129,9 @@ class FaultInterface:
         now = self.clock(index)
         due = [s for s in pend if s.onset_s <= now + 1e-9]
         if due:
-            self.pending[index] = [s for s in pend if s.onset_s > now + 1e-9]
+            left = [s for s in pend if s.onset_s > now + 1e-9]
+            self.pending[index] = left
+            self.next_onset_s[index] = min((s.onset_s for s in left), default=math.inf)
             for s in due:
                 apply_fault(self, s, index=index, time_s=now)
 
