@@ -181,3 +181,14 @@ def test_fused_parallel_step_equals_single_envs(action_mode, sensor_faults):
         tv = vec.fleet.trace_columns(i)
         ts = singles[i].unwrapped.fleet.trace_columns(0)
         assert np.array_equal(tv, ts)
+
+
+def test_fused_parallel_step_with_slosh_equals_single_envs():
+    """The one-pass parallel step carries the slosh states (51 per vehicle) like the plant's own
+    batch drivers: sub-envs equal single envs bit for bit."""
+    n = 17
+    vec = TVCAttitudeVectorEnv(n, mach=15.0, slosh=True, max_episode_steps=8)
+    assert vec.fleet.fused
+    singles = [gym.make(ENV_ID, mach=15.0, slosh=True, max_episode_steps=8) for _ in range(n)]
+    n_ends = side_by_side(vec, singles, seed=5, n_steps=12, rng=np.random.default_rng(0))
+    assert n_ends >= n
