@@ -113,13 +113,16 @@ from .layout import (
 )
 from .slosh import rigid_part, slosh_rhs_flat
 
-# Threading layer of the parallel batch drivers. Numba's default picks OpenMP, whose threads
-# spin-wait between launches: on a loaded machine (more runnable threads than cores) a batch of
-# 256 ran ~6x slower than serially (15,000 vs 105,000 vehicle-steps/s). The workqueue layer
-# sleeps instead and runs near the serial rate per CPU. It is chosen here, before any parallel
-# launch, unless the user picked a layer (NUMBA_THREADING_LAYER or numba.config); it applies to
-# the whole process's numba code and does not support nested parallel launches. OpenMP with
-# OMP_WAIT_POLICY=PASSIVE (set before the process starts) is as good or better.
+# Threading layer of the parallel batch drivers, chosen before any parallel launch unless the user
+# picked one (NUMBA_THREADING_LAYER or numba.config); it applies to the whole process's numba
+# code and does not support nested parallel launches. workqueue sleeps between launches: it
+# neither collapses under load (OpenMP's default spin-wait ran a batch of 256 ~6x slower than
+# serially on a loaded machine) nor breaks fork(). OpenMP with OMP_WAIT_POLICY=PASSIVE sleeps
+# too and launches about twice as fast on an idle machine (batch of 256, same minute: ~800,000
+# against ~400,000 vehicle-steps/s), but GNU OpenMP is not fork-safe: a process that forks
+# after a parallel launch (multiprocessing's default on Linux, the campaign's worker pool)
+# aborts its children ("fork() called from a process already using GNU OpenMP"). Set both
+# variables before starting Python to opt in where nothing forks.
 if "NUMBA_THREADING_LAYER" not in os.environ and numba.config.THREADING_LAYER == "default":
     numba.config.THREADING_LAYER = "workqueue"
 
