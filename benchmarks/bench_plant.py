@@ -6,7 +6,9 @@ Prints plant steps per second for
 - the single vehicle through the compiled batch-of-one kernel with preallocated arrays
   (``kernel.step_batch_serial``, what an env's hot loop calls),
 - the single vehicle through ``Plant.step`` (Python API: copies and checks included),
-- a batch of N vehicles through the parallel kernel (vehicle-steps per second),
+- a batch of N vehicles through the parallel driver that ``Plant.step_batch`` and the vector
+  env use (the calling thread plus persistent workers, ``kernel.step_batch_threads``), beside
+  numba's ``prange`` driver and the serial one (vehicle-steps per second),
 each beside Gymnasium's Acrobot-v1 ``env.step`` rate measured in the same run (every rate,
 Acrobot's included, is the best ~0.2 s block of ``--seconds``; the median block is printed
 too). Each line also gives the rate per CPU-second of this process (all its threads), which
@@ -161,10 +163,15 @@ def main(argv=None) -> None:
         ATn, MTn = p._tables(n)  # per-row aero tables, one shared mass-table row
         XOn = np.empty_like(X)
         X0n = X.copy()
+        K.step_batch_indexed_parallel(X.copy(), U, P, ATn, MTn, IDXn, XOn, AUXn)  # layer up
         for fn, how in (
             (
+                K.step_batch_threads,
+                f"parallel ({numba.get_num_threads()} threads: caller + workers, Plant.step_batch)",
+            ),
+            (
                 K.step_batch_indexed_parallel,
-                f"parallel kernel ({numba.get_num_threads()} threads, {numba.threading_layer()})",
+                f"numba prange ({numba.get_num_threads()} threads, {numba.threading_layer()})",
             ),
             (K.step_batch_indexed_serial, "serial kernel (1 thread)"),
         ):
@@ -175,7 +182,7 @@ def main(argv=None) -> None:
                 restart(X, X0n)
 
             r = _rate(batch, args.seconds, per_call=n)
-            target = "; target 500,000 on 2 cores" if fn is K.step_batch_indexed_parallel else ""
+            target = "; target 500,000 on 2 cores" if fn is K.step_batch_threads else ""
             print(
                 f"batch of {n}{what}, {how}: {r:,.0f} vehicle-steps/s "
                 f"(x{r / acro:.1f} Acrobot-v1{target}) {_cpu()}"

@@ -992,6 +992,22 @@ def step_batch_indexed_parallel(X, U, P, AT, MT, MT_index, XO, AUX):
         _run_chunk(X, U, P, AT, MT, MT_index, XO, AUX, c * nb // nc, (c + 1) * nb // nc)
 
 
+@njit(cache=True, nogil=True)
+def step_rows_indexed(X, U, P, AT, MT, MT_index, XO, AUX, b0, b1):
+    """As :func:`step_batch_indexed_serial` for vehicles b0 <= b < b1 only, without the GIL: the
+    row-range driver of :func:`step_batch_threads` (one call per thread)."""
+    _run_chunk(X, U, P, AT, MT, MT_index, XO, AUX, b0, b1)
+
+
+def step_batch_threads(X, U, P, AT, MT, MT_index, XO, AUX):
+    """As :func:`step_batch_indexed_parallel`, with the rows split between the calling thread
+    and persistent workers (:mod:`.threads`): one worker wake-up per call instead of a numba
+    thread-pool launch. Same results (the vehicles are independent)."""
+    from .threads import run_rows
+
+    run_rows(step_rows_indexed, X.shape[0], X, U, P, AT, MT, MT_index, XO, AUX)
+
+
 @njit(cache=True)
 def rollout(x0, U, P, AT, MT, XS, AUXS):
     """Open-loop run of one vehicle: ``U`` (n_steps, 7) commands, states into ``XS`` (n+1, n_x)."""

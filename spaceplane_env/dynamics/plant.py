@@ -487,7 +487,7 @@ class Plant:
             aux = np.empty((n, N_AUX))
         if parallel is None:
             parallel = n >= PARALLEL_MIN_BATCH
-        fn = K.step_batch_indexed_parallel if parallel else K.step_batch_indexed_serial
+        fn = K.step_batch_threads if parallel else K.step_batch_indexed_serial
         fn(X, U, P, AT, MT, MT_index, out, aux)
         return out, aux
 

@@ -11,9 +11,9 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit, prange
+from numba import njit
 
-from spaceplane_env.dynamics.kernel import _advance_row, _keep_alive, _n_chunks, _ws_size, _ws_views
+from spaceplane_env.dynamics.kernel import _advance_row, _keep_alive, _ws_size, _ws_views
 from spaceplane_env.dynamics.layout import (
     A_OMEGA_DOT,
     A_STATUS,
@@ -489,8 +489,8 @@ def _corrupt_row(
                 acc_meas[k, i] += noise_std[k, 1, i] * z[k, 1, i]
 
 
-@njit(cache=True, parallel=True)
-def fused_step(
+@njit(cache=True, nogil=True)
+def fused_rows(
     a_in,
     mode,
     ac,
@@ -528,95 +528,104 @@ def fused_step(
     bias,
     noise_std,
     noise_z,
+    use_delay,
+    b0,
+    b1,
 ):
     """:func:`pre_step`, the plant step, :func:`post_step`, the sensor faults and
-    :func:`finish_step` of a whole batch in one parallel pass over chunks of rows (thesis or
-    gimbal action mode): each row goes through the same arithmetic as the separate calls, so
-    the results are identical, but the env's own work is shared between the cores and the
-    threads are woken once per step. Returns False (nothing written) if an active row's action
-    is not finite.
+    :func:`finish_step` for rows b0 <= k < b1 in one pass, without the GIL (thesis or gimbal
+    action mode; one call per thread, see :mod:`spaceplane_env.dynamics.threads`): each row goes
+    through the same arithmetic as the separate calls, so the results are identical, but the
+    env's own work is shared between the cores and one worker wake-up serves the whole step.
+    The actions must have passed :func:`actions_finite`.
 
     Sensor faults (``corrupt``): ``history`` (n, H, 2, 3) the delay ring buffer (written only
-    when ``delay_steps`` (n, 2) has an entry > 0; any array otherwise), ``bias`` and
-    ``noise_std`` (n, 2, 3) [rad/s, rad/s^2], ``noise_z`` (n, 2, 3) the standard normal draws of
-    this step for the active rows with noise (drawn by the caller from each row's generator,
-    as the separate path does after the plant step).
+    when ``use_delay``, i.e. ``delay_steps`` (n, 2) has an entry > 0; any array otherwise),
+    ``bias`` and ``noise_std`` (n, 2, 3) [rad/s, rad/s^2], ``noise_z`` (n, 2, 3) the standard
+    normal draws of this step for the active rows with noise (drawn by the caller from each
+    row's generator, as the separate path does after the plant step).
     """
-    n, m = action.shape
-    for k in range(n):
+    m = action.shape[1]
+    nx = x.shape[1]
+    WS = np.zeros(_ws_size(nx))
+    K, H, D, W = _ws_views(WS, nx)
+    for k in range(b0, b1):
         if active[k]:
             for j in range(m):
+                action[k, j] = min(1.0, max(-1.0, a_in[k, j]))
+        if mode == MODE_GIMBAL:
+            _gimbal_row(k, action, ac, u)
+        elif mode == MODE_THESIS:
+            _thesis_row(k, action, ac, u)
+            if active[k]:
+                for i in range(3):
+                    eta[k, i] = action[k, i]
+        _advance_row(x, u, p, at, mt, mt_index[k], xo, aux, k, K, H, D, W)
+        if active[k]:
+            for i in range(nx):
+                x[k, i] = xo[k, i]
+            steps[k] += 1
+        if not task_static:
+            _commands_row(k, cmd_times, cmd_vals, steps, dt, cmd)
+        for i in range(3):
+            rates_meas[k, i] = x[k, X_P + i]
+            acc_meas[k, i] = aux[k, A_OMEGA_DOT + i]
+        if corrupt:
+            _corrupt_row(
+                k,
+                active[k],
+                use_delay,
+                steps,
+                history,
+                delay_steps,
+                bias,
+                noise_std,
+                noise_z,
+                rates_meas,
+                acc_meas,
+            )
+        if active[k]:
+            _finish_row(
+                k,
+                x,
+                aux,
+                cmd,
+                rates_meas,
+                acc_meas,
+                flight,
+                u,
+                action,
+                ac,
+                rc,
+                lo,
+                hi,
+                obs,
+                reward,
+                lost,
+                record,
+                steps,
+                eta,
+                p,
+                tbuf,
+            )
+    return _keep_alive(WS)
+
+
+@njit(cache=True)
+def actions_finite(a_in, active):
+    """Whether every active row's action is finite (checked before :func:`fused_rows`)."""
+    for k in range(a_in.shape[0]):
+        if active[k]:
+            for j in range(a_in.shape[1]):
                 if not math.isfinite(a_in[k, j]):
                     return False
-    nb = x.shape[0]
-    nx = x.shape[1]
-    use_delay = False
-    if corrupt:
-        for k in range(nb):
-            if delay_steps[k, 0] > 0 or delay_steps[k, 1] > 0:
-                use_delay = True
-    nc = _n_chunks(nb)
-    for c in prange(nc):
-        WS = np.zeros(_ws_size(nx))
-        K, H, D, W = _ws_views(WS, nx)
-        for k in range(c * nb // nc, (c + 1) * nb // nc):
-            if active[k]:
-                for j in range(m):
-                    action[k, j] = min(1.0, max(-1.0, a_in[k, j]))
-            if mode == MODE_GIMBAL:
-                _gimbal_row(k, action, ac, u)
-            elif mode == MODE_THESIS:
-                _thesis_row(k, action, ac, u)
-                if active[k]:
-                    for i in range(3):
-                        eta[k, i] = action[k, i]
-            _advance_row(x, u, p, at, mt, mt_index[k], xo, aux, k, K, H, D, W)
-            if active[k]:
-                for i in range(nx):
-                    x[k, i] = xo[k, i]
-                steps[k] += 1
-            if not task_static:
-                _commands_row(k, cmd_times, cmd_vals, steps, dt, cmd)
-            for i in range(3):
-                rates_meas[k, i] = x[k, X_P + i]
-                acc_meas[k, i] = aux[k, A_OMEGA_DOT + i]
-            if corrupt:
-                _corrupt_row(
-                    k,
-                    active[k],
-                    use_delay,
-                    steps,
-                    history,
-                    delay_steps,
-                    bias,
-                    noise_std,
-                    noise_z,
-                    rates_meas,
-                    acc_meas,
-                )
-            if active[k]:
-                _finish_row(
-                    k,
-                    x,
-                    aux,
-                    cmd,
-                    rates_meas,
-                    acc_meas,
-                    flight,
-                    u,
-                    action,
-                    ac,
-                    rc,
-                    lo,
-                    hi,
-                    obs,
-                    reward,
-                    lost,
-                    record,
-                    steps,
-                    eta,
-                    p,
-                    tbuf,
-                )
-        _keep_alive(WS)
     return True
+
+
+@njit(cache=True)
+def any_delay(delay_steps):
+    """Whether some vehicle's sensor has a transport delay (the ring buffer is then written)."""
+    for k in range(delay_steps.shape[0]):
+        if delay_steps[k, 0] > 0 or delay_steps[k, 1] > 0:
+            return True
+    return False

@@ -162,5 +162,5 @@ def step_function(n: int):
 
     # the plant's own drivers that share the mass tables by index
     if n >= PARALLEL_MIN_BATCH:
-        return kernel.step_batch_indexed_parallel
+        return kernel.step_batch_threads
     return kernel.step_batch_indexed_serial

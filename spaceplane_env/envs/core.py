@@ -19,6 +19,7 @@ import numpy as np
 import yaml
 
 from spaceplane_env.dynamics import layout as L
+from spaceplane_env.dynamics.threads import run_rows
 from spaceplane_env.envs import _kernels as K
 from spaceplane_env.envs._vehicle import VehicleRows, build_vehicle
 from spaceplane_env.envs.fault_interface import FaultInterface
@@ -519,7 +520,12 @@ class Fleet:
             for k in np.flatnonzero(fi.noise_std.reshape(self.n, 6).any(axis=1) & act):
                 self._noise_z[k] = self.rngs[k].standard_normal(6).reshape(2, 3)
         history = self.history if self.history is not None else self._no_history
-        if not K.fused_step(
+        if not K.actions_finite(a, act):
+            raise _nan_error()
+        use_delay = bool(corrupt and K.any_delay(fi.delay_steps))
+        run_rows(
+            K.fused_rows,
+            self.n,
             a,
             self.mode,
             self.AC,
@@ -557,8 +563,8 @@ class Fleet:
             fi.bias,
             fi.noise_std,
             self._noise_z,
-        ):
-            raise _nan_error()
+            use_delay,
+        )
 
     def _step_separate(self, a: np.ndarray, act: np.ndarray, active) -> None:
         # actions, plant, clocks and sensors as separate calls, with Python in between

@@ -85,7 +85,7 @@ class TVCAttitudeVectorEnv(VectorEnv):
             n, machs, task_, action_mode, allocation, bool(slosh), cfg, record_trace=record_trace
         )
         self.fleet.step_fn = step_function(n)
-        self.fleet.fused = self.fleet.step_fn is kernel.step_batch_indexed_parallel
+        self.fleet.fused = self.fleet.step_fn is kernel.step_batch_threads
         lim = self.fleet.gimbal_limit_rad
         self._suite: FaultSuite | None = None
         self._scenarios = None
