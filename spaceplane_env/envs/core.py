@@ -263,7 +263,7 @@ class Fleet:
         self._all = np.ones(n, dtype=bool)
         self._roll_tvc: list = [None] * n
         self.step_fn = None
-        # the vector env's large batches: one parallel pass per step (see K.fused_step)
+        # the vector env's large batches: one parallel pass per step (see K.fused_rows)
         self.fused = False
         self._noise_z = np.zeros((n, 2, 3))
         self._no_history = np.zeros((1, 1, 2, 3))
