@@ -66,11 +66,20 @@ def test_vector_equals_single_envs_with_faults_and_autoreset():
     assert n_ends >= 8  # every sub-env went through at least two autoresets
 
 
-def test_vector_equals_single_envs_with_random_suite_parallel_kernel():
-    n = 17  # above the plant's PARALLEL_MIN_BATCH: the parallel kernel runs
+@pytest.fixture
+def small_parallel(monkeypatch):
+    """Batches of 16 and more take the parallel driver (and the vector env's one-pass step)."""
+    from spaceplane_env.dynamics import plant
+
+    monkeypatch.setattr(plant, "PARALLEL_MIN_BATCH", 16)
+
+
+def test_vector_equals_single_envs_with_random_suite_parallel_kernel(small_parallel):
+    n = 17  # the parallel driver runs (small_parallel)
     vec = TVCAttitudeVectorEnv(
         n, mach=[8.0, 16.0], faults="training", task="random", max_episode_steps=10
     )
+    assert vec.fleet.fused
     singles = [
         RandomFault(
             gym.make(ENV_ID, mach=[8.0, 16.0], task="random", max_episode_steps=10), "training"
@@ -146,8 +155,8 @@ def test_env_batch_driver_equals_the_plant_kernel():
     "action_mode, sensor_faults",
     [("moment_fractions", False), ("gimbal", False), ("moment_fractions", True)],
 )
-def test_fused_parallel_step_equals_single_envs(action_mode, sensor_faults):
-    """Large batches take the one-pass parallel step (K.fused_step); every sub-env still equals
+def test_fused_parallel_step_equals_single_envs(action_mode, sensor_faults, small_parallel):
+    """Large batches take the one-pass parallel step (K.fused_rows); every sub-env still equals
     its single env (which takes the separate calls) bit for bit, traces included, with sensor
     noise (drawn from the same generators), delay and bias too."""
     n = 20
@@ -192,3 +201,13 @@ def test_fused_parallel_step_with_slosh_equals_single_envs():
     singles = [gym.make(ENV_ID, mach=15.0, slosh=True, max_episode_steps=8) for _ in range(n)]
     n_ends = side_by_side(vec, singles, seed=5, n_steps=12, rng=np.random.default_rng(0))
     assert n_ends >= n
+
+
+def test_small_rigid_batches_run_serially():
+    """Below the plant's threshold the separate serial calls are faster than waking a worker."""
+    from spaceplane_env.dynamics import kernel
+    from spaceplane_env.dynamics.plant import PARALLEL_MIN_BATCH
+
+    assert not TVCAttitudeVectorEnv(PARALLEL_MIN_BATCH - 1).fleet.fused
+    vec = TVCAttitudeVectorEnv(PARALLEL_MIN_BATCH)
+    assert vec.fleet.fused and vec.fleet.step_fn is kernel.step_batch_threads

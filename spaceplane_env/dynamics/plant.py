@@ -83,8 +83,17 @@ BETA_LIMIT_RAD = math.radians(89.0)
 #: When the mass properties (COM, inertia; liquid inclination) are re-evaluated: at every RHS
 #: evaluation, at the start of every 0.01 s substep, or once per 0.04 s control step.
 MASS_UPDATE_MODES = {"stage": 0.0, "substep": 1.0, "step": 2.0}
-#: Batches at least this large use the parallel kernel.
-PARALLEL_MIN_BATCH = 16
+#: Batches at least this large use the parallel driver: rigid vehicles (~2 us per vehicle-step)
+#: and with slosh on (~13 us). Below, waking a worker costs more than it saves (2 cores, best
+#: block of 200 calls: 16 rigid vehicles 488k serial vs 201k vehicle-steps/s in parallel, 64
+#: 442k vs 346k, 128 488k vs 606k).
+PARALLEL_MIN_BATCH = 96
+PARALLEL_MIN_BATCH_SLOSH = 16
+
+
+def parallel_min_batch(n_x: int) -> int:
+    """Smallest batch that takes the parallel driver for states of ``n_x`` entries."""
+    return PARALLEL_MIN_BATCH_SLOSH if n_x > N_RIGID else PARALLEL_MIN_BATCH
 
 
 @dataclass(frozen=True)
@@ -486,7 +495,7 @@ class Plant:
         if aux is None:
             aux = np.empty((n, N_AUX))
         if parallel is None:
-            parallel = n >= PARALLEL_MIN_BATCH
+            parallel = n >= parallel_min_batch(X.shape[1])
         fn = K.step_batch_threads if parallel else K.step_batch_indexed_serial
         fn(X, U, P, AT, MT, MT_index, out, aux)
         return out, aux

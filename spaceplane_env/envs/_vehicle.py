@@ -153,14 +153,14 @@ def _build_vehicle(mach: float, slosh: bool, plant_config) -> VehicleRows:
     )
 
 
-def step_function(n: int):
-    """The batch driver of the plant kernel for ``n`` vehicles: serial for small batches,
-    parallel from the plant's ``PARALLEL_MIN_BATCH`` on. Both call the plant's per-vehicle
-    :func:`~spaceplane_env.dynamics.kernel.advance`."""
+def step_function(n: int, n_x: int = L.N_RIGID):
+    """The batch driver of the plant kernel for ``n`` vehicles with ``n_x`` states: serial for
+    small batches, parallel from the plant's ``parallel_min_batch(n_x)`` on. Both call the
+    plant's per-vehicle :func:`~spaceplane_env.dynamics.kernel.advance`."""
     from spaceplane_env.dynamics import kernel
-    from spaceplane_env.dynamics.plant import PARALLEL_MIN_BATCH
+    from spaceplane_env.dynamics.plant import parallel_min_batch
 
     # the plant's own drivers that share the mass tables by index
-    if n >= PARALLEL_MIN_BATCH:
+    if n >= parallel_min_batch(n_x):
         return kernel.step_batch_threads
     return kernel.step_batch_indexed_serial

@@ -84,7 +84,7 @@ class TVCAttitudeVectorEnv(VectorEnv):
         self.fleet = Fleet(
             n, machs, task_, action_mode, allocation, bool(slosh), cfg, record_trace=record_trace
         )
-        self.fleet.step_fn = step_function(n)
+        self.fleet.step_fn = step_function(n, self.fleet.nx)
         self.fleet.fused = self.fleet.step_fn is kernel.step_batch_threads
         lim = self.fleet.gimbal_limit_rad
         self._suite: FaultSuite | None = None
