@@ -79,7 +79,7 @@ def test_vector_equals_single_envs_with_random_suite_parallel_kernel(small_paral
     vec = TVCAttitudeVectorEnv(
         n, mach=[8.0, 16.0], faults="training", task="random", max_episode_steps=10
     )
-    assert vec.fleet.fused
+    assert vec.fleet.parallel
     singles = [
         RandomFault(
             gym.make(ENV_ID, mach=[8.0, 16.0], task="random", max_episode_steps=10), "training"
@@ -155,8 +155,8 @@ def test_env_batch_driver_equals_the_plant_kernel():
     "action_mode, sensor_faults",
     [("moment_fractions", False), ("gimbal", False), ("moment_fractions", True)],
 )
-def test_fused_parallel_step_equals_single_envs(action_mode, sensor_faults, small_parallel):
-    """Large batches take the one-pass parallel step (K.fused_rows); every sub-env still equals
+def test_parallel_step_equals_single_envs(action_mode, sensor_faults, small_parallel):
+    """Large batches take the one-pass parallel step (K.step_rows); every sub-env still equals
     its single env (which takes the separate calls) bit for bit, traces included, with sensor
     noise (drawn from the same generators), delay and bias too."""
     n = 20
@@ -179,7 +179,7 @@ def test_fused_parallel_step_equals_single_envs(action_mode, sensor_faults, smal
     scenarios = [scen[i % len(scen)] for i in range(n)]
     kw = dict(action_mode=action_mode, task="random", max_episode_steps=9, record_trace=True)
     vec = TVCAttitudeVectorEnv(n, mach=[6.0, 18.0], faults=scenarios, **kw)
-    assert vec.fleet.fused
+    assert vec.fleet.parallel
     singles = [
         FaultScenario(gym.make(ENV_ID, mach=[6.0, 18.0], **kw), scenarios[i]) for i in range(n)
     ]
@@ -192,12 +192,12 @@ def test_fused_parallel_step_equals_single_envs(action_mode, sensor_faults, smal
         assert np.array_equal(tv, ts)
 
 
-def test_fused_parallel_step_with_slosh_equals_single_envs():
+def test_parallel_step_with_slosh_equals_single_envs():
     """The one-pass parallel step carries the slosh states (51 per vehicle) like the plant's own
     batch drivers: sub-envs equal single envs bit for bit."""
     n = 17
     vec = TVCAttitudeVectorEnv(n, mach=15.0, slosh=True, max_episode_steps=8)
-    assert vec.fleet.fused
+    assert vec.fleet.parallel
     singles = [gym.make(ENV_ID, mach=15.0, slosh=True, max_episode_steps=8) for _ in range(n)]
     n_ends = side_by_side(vec, singles, seed=5, n_steps=12, rng=np.random.default_rng(0))
     assert n_ends >= n
@@ -208,6 +208,6 @@ def test_small_rigid_batches_run_serially():
     from spaceplane_env.dynamics import kernel
     from spaceplane_env.dynamics.plant import PARALLEL_MIN_BATCH
 
-    assert not TVCAttitudeVectorEnv(PARALLEL_MIN_BATCH - 1).fleet.fused
+    assert not TVCAttitudeVectorEnv(PARALLEL_MIN_BATCH - 1).fleet.parallel
     vec = TVCAttitudeVectorEnv(PARALLEL_MIN_BATCH)
-    assert vec.fleet.fused and vec.fleet.step_fn is kernel.step_batch_threads
+    assert vec.fleet.parallel and vec.fleet.step_fn is kernel.step_batch_threads

@@ -110,16 +110,9 @@ def _thesis_row(k, eta, ac, u_out):
         u_out[k, 2 * i + 1] = min(max(d_psi, -lp), lp)
 
 
-@njit(cache=True)
-def gimbal_action_to_u(a, ac, u_out):
-    """Normalised actions (n, 7) in [-1, 1] (clipped) -> u (n, 7): limits times action."""
-    for k in range(a.shape[0]):
-        _gimbal_row(k, a, ac, u_out)
-
-
 @njit(cache=True, inline="always")
 def _gimbal_row(k, a, ac, u_out):
-    """Row ``k`` of :func:`gimbal_action_to_u`."""
+    """Gimbal-mode actions of row ``k`` in [-1, 1] (clipped) -> u: limits times action."""
     for j in range(6):
         u_out[k, j] = min(1.0, max(-1.0, a[k, j])) * ac[k, AC_LIM + j]
     u_out[k, 6] = min(1.0, max(-1.0, a[k, 6])) * ac[k, AC_RCS]
@@ -222,16 +215,9 @@ MODE_GIMBAL = 1
 MODE_EXTERNAL = 2  # u computed outside (roll-tvc least squares)
 
 
-@njit(cache=True)
-def update_commands(cmd_times, cmd_vals, steps, dt, cmd):
-    """Command in force at each vehicle's time: the last segment that has started."""
-    for k in range(cmd_times.shape[0]):
-        _commands_row(k, cmd_times, cmd_vals, steps, dt, cmd)
-
-
 @njit(cache=True, inline="always")
 def _commands_row(k, cmd_times, cmd_vals, steps, dt, cmd):
-    """Row ``k`` of :func:`update_commands`."""
+    """Command in force at row ``k``'s time: the last segment that has started."""
     m = cmd_times.shape[1]
     t = steps[k] * dt + 1e-9
     j = 0
@@ -239,15 +225,6 @@ def _commands_row(k, cmd_times, cmd_vals, steps, dt, cmd):
         j += 1
     for i in range(3):
         cmd[k, i] = cmd_vals[k, j, i]
-
-
-@njit(cache=True)
-def exact_sensors(x, aux, rates_meas, acc_meas):
-    n = x.shape[0]
-    for k in range(n):
-        for i in range(3):
-            rates_meas[k, i] = x[k, X_P + i]
-            acc_meas[k, i] = aux[k, A_OMEGA_DOT + i]
 
 
 @njit(cache=True)
@@ -283,55 +260,46 @@ def record_row(k, row, x, cmd, acc_meas, eta, u, P, reward, tbuf):
         b[N_T + j] = x[k, N_RIGID + j]
 
 
-@njit(cache=True)
-def record_rows(steps, active, x, cmd, acc_meas, eta, u, P, reward, tbuf):
-    for k in range(x.shape[0]):
-        if active[k]:
-            record_row(k, steps[k], x, cmd, acc_meas, eta, u, P, reward, tbuf)
-
-
-@njit(cache=True)
-def pre_step(a_in, mode, ac, active, action, eta, u):
-    """Clip the actions of the active rows and turn them into plant commands ``u``.
-
-    Returns False (nothing written) if an active row's action is not finite.
-    """
-    n, m = action.shape
-    for k in range(n):
-        if active[k]:
-            for j in range(m):
-                if not math.isfinite(a_in[k, j]):
-                    return False
-    for k in range(n):
-        if active[k]:
-            for j in range(m):
-                action[k, j] = min(1.0, max(-1.0, a_in[k, j]))
+@njit(cache=True, inline="always")
+def _pre_row(k, a_in, mode, ac, active, action, eta, u):
+    """Row ``k`` before the plant: the clipped action (active rows) and the plant command ``u``
+    from it (thesis assignment or gimbal mode; the external assignment wrote ``u`` already)."""
+    if active[k]:
+        for j in range(action.shape[1]):
+            action[k, j] = min(1.0, max(-1.0, a_in[k, j]))
     if mode == MODE_GIMBAL:
-        gimbal_action_to_u(action, ac, u)
+        _gimbal_row(k, action, ac, u)
     elif mode == MODE_THESIS:
-        thesis_allocate(action, ac, u)
-        for k in range(n):
-            if active[k]:
-                for i in range(3):
-                    eta[k, i] = action[k, i]
-    return True
+        _thesis_row(k, action, ac, u)
+        if active[k]:
+            for i in range(3):
+                eta[k, i] = action[k, i]
+
+
+@njit(cache=True, inline="always")
+def _post_row(
+    k, x, xo, aux, active, steps, task_static, cmd_times, cmd_vals, dt, cmd, rates_meas, acc_meas
+):
+    """Row ``k`` after the plant: adopt its new state (active rows) and advance its clock, update
+    its command and read the exact sensors."""
+    if active[k]:
+        for i in range(x.shape[1]):
+            x[k, i] = xo[k, i]
+        steps[k] += 1
+    if not task_static:
+        _commands_row(k, cmd_times, cmd_vals, steps, dt, cmd)
+    for i in range(3):
+        rates_meas[k, i] = x[k, X_P + i]
+        acc_meas[k, i] = aux[k, A_OMEGA_DOT + i]
 
 
 @njit(cache=True)
-def post_step(
-    x, xo, aux, active, steps, task_static, cmd_times, cmd_vals, dt, cmd, rates_meas, acc_meas
-):
-    """After the plant: adopt the new state of the active rows, advance their clocks, update
-    the commands and read the exact sensors."""
-    n, nx = x.shape
-    for k in range(n):
+def clip_actions(a_in, active, action):
+    """Clipped actions of the active rows into ``action`` (for the external assignment)."""
+    for k in range(a_in.shape[0]):
         if active[k]:
-            for i in range(nx):
-                x[k, i] = xo[k, i]
-            steps[k] += 1
-    if not task_static:
-        update_commands(cmd_times, cmd_vals, steps, dt, cmd)
-    exact_sensors(x, aux, rates_meas, acc_meas)
+            for j in range(a_in.shape[1]):
+                action[k, j] = min(1.0, max(-1.0, a_in[k, j]))
 
 
 @njit(cache=True, inline="always")
@@ -455,8 +423,8 @@ def _corrupt_row(
     k, active_k, use_delay, steps, history, delay_steps, bias, noise_std, z, rates_meas, acc_meas
 ):
     """Sensor delay, bias and noise of row ``k`` on top of its exact readings: the arithmetic
-    of ``Fleet._corrupt_sensors`` for one row (delay ring buffer written for every row when any
-    row has a delay, read where this row's delay > 0; noise on active rows only)."""
+    for one row (delay ring buffer written for every row when any row has a delay, read where
+    this row's delay > 0; noise on active rows only)."""
     nh = history.shape[1]
     if use_delay:
         slot = steps[k] % nh
@@ -490,7 +458,7 @@ def _corrupt_row(
 
 
 @njit(cache=True, nogil=True)
-def fused_rows(
+def step_rows(
     a_in,
     mode,
     ac,
@@ -532,12 +500,12 @@ def fused_rows(
     b0,
     b1,
 ):
-    """:func:`pre_step`, the plant step, :func:`post_step`, the sensor faults and
-    :func:`finish_step` for rows b0 <= k < b1 in one pass, without the GIL (thesis or gimbal
-    action mode; one call per thread, see :mod:`spaceplane_env.dynamics.threads`): each row goes
-    through the same arithmetic as the separate calls, so the results are identical, but the
-    env's own work is shared between the cores and one worker wake-up serves the whole step.
-    The actions must have passed :func:`actions_finite`.
+    """One env step of rows b0 <= k < b1, without the GIL: action and plant command, the plant
+    step, clock, command and exact sensors, the sensor faults, observation, reward and trace row,
+    row by row. The single env calls it for its one row, the vector env for all rows or, in
+    large batches, once per thread (:mod:`spaceplane_env.dynamics.threads`), so both run the
+    same arithmetic. The actions must have passed :func:`actions_finite`; with the external
+    assignment ``u`` and ``eta`` are already written.
 
     Sensor faults (``corrupt``): ``history`` (n, H, 2, 3) the delay ring buffer (written only
     when ``use_delay``, i.e. ``delay_steps`` (n, 2) has an entry > 0; any array otherwise),
@@ -545,31 +513,27 @@ def fused_rows(
     normal draws of this step for the active rows with noise (drawn by the caller from each
     row's generator, as the separate path does after the plant step).
     """
-    m = action.shape[1]
     nx = x.shape[1]
     WS = np.zeros(_ws_size(nx))
     K, H, D, W = _ws_views(WS, nx)
     for k in range(b0, b1):
-        if active[k]:
-            for j in range(m):
-                action[k, j] = min(1.0, max(-1.0, a_in[k, j]))
-        if mode == MODE_GIMBAL:
-            _gimbal_row(k, action, ac, u)
-        elif mode == MODE_THESIS:
-            _thesis_row(k, action, ac, u)
-            if active[k]:
-                for i in range(3):
-                    eta[k, i] = action[k, i]
+        _pre_row(k, a_in, mode, ac, active, action, eta, u)
         _advance_row(x, u, p, at, mt, mt_index[k], xo, aux, k, K, H, D, W)
-        if active[k]:
-            for i in range(nx):
-                x[k, i] = xo[k, i]
-            steps[k] += 1
-        if not task_static:
-            _commands_row(k, cmd_times, cmd_vals, steps, dt, cmd)
-        for i in range(3):
-            rates_meas[k, i] = x[k, X_P + i]
-            acc_meas[k, i] = aux[k, A_OMEGA_DOT + i]
+        _post_row(
+            k,
+            x,
+            xo,
+            aux,
+            active,
+            steps,
+            task_static,
+            cmd_times,
+            cmd_vals,
+            dt,
+            cmd,
+            rates_meas,
+            acc_meas,
+        )
         if corrupt:
             _corrupt_row(
                 k,
@@ -613,7 +577,7 @@ def fused_rows(
 
 @njit(cache=True)
 def actions_finite(a_in, active):
-    """Whether every active row's action is finite (checked before :func:`fused_rows`)."""
+    """Whether every active row's action is finite (checked before :func:`step_rows`)."""
     for k in range(a_in.shape[0]):
         if active[k]:
             for j in range(a_in.shape[1]):

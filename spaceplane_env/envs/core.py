@@ -18,10 +18,11 @@ from typing import Any
 import numpy as np
 import yaml
 
+from spaceplane_env.dynamics import kernel
 from spaceplane_env.dynamics import layout as L
 from spaceplane_env.dynamics.threads import run_rows
 from spaceplane_env.envs import _kernels as K
-from spaceplane_env.envs._vehicle import VehicleRows, build_vehicle
+from spaceplane_env.envs._vehicle import VehicleRows, build_vehicle, step_function
 from spaceplane_env.envs.fault_interface import FaultInterface
 from spaceplane_env.faults import FaultSpec
 
@@ -262,9 +263,10 @@ class Fleet:
         self.episode = np.zeros(n, dtype=np.int64)
         self._all = np.ones(n, dtype=bool)
         self._roll_tvc: list = [None] * n
-        self.step_fn = None
-        # the vector env's large batches: one parallel pass per step (see K.fused_rows)
-        self.fused = False
+        # the plant's batch driver for this batch size (the env step itself runs K.step_rows)
+        self.step_fn = step_function(n, nx)
+        # large batches split the compiled step between threads (dynamics/threads.py)
+        self.parallel = self.step_fn is kernel.step_batch_threads
         self._noise_z = np.zeros((n, 2, 3))
         self._no_history = np.zeros((1, 1, 2, 3))
         self.mode = (
@@ -499,33 +501,33 @@ class Fleet:
             grown = np.zeros((self.n, 2 * self.tbuf.shape[1], self.tbuf.shape[2]))
             grown[:, : self.tbuf.shape[1]] = self.tbuf
             self.tbuf = grown
-        if self.fused and self.mode != K.MODE_EXTERNAL:
-            self._step_fused(a, act)
-        else:
-            self._step_separate(a, act, active)
+        if not K.actions_finite(a, act):
+            raise _nan_error()
+        if self.mode == K.MODE_EXTERNAL:
+            K.clip_actions(a, act, self.action)
+            for k in np.flatnonzero(act):
+                self.U[k] = self._roll_tvc[k](self.action[k])
+                self.eta[k] = self.action[k]
+        self._step_rows(a, act)
         if active is not None:
             idle = ~active
             self.reward[idle] = 0.0
             self.lost[idle] = False
 
-    def _step_fused(self, a: np.ndarray, act: np.ndarray) -> None:
-        # one parallel pass: actions, plant, clocks, commands, sensors, observations
+    def _step_rows(self, a: np.ndarray, act: np.ndarray) -> None:
+        # one compiled pass over the rows (K.step_rows), split between threads in large batches
         fi = self.fi
         corrupt = fi.sensor_corrupt
         if corrupt:
             if fi.delay_steps.any() and self.history is None:
                 self.history = np.zeros((self.n, HISTORY, 2, 3))
-            # this step's noise, drawn from each noisy active row's generator in row order as
-            # _corrupt_sensors draws it (the plant step draws nothing in between)
+            # this step's noise, drawn from each noisy active row's generator in row order
+            # before the compiled pass (the plant step draws nothing)
             for k in np.flatnonzero(fi.noise_std.reshape(self.n, 6).any(axis=1) & act):
                 self._noise_z[k] = self.rngs[k].standard_normal(6).reshape(2, 3)
         history = self.history if self.history is not None else self._no_history
-        if not K.actions_finite(a, act):
-            raise _nan_error()
         use_delay = bool(corrupt and K.any_delay(fi.delay_steps))
-        run_rows(
-            K.fused_rows,
-            self.n,
+        args = (
             a,
             self.mode,
             self.AC,
@@ -565,33 +567,10 @@ class Fleet:
             self._noise_z,
             use_delay,
         )
-
-    def _step_separate(self, a: np.ndarray, act: np.ndarray, active) -> None:
-        # actions, plant, clocks and sensors as separate calls, with Python in between
-        if not K.pre_step(a, self.mode, self.AC, act, self.action, self.eta, self.U):
-            raise _nan_error()
-        if self.mode == K.MODE_EXTERNAL:
-            for k in np.flatnonzero(act):
-                self.U[k] = self._roll_tvc[k](self.action[k])
-                self.eta[k] = self.action[k]
-        self.step_fn(self.X, self.U, self.P, self.AT, self.MT, self.MT_index, self.XO, self.AUX)
-        K.post_step(
-            self.X,
-            self.XO,
-            self.AUX,
-            act,
-            self.steps,
-            self.task_static,
-            self.cmd_times,
-            self.cmd_vals,
-            self.dt_s,
-            self.cmd,
-            self.rates_meas,
-            self.acc_meas,
-        )
-        if self.fi.sensor_corrupt:
-            self._corrupt_sensors(active)
-        self._finish(act, self.record_trace)
+        if self.parallel:
+            run_rows(K.step_rows, self.n, *args)
+        else:
+            K.step_rows(*args, 0, self.n)
 
     def _finish(self, active: np.ndarray, record: bool) -> None:
         """Observations, rewards and loss-of-control flags of the ``active`` rows (compiled);
@@ -619,35 +598,6 @@ class Fleet:
             self.P,
             self.tbuf,
         )
-
-    def _corrupt_sensors(self, active: np.ndarray | None = None) -> None:
-        """Delay, bias and noise from the fault interface on top of the exact sensors."""
-        fi = self.fi
-        if fi.delay_steps.any():
-            if self.history is None:
-                self.history = np.zeros((self.n, HISTORY, 2, 3))
-            slot = self.steps % HISTORY
-            ar = np.arange(self.n)
-            self.history[ar, slot, 0] = self.rates_meas
-            self.history[ar, slot, 1] = self.acc_meas
-            d = np.minimum(fi.delay_steps, HISTORY - 1)
-            for s, out in ((0, self.rates_meas), (1, self.acc_meas)):
-                ds = d[:, s]
-                rows = ds > 0
-                if rows.any():
-                    idx = (self.steps[rows] - ds[rows]) % HISTORY
-                    # Before the delay has filled, the sensor holds its first reading.
-                    idx = np.where(self.steps[rows] - ds[rows] < 1, 1 % HISTORY, idx)
-                    out[rows] = self.history[np.flatnonzero(rows), idx, s]
-        self.rates_meas += fi.bias[:, 0]
-        self.acc_meas += fi.bias[:, 1]
-        noisy = np.flatnonzero(fi.noise_std.reshape(self.n, 6).any(axis=1))
-        for k in noisy:
-            if active is not None and not active[k]:
-                continue
-            z = self.rngs[k].standard_normal(6).reshape(2, 3)
-            self.rates_meas[k] += fi.noise_std[k, 0] * z[0]
-            self.acc_meas[k] += fi.noise_std[k, 1] * z[1]
 
     # ------------------------------------------------------------------ traces
     def trace_columns(self, k: int) -> np.ndarray:

@@ -178,9 +178,6 @@ class TVCAttitudeEnv(gym.Env):
             self.cfg,
             record_trace=record_trace,
         )
-        from spaceplane_env.envs._vehicle import step_function
-
-        self.fleet.step_fn = step_function(1)
         self.action_mode = action_mode
         n_act = self.fleet.n_action
         self.action_space = spaces.Box(-1.0, 1.0, (n_act,), dtype=np.float32)

@@ -11,8 +11,6 @@ from gymnasium.utils import seeding
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
-from spaceplane_env.dynamics import kernel
-from spaceplane_env.envs._vehicle import step_function
 from spaceplane_env.envs.core import Fleet, load_config, parse_mach, parse_task
 from spaceplane_env.faults import FaultSuite, load_suite, parse_scenario
 
@@ -84,8 +82,6 @@ class TVCAttitudeVectorEnv(VectorEnv):
         self.fleet = Fleet(
             n, machs, task_, action_mode, allocation, bool(slosh), cfg, record_trace=record_trace
         )
-        self.fleet.step_fn = step_function(n, self.fleet.nx)
-        self.fleet.fused = self.fleet.step_fn is kernel.step_batch_threads
         lim = self.fleet.gimbal_limit_rad
         self._suite: FaultSuite | None = None
         self._scenarios = None
