@@ -414,9 +414,10 @@ def engine_forces(x, P, H):
 
 # The slosh workspace is one flat float64 buffer W (one array through the hot loop: a tuple of
 # 21 arrays passed down every RHS call cost the rigid kernel ~half its time in numba's atomic
-# reference counting). Its views are made only where slosh is on (:func:`slosh_views`).
-_SLOSH_SIZES = (1, 3, 6, 2, 2, 0, 0, 0, 2, 2, 2, 0, 0, 3, 3, 0, 0, 0, 2, 6, 3)  # x n modes
-_SLOSH_FIXED = (0, 0, 0, 0, 0, 3, 9, 9, 0, 0, 0, 9, 3, 0, 0, 36, 36, 6, 0, 0, 0)  # + fixed
+# reference counting): the modes (14 n, the mass table's slosh block, :func:`slosh_load`), the
+# rigid part's COM (3) and inertia (9) that the coupled kernel reads at 14 n, then scratch for
+# the vehicle's COM (3) and inertia (9). Views of it are made only where slosh is on.
+_SLOSH_EXTRA = 24
 
 
 @njit(cache=True)
@@ -429,11 +430,7 @@ def slosh_n_modes(n_x):
 @njit(cache=True)
 def slosh_buffer_size(n_x):
     """Length of the flat slosh workspace for a state of ``n_x`` entries."""
-    n = slosh_n_modes(n_x)
-    tot = 0
-    for k in range(len(_SLOSH_SIZES)):
-        tot += _SLOSH_SIZES[k] * n + _SLOSH_FIXED[k]
-    return tot
+    return 14 * slosh_n_modes(n_x) + _SLOSH_EXTRA
 
 
 @njit(cache=True)
@@ -445,59 +442,20 @@ def slosh_buffer(n_x):
 
 @njit(cache=True)
 def slosh_views(W, n):
-    """The slosh workspace tuple over buffer ``W`` for ``n`` modes: mode mass, position,
-    directions, stiffness, damping, rigid COM and inertia, total inertia, q, qdot, qddot, the
-    (omega, moment, force) rows, omega_dot, then the six scratch arrays of
-    :func:`~.slosh.slosh_scratch`."""
-    o = 0
-    mm = W[o : o + n]
-    o += n
-    mp = W[o : o + 3 * n].reshape((n, 3))
-    o += 3 * n
-    md = W[o : o + 6 * n].reshape((n, 2, 3))
-    o += 6 * n
-    mk = W[o : o + 2 * n].reshape((n, 2))
-    o += 2 * n
-    mc = W[o : o + 2 * n].reshape((n, 2))
-    o += 2 * n
+    """Views of buffer ``W`` for ``n`` modes: mode mass (n,), position (n, 3), directions
+    (n, 2, 3), stiffness (n, 2), damping (n, 2) (body frame, SI), the rigid part's COM (3,) and
+    inertia (3, 3), and the vehicle COM (3,) and inertia (3, 3) scratch."""
+    mm = W[0:n]
+    mp = W[n : 4 * n].reshape((n, 3))
+    md = W[4 * n : 10 * n].reshape((n, 2, 3))
+    mk = W[10 * n : 12 * n].reshape((n, 2))
+    mc = W[12 * n : 14 * n].reshape((n, 2))
+    o = 14 * n
     rc = W[o : o + 3]
-    o += 3
-    rj = W[o : o + 9].reshape((3, 3))
-    o += 9
-    jt = W[o : o + 9].reshape((3, 3))
-    o += 9
-    q = W[o : o + 2 * n].reshape((n, 2))
-    o += 2 * n
-    qd = W[o : o + 2 * n].reshape((n, 2))
-    o += 2 * n
-    qdd = W[o : o + 2 * n].reshape((n, 2))
-    o += 2 * n
-    v3 = W[o : o + 9].reshape((3, 3))  # rows: omega, moment, force
-    o += 9
-    wd = W[o : o + 3]
-    o += 3
-    r = W[o : o + 3 * n].reshape((n, 3))
-    o += 3 * n
-    v = W[o : o + 3 * n].reshape((n, 3))
-    o += 3 * n
-    w = W[o : o + 36].reshape((12, 3))
-    o += 36
-    big = W[o : o + 36].reshape((6, 6))
-    o += 36
-    rhs6 = W[o : o + 6]
-    o += 6
-    b2 = W[o : o + 2 * n].reshape((n, 2))
-    o += 2 * n
-    gl = W[o : o + 6 * n].reshape((n, 2, 3))
-    o += 6 * n
-    cor = W[o : o + 3 * n].reshape((n, 3))
-    return (mm, mp, md, mk, mc, rc, rj, jt, q, qd, qdd, v3, wd, r, v, w, big, rhs6, b2, gl, cor)
-
-
-@njit(cache=True)
-def slosh_workspace_empty(n_x):
-    """The :func:`slosh_workspace` tuple over a fresh buffer, mode arrays zero."""
-    return slosh_views(slosh_buffer(n_x), slosh_n_modes(n_x))
+    rj = W[o + 3 : o + 12].reshape((3, 3))
+    com = W[o + 12 : o + 15]
+    jt = W[o + 15 : o + 24].reshape((3, 3))
+    return (mm, mp, md, mk, mc, rc, rj, com, jt)
 
 
 @njit(cache=True)
@@ -506,7 +464,7 @@ def slosh_load(MT, W, n):
 
     The slosh block (after the mass tables) is ``[n, mode_mass (n), mode_pos_b (n, 3),
     mode_dir_b (n, 2, 3), mode_k (n, 2), mode_c (n, 2)]`` (``slosh.pack_modes`` arrays,
-    C order), the same order as the first 14 n entries of :func:`slosh_views`.
+    C order), the layout of the first 14 n entries of :func:`slosh_views`.
     """
     if n > 0:
         o = 2 + int(MT[0]) + int(MT[1]) + 1
@@ -519,9 +477,9 @@ def slosh_workspace(MT, n_x):
     """Slosh arrays of one vehicle, unpacked from the end of its mass-table row ``MT``.
 
     The state holds ``q.ravel()`` then ``qdot.ravel()`` after index N_RIGID, so
-    n = (n_x - N_RIGID) / 4 modes (layout of the block at :func:`slosh_load`). Returns the tuple
-    the RHS uses (n = 0: slosh off): mode mass, position, directions, stiffness, damping, then
-    rigid-part and scratch arrays, the last six being :func:`~.slosh.slosh_scratch`.
+    n = (n_x - N_RIGID) / 4 modes (layout of the block at :func:`slosh_load`). Returns the
+    :func:`slosh_views` tuple (n = 0: slosh off): mode mass, position, directions, stiffness,
+    damping, then the rigid-part and scratch arrays.
     """
     n = slosh_n_modes(n_x)
     W = slosh_buffer(n_x)
@@ -533,8 +491,8 @@ def slosh_workspace(MT, n_x):
 def _slosh_rigid_part(mass, H, W, n):
     """Rigid part (vehicle without the slosh masses at their attachment points) into W, H."""
     S = slosh_views(W, n)
-    jt = S[7]
-    com = S[11][0]
+    com = S[7]
+    jt = S[8]
     for a in range(3):
         com[a] = H[H_COM + a]
         for b in range(3):
