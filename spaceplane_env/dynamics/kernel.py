@@ -112,6 +112,7 @@ from .layout import (
     X_USED_OX,
 )
 from .slosh import rigid_part, slosh_rhs_flat
+from .threads import run_rows
 
 # Threading layer of the parallel batch drivers, chosen before any parallel launch unless the user
 # picked one (NUMBA_THREADING_LAYER or numba.config); it applies to the whole process's numba
@@ -961,8 +962,6 @@ def step_batch_threads(X, U, P, AT, MT, MT_index, XO, AUX):
     """As :func:`step_batch_indexed_parallel`, with the rows split between the calling thread
     and persistent workers (:mod:`.threads`): one worker wake-up per call instead of a numba
     thread-pool launch. Same results (the vehicles are independent)."""
-    from .threads import run_rows
-
     run_rows(step_rows_indexed, X.shape[0], X, U, P, AT, MT, MT_index, XO, AUX)
 
 

@@ -250,7 +250,6 @@ class Fleet:
         self.fi = FaultInterface(n, self.gimbal_limit_rad, self.dt_s)
         self.fi.clock = self.time_s
         self.fi.on_apply = self._on_fault
-        self._fi_version = -1
         # rows whose nominal parameters changed since the last _sync_params
         self._pnom_dirty = np.ones(n, dtype=bool)
         self.history = None  # sensor-delay ring buffer, allocated on first use
@@ -352,7 +351,6 @@ class Fleet:
             self._roll_tvc[k] = RollTvcAllocator(rows.geometry)
         self._vehicle_set[k] = True
         self._pnom_dirty[k] = True
-        self._fi_version = -1
 
     # ------------------------------------------------------------------ reset
     def reset_row(self, k: int, rng: np.random.Generator) -> None:
@@ -461,7 +459,6 @@ class Fleet:
         rows = np.flatnonzero(fi.dirty | self._pnom_dirty)
         fi.dirty[:] = False
         self._pnom_dirty[:] = False
-        self._fi_version = fi.version
         if rows.size == 0:
             return
         K.sync_params(
@@ -495,7 +492,7 @@ class Fleet:
         act = self._all if active is None else active
         if self.fi.pending_any:
             self.apply_due(active)
-        if self._fi_version != self.fi.version:
+        if self._pnom_dirty.any() or self.fi.dirty.any():
             self._sync_params()
         if self.record_trace and int(self.steps.max()) + 1 >= self.tbuf.shape[1]:
             grown = np.zeros((self.n, 2 * self.tbuf.shape[1], self.tbuf.shape[2]))

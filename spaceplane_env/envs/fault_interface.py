@@ -50,9 +50,8 @@ class FaultInterface:
         self.active: list[list[dict]] = [[] for _ in range(n)]
         # True once any sensor fault is set on any vehicle (the env's fast path checks it).
         self.sensor_corrupt = False
-        # Bumped on every change so the env re-derives plant parameters only when needed, and
-        # only for the rows marked here (the env clears the marks).
-        self.version = 0
+        # Vehicles whose plant parameters must be re-derived (set on every change; the env
+        # clears them when it has).
         self.dirty = np.zeros(n, dtype=bool)
         self.pending: list[list[FaultSpec]] = [[] for _ in range(n)]
         # earliest onset among each vehicle's pending faults [s] (inf: none), so the env finds
@@ -87,7 +86,6 @@ class FaultInterface:
                 self.noise_std.any() or self.bias.any() or self.delay_steps.any()
             )
         self.dirty[idx] = True
-        self.version += 1
 
     @property
     def pending_any(self) -> bool:
@@ -149,7 +147,6 @@ class FaultInterface:
         i = self._check_index(index)
         self.thrust_scale[i, e] = scale
         self.dirty[i] = True
-        self.version += 1
 
     def set_stuck(self, engine: int, eps_deg: float, psi_deg: float, index: int = 0) -> None:
         """Freeze engine ``engine`` at gimbal elevation ``eps_deg`` and azimuth ``psi_deg``."""
@@ -162,7 +159,6 @@ class FaultInterface:
         self.stuck[i, e] = True
         self.stuck_rad[i, e] = (math.radians(eps_deg), math.radians(psi_deg))
         self.dirty[i] = True
-        self.version += 1
 
     def set_fluctuation(
         self, engine: int, amplitude: float, period_s: float, phase_deg: float = 0.0, index: int = 0
@@ -178,7 +174,6 @@ class FaultInterface:
         self.fluct_period_s[i, e] = period_s
         self.fluct_phase_rad[i, e] = math.radians(phase_deg)
         self.dirty[i] = True
-        self.version += 1
 
     def set_actuator_dynamics(self, rate_limit_dps: float, lag_s: float, index: int = 0) -> None:
         """Gimbal rate limit [deg/s] (inf = none) and first-order lag [s] (0 = none)."""
@@ -190,7 +185,6 @@ class FaultInterface:
         self.rate_limit_rps[i] = min(self.rate_limit_rps[i], math.radians(rate_limit_dps))
         self.lag_s[i] = max(self.lag_s[i], lag_s)
         self.dirty[i] = True
-        self.version += 1
 
     # -- sensor faults -------------------------------------------------------------------------
     @staticmethod
@@ -210,7 +204,6 @@ class FaultInterface:
         self.noise_std[i, s] = np.sqrt(self.noise_std[i, s] ** 2 + std**2)
         self.sensor_corrupt = True
         self.dirty[i] = True
-        self.version += 1
 
     def set_sensor_bias(self, signal: str, bias_deg, index: int = 0) -> None:
         """Constant bias per axis in deg/s (rates) or deg/s^2 (acceleration)."""
@@ -222,7 +215,6 @@ class FaultInterface:
         self.bias[i, s] += b
         self.sensor_corrupt = True
         self.dirty[i] = True
-        self.version += 1
 
     def set_sensor_delay(self, signal: str, delay_s: float, index: int = 0) -> None:
         """Transport delay, rounded to whole control steps (0.04 s)."""
@@ -234,4 +226,3 @@ class FaultInterface:
         self.delay_steps[i, s] = max(self.delay_steps[i, s], steps)
         self.sensor_corrupt = True
         self.dirty[i] = True
-        self.version += 1
