@@ -15,10 +15,8 @@ from spaceplane_env.dynamics.slosh import (
     simulate_rk4,
     slosh_angular_momentum,
     slosh_coupled_rhs,
-    slosh_coupled_rhs_ws,
     slosh_energy,
     slosh_rhs_flat,
-    slosh_scratch,
     system_com,
 )
 from spaceplane_env.mass.slosh import slosh_modes
@@ -419,15 +417,13 @@ def test_rhs_matches_dense_reference_in_motion():
 
 def test_flat_kernel_layout_and_agreement():
     # slosh_rhs_flat reads the modes from the mass table's slosh-block layout and the state
-    # vector, writes only its slots, and gives the same numbers as slosh_coupled_rhs_ws.
+    # vector, writes only its slots, and gives the same numbers as slosh_coupled_rhs.
     rng = np.random.default_rng(12)
     for _ in range(20):
         (m_r, c_r, j_r, mm, pos, dirs, k, c), (w, m, f, q, qd) = _random_case(rng)
         n = mm.size
         wd, qdd = np.empty(3), np.empty_like(q)
-        slosh_coupled_rhs_ws(
-            w, m, f, m_r, c_r, j_r, mm, pos, dirs, k, c, q, qd, wd, qdd, *slosh_scratch(n)
-        )
+        slosh_coupled_rhs(w, m, f, m_r, c_r, j_r, mm, pos, dirs, k, c, q, qd, wd, qdd)
         o_rigid = 14 * n + 2
         W = np.full(o_rigid + 12 + 3, np.nan)
         W[: 14 * n] = np.concatenate([a.ravel() for a in (mm, pos, dirs, k, c)])

@@ -53,10 +53,8 @@ __all__ = [
     "rigid_part",
     "slosh_angular_momentum",
     "slosh_coupled_rhs",
-    "slosh_coupled_rhs_ws",
     "slosh_energy",
     "slosh_rhs_flat",
-    "slosh_scratch",
     "system_com",
 ]
 
@@ -133,23 +131,6 @@ def _kinematics(
     return total
 
 
-@njit(cache=True)
-def slosh_scratch(n_modes):
-    """Scratch arrays of :func:`slosh_coupled_rhs_ws` for ``n_modes`` modes: ``(r (n, 3),
-    v (n, 3), w (12, 3), big (6, 6), rhs6 (6,), b2 (n, 2), gl (n, 2, 3), cor (n, 3))``.
-    The solve no longer needs them; they stay so that existing callers keep working."""
-    return (
-        np.empty((n_modes, 3)),
-        np.empty((n_modes, 3)),
-        np.empty((12, 3)),
-        np.empty((6, 6)),
-        np.empty(6),
-        np.empty((n_modes, 2)),
-        np.empty((n_modes, 2, 3)),
-        np.empty((n_modes, 3)),
-    )
-
-
 @njit(cache=True, fastmath=_FAST)
 def slosh_coupled_rhs(
     omega_b,
@@ -177,22 +158,37 @@ def slosh_coupled_rhs(
     a 3x3 symmetric positive-definite solve (see :func:`_coupled_core`). No allocation; the
     plant's hot loop calls :func:`slosh_rhs_flat` (same arithmetic, flat arrays).
     """
-    _rhs_shaped(
-        omega_b,
-        moment_ext_b,
-        force_ext_b,
+    n = mode_mass.size
+    # .flat indexes a C-contiguous array directly (and works for any layout); a reshape view
+    # per argument went through numba's reshape helper and cost ~0.1 us per call.
+    _coupled_core(
+        n,
+        mode_mass,
+        0,
+        mode_pos_b.flat,
+        0,
+        mode_dir_b.flat,
+        0,
+        mode_k.flat,
+        0,
+        mode_c.flat,
+        0,
         rigid_mass,
         rigid_com_b,
-        rigid_inertia_b,
-        mode_mass,
-        mode_pos_b,
-        mode_dir_b,
-        mode_k,
-        mode_c,
-        q,
-        qdot,
+        0,
+        rigid_inertia_b.flat,
+        0,
+        (omega_b[0], omega_b[1], omega_b[2]),
+        (moment_ext_b[0], moment_ext_b[1], moment_ext_b[2]),
+        (force_ext_b[0], force_ext_b[1], force_ext_b[2]),
+        q.flat,
+        0,
+        qdot.flat,
+        0,
         omega_dot_out,
-        qddot_out,
+        0,
+        qddot_out.flat,
+        0,
     )
 
 
@@ -526,105 +522,6 @@ def _coupled_core(
         o = oqdd + 2 * n
         qdd_out[o] = qdd_out[o] * inv + (e1x * px + e1y * py + e1z * pz)
         qdd_out[o + 1] = qdd_out[o + 1] * inv + (e2x * px + e2y * py + e2z * pz)
-
-
-@njit(cache=True, fastmath=_FAST)
-def slosh_coupled_rhs_ws(
-    omega_b,
-    moment_ext_b,
-    force_ext_b,
-    rigid_mass,
-    rigid_com_b,
-    rigid_inertia_b,
-    mode_mass,
-    mode_pos_b,
-    mode_dir_b,
-    mode_k,
-    mode_c,
-    q,
-    qdot,
-    omega_dot_out,
-    qddot_out,
-    r,
-    v,
-    w,
-    big,
-    rhs6,
-    b2,
-    gl,
-    cor,
-):
-    """:func:`slosh_coupled_rhs` with the scratch arrays of :func:`slosh_scratch` (kept for
-    the interface and not touched: the solve needs none)."""
-    _rhs_shaped(
-        omega_b,
-        moment_ext_b,
-        force_ext_b,
-        rigid_mass,
-        rigid_com_b,
-        rigid_inertia_b,
-        mode_mass,
-        mode_pos_b,
-        mode_dir_b,
-        mode_k,
-        mode_c,
-        q,
-        qdot,
-        omega_dot_out,
-        qddot_out,
-    )
-
-
-@njit(cache=True, fastmath=_FAST, inline="always")
-def _rhs_shaped(
-    omega_b,
-    moment_ext_b,
-    force_ext_b,
-    rigid_mass,
-    rigid_com_b,
-    rigid_inertia_b,
-    mode_mass,
-    mode_pos_b,
-    mode_dir_b,
-    mode_k,
-    mode_c,
-    q,
-    qdot,
-    omega_dot_out,
-    qddot_out,
-):
-    n = mode_mass.size
-    # .flat indexes a C-contiguous array directly (and works for any layout); a reshape view
-    # per argument went through numba's reshape helper and cost ~0.1 us per call.
-    _coupled_core(
-        n,
-        mode_mass,
-        0,
-        mode_pos_b.flat,
-        0,
-        mode_dir_b.flat,
-        0,
-        mode_k.flat,
-        0,
-        mode_c.flat,
-        0,
-        rigid_mass,
-        rigid_com_b,
-        0,
-        rigid_inertia_b.flat,
-        0,
-        (omega_b[0], omega_b[1], omega_b[2]),
-        (moment_ext_b[0], moment_ext_b[1], moment_ext_b[2]),
-        (force_ext_b[0], force_ext_b[1], force_ext_b[2]),
-        q.flat,
-        0,
-        qdot.flat,
-        0,
-        omega_dot_out,
-        0,
-        qddot_out.flat,
-        0,
-    )
 
 
 @njit(cache=True, fastmath=_FAST)
@@ -1119,41 +1016,6 @@ def _bench_loop(n_calls, w, m, f, mr, cr, jr, mm, pos, dirs, k, c, q, qd, wd, qd
 
 
 @njit(cache=True)
-def _bench_loop_ws(n_calls, w, m, f, mr, cr, jr, mm, pos, dirs, k, c, q, qd, wd, qdd):
-    r, v, ws, big, rhs6, b2, gl, cor = slosh_scratch(mm.size)
-    acc = 0.0
-    for i in range(n_calls):
-        w[0] = 1e-3 * (i % 7)
-        slosh_coupled_rhs_ws(
-            w,
-            m,
-            f,
-            mr,
-            cr,
-            jr,
-            mm,
-            pos,
-            dirs,
-            k,
-            c,
-            q,
-            qd,
-            wd,
-            qdd,
-            r,
-            v,
-            ws,
-            big,
-            rhs6,
-            b2,
-            gl,
-            cor,
-        )
-        acc += wd[1]
-    return acc
-
-
-@njit(cache=True)
 def _bench_loop_flat(n_calls, w, m, f, mr, cr, jr, mm, pos, dirs, k, c, q, qd, wd, qdd):
     # the plant's layout: modes (the mass table's slosh block) and the rigid part in one
     # buffer, the state and its derivative as flat vectors, slosh states after 15 entries
@@ -1192,7 +1054,6 @@ def _benchmark(n_calls: int = 300_000) -> None:
     used = 0.3 * 1080.0 * np.pi * 4.0 * 5.2
     loops = (
         ("slosh_coupled_rhs", _bench_loop),
-        ("slosh_coupled_rhs_ws", _bench_loop_ws),
         ("slosh_rhs_flat", _bench_loop_flat),
     )
     for n_tanks in (0, 1, 2, 3):
