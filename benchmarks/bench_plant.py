@@ -109,12 +109,8 @@ def main(argv=None) -> None:
     acro = acrobot_rate(args.seconds)
     print(f"Gymnasium Acrobot-v1 env.step: {acro:,.0f} steps/s {_cpu()}")
 
-    X1 = x0[None, :].copy()
     U1 = u[None, :].copy()
-    XO = np.empty_like(X1)
     AUX = np.empty((1, N_AUX))
-    P1 = plant.params[None, :]
-    AT1, MT1 = plant._tables(1)  # MT1: the one shared mass-table row (~2 MB)
 
     # every loop restarts from the trimmed state each 250 steps (10 s): an open-loop vehicle
     # drifts away, and a frozen (flagged) one would be cheaper to "step"
@@ -125,14 +121,22 @@ def main(argv=None) -> None:
         if cnt[0] % 250 == 0:
             X[:] = X0
 
-    X10 = X1.copy()
+    def single_rate(p, x):
+        """Batch-of-one kernel steps per second of plant ``p`` from state ``x``."""
+        X1 = x[None, :].copy()
+        X10 = X1.copy()
+        XO1 = np.empty_like(X1)
+        P1 = p.params[None, :]
+        AT1, MT1 = p._tables(1)  # MT1: the one shared mass-table row (~2 MB)
 
-    def single_kernel():
-        K.step_batch_serial(X1, U1, P1, AT1, MT1, XO, AUX)
-        X1[:] = XO
-        restart(X1, X10)
+        def single_kernel():
+            K.step_batch_serial(X1, U1, P1, AT1, MT1, XO1, AUX)
+            X1[:] = XO1
+            restart(X1, X10)
 
-    r = _rate(single_kernel, args.seconds)
+        return _rate(single_kernel, args.seconds)
+
+    r = single_rate(plant, x0)
     print(
         f"single vehicle, compiled kernel (batch of one): {r:,.0f} plant steps/s "
         f"({1e6 / r:.1f} us/step; x{r / acro:.1f} Acrobot-v1; target 50,000) {_cpu()}"
@@ -194,19 +198,7 @@ def main(argv=None) -> None:
     # slosh on: 9 modes (3 tanks x 3), 36 more states, the slosh package's coupled kernel
     sp = Plant.from_config(args.mach, slosh=True)
     xs = sp.initial_state()
-    Xs1 = xs[None, :].copy()
-    XOs = np.empty_like(Xs1)
-    Ps1 = sp.params[None, :]
-    ATs, MTs = sp._tables(1)
-
-    Xs10 = Xs1.copy()
-
-    def single_slosh():
-        K.step_batch_serial(Xs1, U1, Ps1, ATs, MTs, XOs, AUX)
-        Xs1[:] = XOs
-        restart(Xs1, Xs10)
-
-    r = _rate(single_slosh, args.seconds)
+    r = single_rate(sp, xs)
     print(
         f"single vehicle, slosh on ({sp.n_x} states), compiled kernel: {r:,.0f} plant steps/s "
         f"(x{r / acro:.1f} Acrobot-v1) {_cpu()}"
