@@ -21,6 +21,10 @@ Three assignments:
   stuck engines are held at their stuck angles and their moment is subtracted from the request.
   Without it, the allocator assumes the nominal vehicle (what a controller built from the nominal
   configuration knows).
+* :func:`plan_shutdowns` is the fault-aware accommodation of a stuck engine that thesis 9.3.2
+  proposes ("the engine could be turned off if the disturbing moment is too large to overcome"):
+  a stuck engine is shut down when the remaining actuators, kept inside a margin of their
+  ranges, cannot hold the trim with it thrusting, but can (or come closer) without it.
 
 Sign convention (eq. 5.8-5.9): thrust of engine i along ``T (cos psi cos eps, sin psi cos eps,
 -sin eps)`` in the body frame, ``eps = eps0 + eps_cmd``, ``psi = psi0 + psi_cmd``, moment
@@ -29,7 +33,7 @@ Sign convention (eq. 5.8-5.9): thrust of engine i along ``T (cos psi cos eps, si
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 from scipy.optimize import lsq_linear
@@ -39,8 +43,11 @@ __all__ = [
     "Allocator",
     "EngineGeometry",
     "RollTvcAllocator",
+    "ShutdownPlan",
     "ThesisAllocator",
     "make_allocator",
+    "plan_shutdowns",
+    "trim_miss",
 ]
 
 N_ENGINES = 3
@@ -332,6 +339,101 @@ class RollTvcAllocator(Allocator):
             sol = lsq_linear(a, b, bounds=(lo, hi), method="bvls")
             u[free] = np.clip(sol.x, lo, hi)
         return u
+
+
+def trim_miss(allocator: Allocator, m_req_b: np.ndarray, calls: int = 4) -> np.ndarray:
+    """Moment [N m] (3,) by which ``allocator`` misses a steady request ``m_req_b`` [N m, body].
+
+    The allocator is called ``calls`` times on the same request (the roll-capable one is
+    warm-started from its previous solution, so repeated calls converge like more Gauss-Newton
+    iterations) and the moment its final ``u`` gives on the vehicle it believes in is compared
+    with the request: zero when the request is attainable with this allocator.
+    """
+    if calls < 1:
+        raise ValueError(f"calls must be >= 1, got {calls}")
+    allocator.reset()
+    u = None
+    for _ in range(calls):
+        u = allocator.allocate_moment(np.asarray(m_req_b, dtype=float))
+        allocator._u_prev = u
+    return allocator.achieved_moment_b(u) - m_req_b
+
+
+@dataclass(frozen=True)
+class ShutdownPlan:
+    """Result of :func:`plan_shutdowns`.
+
+    faults: what the allocator is told after the accommodation (shut-down engines moved from
+    ``stuck`` to ``out``); shutdown: engines (1-based) to shut down; miss_keep, miss_shutdown:
+    per stuck engine, the trim miss in moment fractions (max over axes of ``|miss| /
+    moment_max_b``, with the margin-reduced ranges) keeping it thrusting and shutting it down.
+    """
+
+    faults: ActuatorFaults
+    shutdown: tuple[int, ...]
+    miss_keep: dict[int, float]
+    miss_shutdown: dict[int, float]
+
+
+def plan_shutdowns(
+    allocation: str,
+    geometry: EngineGeometry,
+    faults: ActuatorFaults,
+    m_trim_b: np.ndarray,
+    *,
+    margin: float = 0.2,
+    tolerance: float = 1.0e-3,
+) -> ShutdownPlan:
+    """Which stuck engines to shut down so that the vehicle can still be trimmed.
+
+    allocation: the allocator kind (``"thesis"`` or ``"roll-tvc"``), whose own attainable set
+    is used; geometry: the nominal actuators; faults: what is known (out and stuck engines);
+    m_trim_b: control moment that holds the commanded attitude [N m, body frame] (the nominal
+    model's trim moment); margin: fraction of every healthy gimbal range and of the roll-thruster
+    limit kept free for manoeuvring and disturbances, in [0, 1); tolerance: largest trim miss
+    that counts as holding the trim [moment fractions].
+
+    For each stuck engine in turn: if the trim is held with it thrusting (ranges reduced by the
+    margin), it stays on; otherwise it is shut down when that holds the trim or misses it by
+    less. A trim held only with an actuator at its limit leaves nothing to fly with: thesis
+    9.3.2 finds such stuck cases uncontrollable and names the shutdown as the way out.
+    """
+    if not (0.0 <= margin < 1.0):
+        raise ValueError(f"margin must be in [0, 1), got {margin}")
+    if not (tolerance > 0.0):
+        raise ValueError(f"tolerance must be > 0, got {tolerance}")
+    m_trim_b = np.asarray(m_trim_b, dtype=float)
+    if m_trim_b.shape != (3,) or not np.all(np.isfinite(m_trim_b)):
+        raise ValueError(f"m_trim_b must be a finite array of shape (3,), got {m_trim_b!r}")
+    keep = 1.0 - margin
+    narrow = replace(
+        geometry,
+        eps_max_rad=geometry.eps_max_rad * keep,
+        psi_max_rad=geometry.psi_max_rad * keep,
+        rcs_max_nm=geometry.rcs_max_nm * keep,
+    )
+    scale = geometry.moment_max_b(roll_tvc=allocation != "thesis")
+
+    def miss(f: ActuatorFaults) -> float:
+        alloc = make_allocator(allocation, narrow, f)
+        return float(np.max(np.abs(trim_miss(alloc, m_trim_b)) / scale))
+
+    out = tuple(faults.out)
+    stuck = dict(faults.stuck)
+    shutdown: list[int] = []
+    m_keep: dict[int, float] = {}
+    m_shut: dict[int, float] = {}
+    for e in sorted(faults.stuck):
+        m_keep[e] = miss(ActuatorFaults(out=out, stuck=stuck))
+        if m_keep[e] <= tolerance:
+            continue
+        rest = {k: v for k, v in stuck.items() if k != e}
+        m_shut[e] = miss(ActuatorFaults(out=out + (e,), stuck=rest))
+        if m_shut[e] < m_keep[e]:
+            shutdown.append(e)
+            out = out + (e,)
+            stuck = rest
+    return ShutdownPlan(ActuatorFaults(out=out, stuck=stuck), tuple(shutdown), m_keep, m_shut)
 
 
 def make_allocator(

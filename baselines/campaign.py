@@ -14,8 +14,11 @@ Campaigns (:data:`CAMPAIGNS`):
 * ``fluctuation``: sine thrust fluctuation +-20 %, periods 0.1, 1, 10, 50 s, M15 (Fig. 9.10);
 * ``engine-out``: nominal and each engine out, 1 deg steps in alpha, beta, bank, M15
   (Figs. 9.11-9.16);
-* ``stuck``: each engine stuck at (0, 0) and (4, 4) deg, thesis and fault-aware roll-capable
-  assignment, 1 deg alpha and bank steps, M15 (Fig. 9.17);
+* ``stuck``: each engine stuck at (0, 0) and (4, 4) deg, 1 deg alpha and bank steps, M15
+  (Fig. 9.17): the thesis assignment (not told of the fault), the fault-aware roll-capable one
+  holding the stuck engine ("no shutdown"), and the fault-aware roll-capable one with the
+  stuck-engine shutdown of :func:`baselines.allocation.plan_shutdowns` (column
+  ``shutdown_engines``);
 * ``noise``: INDI angular-acceleration noise 0, 0.01, 0.1, 1 deg/s^2 (1 sigma), M15 (Fig. 9.26);
 * ``slosh``: slosh off and on in the simulated vehicle (the controller's nominal model has no
   slosh), 1 deg alpha and bank steps at the 16 design points.
@@ -66,6 +69,7 @@ def _spec(**kw) -> dict:
         "faults": [],
         "allocation": "thesis",
         "fault_aware": False,
+        "shutdown": True,
         "noise_degps2": 0.0,
         "seed": 0,
         "duration_s": 10.0,
@@ -147,7 +151,12 @@ def _campaign_specs(name: str, controller: str, runs: int, seed: int) -> list[di
         ]
     if name == "stuck":
         out = []
-        for alloc, aware in (("thesis", False), ("roll-tvc", True)):
+        variants = (
+            ("thesis", False, False, ""),
+            ("roll-tvc", True, False, " no shutdown"),
+            ("roll-tvc", True, True, ""),
+        )
+        for alloc, aware, shut, tag in variants:
             for ang in (0.0, 4.0):
                 for e in (1, 2, 3):
                     for ax in ("alpha", "sigma"):
@@ -159,8 +168,9 @@ def _campaign_specs(name: str, controller: str, runs: int, seed: int) -> list[di
                                 faults=f,
                                 allocation=alloc,
                                 fault_aware=aware,
+                                shutdown=shut,
                                 trace=True,
-                                case=f"{f[0]} {alloc}",
+                                case=f"{f[0]} {alloc}{tag}",
                             )
                         )
         return out
@@ -264,7 +274,7 @@ def _mass_variant(mach: float, mass: dict):
 
 def run_spec(spec: dict) -> dict:
     """One episode; returns the spec's fields plus the metrics (and a decimated trace)."""
-    from baselines.simulate import SensorModel, actuator_faults, parse_fault, run_episode
+    from baselines.simulate import SensorModel, accommodate, parse_fault, run_episode
     from spaceplane_env.metrics import SuccessEnvelope
 
     plant, model, ctrl, cfg = _built(float(spec["mach"]), spec["controller"], spec["allocation"])
@@ -272,14 +282,20 @@ def run_spec(spec: dict) -> dict:
     if spec.get("mass"):
         plant = _mass_variant(float(spec["mach"]), spec["mass"])
     faults = [parse_fault(f) for f in spec["faults"]]
-    alloc = model.make_allocator(actuator_faults(faults) if spec["fault_aware"] else None)
+    acc = accommodate(
+        model,
+        faults,
+        fault_aware=bool(spec["fault_aware"]),
+        shutdown=bool(spec.get("shutdown", True)),
+        config=cfg,
+    )
     sensor = SensorModel(
         noise_std_radps2=float(np.deg2rad(spec["noise_degps2"])),
         rng=np.random.default_rng(int(spec["seed"])),
     )
     res = run_episode(
         ctrl,
-        alloc,
+        acc.allocator,
         plant,
         axis=spec["axis"],
         command_rad=float(np.deg2rad(spec["deg"])),
@@ -287,8 +303,11 @@ def run_spec(spec: dict) -> dict:
         faults=faults,
         sensor=sensor,
         envelope=SuccessEnvelope.from_dict(cfg["envelope"]),
+        shutdown=acc.shutdown,
+        shutdown_delay_s=acc.shutdown_delay_s,
     )
     row = {k: v for k, v in spec.items() if k not in ("trace", "mass")}
+    row["shutdown_engines"] = ";".join(str(e) for e in acc.shutdown)
     mass = spec.get("mass") or {}
     if "tank_shift_m" in mass:
         for i, d in enumerate(mass["tank_shift_m"]):

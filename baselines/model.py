@@ -11,7 +11,14 @@ from __future__ import annotations
 
 import numpy as np
 
-from baselines.allocation import ActuatorFaults, Allocator, EngineGeometry, make_allocator
+from baselines.allocation import (
+    ActuatorFaults,
+    Allocator,
+    EngineGeometry,
+    ShutdownPlan,
+    make_allocator,
+    plan_shutdowns,
+)
 from spaceplane_env.dynamics.layout import (
     E_EPS0,
     E_EPS_MAX,
@@ -74,6 +81,18 @@ class NominalModel:
         alloc = make_allocator(self.allocation, self.geometry, faults, **kwargs)
         alloc.moment_max_b = self.moment_max_b
         return alloc
+
+    def plan_shutdowns(self, faults: ActuatorFaults, margin: float = 0.1) -> ShutdownPlan:
+        """Stuck engines to shut down so this model's allocator can hold the design trim
+        (:func:`baselines.allocation.plan_shutdowns` with the trim moment at the design
+        attitude and ``margin`` of every range kept free)."""
+        return plan_shutdowns(
+            self.allocation,
+            self.geometry,
+            faults,
+            self.trim_moment_b(self.theta_nom),
+            margin=margin,
+        )
 
     def state(self, theta_rad, omega_radps) -> np.ndarray:
         """The model's plant state with the measured angles and rates [rad, rad/s]."""

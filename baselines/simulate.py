@@ -36,9 +36,11 @@ from spaceplane_env.metrics import SuccessEnvelope, episode_metrics
 
 __all__ = [
     "CONTROLLERS",
+    "Accommodation",
     "EpisodeResult",
     "Fault",
     "SensorModel",
+    "accommodate",
     "load_controller_config",
     "make_controller",
     "parse_fault",
@@ -198,6 +200,53 @@ def actuator_faults(faults) -> ActuatorFaults:
     return ActuatorFaults(out=out, stuck=stuck)
 
 
+@dataclass(frozen=True)
+class Accommodation:
+    """How the vehicle flies a set of faults: the allocator, and the engines it shuts down.
+
+    allocator: built from the nominal model (told of the faults when fault-aware); shutdown:
+    engines (1-3) cut ``shutdown_delay_s`` [s] after the faults' onset (pass both to
+    :func:`run_episode`); plan: the :class:`~baselines.allocation.ShutdownPlan` (None when no
+    plan was made).
+    """
+
+    allocator: object
+    shutdown: tuple[int, ...] = ()
+    shutdown_delay_s: float = 0.0
+    plan: object = None
+
+
+def accommodate(
+    model: NominalModel,
+    faults=(),
+    *,
+    fault_aware: bool = False,
+    shutdown: bool = True,
+    config: dict | None = None,
+) -> Accommodation:
+    """The allocator for ``faults`` and, when fault-aware with ``shutdown``, the stuck engines
+    to shut down (``configs/controllers.yaml`` ``accommodation``: margin and delay).
+
+    Not fault-aware: the nominal allocator, nothing shut down (the vehicle does not know).
+    Fault-aware: the allocator is told of the engines out and stuck; with ``shutdown`` a stuck
+    engine whose moment the healthy actuators cannot hold within the margin is shut down and
+    the allocator treats it as out (:meth:`NominalModel.plan_shutdowns`).
+    """
+    if not fault_aware:
+        return Accommodation(model.make_allocator(None))
+    known = actuator_faults(faults)
+    if not (shutdown and known.stuck):
+        return Accommodation(model.make_allocator(known))
+    cfg = (load_controller_config() if config is None else config).get("accommodation", {})
+    plan = model.plan_shutdowns(known, margin=float(cfg.get("margin", 0.1)))
+    return Accommodation(
+        model.make_allocator(plan.faults),
+        plan.shutdown,
+        float(cfg.get("shutdown_delay_s", 0.0)),
+        plan,
+    )
+
+
 @dataclass
 class EpisodeResult:
     """Trace (one row per control step, t = 0 the step's onset) and the episode's metrics."""
@@ -222,9 +271,17 @@ def run_episode(
     faults=(),
     sensor: SensorModel | None = None,
     envelope: SuccessEnvelope | None = None,
+    shutdown=(),
+    shutdown_delay_s: float = 0.0,
 ) -> EpisodeResult:
     """Fly one step-command episode on ``plant`` (the truth, faults applied to a copy of its
-    row) with ``controller`` and ``allocator`` (built from the nominal model)."""
+    row) with ``controller`` and ``allocator`` (built from the nominal model).
+
+    shutdown: engines (1-3) the fault accommodation shuts down (see
+    :func:`baselines.allocation.plan_shutdowns`); their thrust is cut ``shutdown_delay_s``
+    [s, >= 0] after the faults' onset at t = 0 (the command's latency and the thrust tail-off,
+    lumped into one step change like the engine-out fault's).
+    """
     ax = AXES.index(axis) if isinstance(axis, str) else int(axis)
     if ax not in (0, 1, 2):
         raise ValueError(f"axis must be alpha, beta or sigma, got {axis!r}")
@@ -232,9 +289,17 @@ def run_episode(
         raise ValueError(f"command must be non-zero and within +-30 deg, got {command_rad} rad")
     if not (0.04 <= duration_s <= 600.0):
         raise ValueError(f"duration_s must be in [0.04, 600] s, got {duration_s}")
+    shutdown = tuple(int(e) for e in shutdown)
+    for e in shutdown:
+        if e not in (1, 2, 3):
+            raise ValueError(f"shutdown engines must be 1, 2 or 3, got {e}")
+    if not (np.isfinite(shutdown_delay_s) and 0.0 <= shutdown_delay_s <= duration_s):
+        raise ValueError(f"shutdown_delay_s must be in [0, duration_s], got {shutdown_delay_s}")
     params = plant.params.copy()
     for f in faults:
         f.apply(params)
+    # control step at whose start the shut-down engines stop thrusting
+    k_shut = int(np.ceil(shutdown_delay_s / plant.control_dt_s - 1e-9)) if shutdown else -1
     sensor = SensorModel() if sensor is None else sensor
     env = SuccessEnvelope() if envelope is None else envelope
     sensor.reset()
@@ -262,6 +327,9 @@ def run_episode(
         eta_log[k], u_log[k] = eta, u
         if k == n - 1:
             break
+        if k == k_shut:
+            for e in shutdown:
+                set_thrust_scale(params, e, 0.0)
         x = plant.step(x, u, params, check=False)
         # Inline form of metrics.lost_control (NaN fails both comparisons).
         in_bounds = (

@@ -17,6 +17,8 @@ from baselines.allocation import (
     RollTvcAllocator,
     ThesisAllocator,
     make_allocator,
+    plan_shutdowns,
+    trim_miss,
 )
 
 LIM = np.deg2rad(4.0)
@@ -220,3 +222,53 @@ def test_trim_attainability_stuck_at_zero_and_unreachable_request():
     assert miss[1] < -model.moment_max_b[1]
     with pytest.raises(ValueError, match="engine"):
         trim_miss_b(model, 4, 0.0, 0.0)
+
+
+def test_plan_shutdowns_keeps_what_can_be_held_and_shuts_what_cannot():
+    """Closed forms on the test vehicle: a trim request the healthy actuators hold inside the
+    margin keeps the stuck engine thrusting; one beyond their reach with it but within reach
+    without it shuts it down, and the allocator is then told it is out. The miss is measured
+    with the allocator's own attainable set (thesis: roll by the thrusters only)."""
+    g = geometry(through_com=True)
+    stuck = {1: (LIM, LIM)}
+    faults = ActuatorFaults(stuck=stuck)
+    u = np.zeros(7)
+    u[0:2] = stuck[1]
+    m_stuck = g.moment_b(u) - g.moment_b(np.zeros(7))  # the stuck engine's extra moment
+    for alloc in ("roll-tvc", "thesis"):
+        # the vehicle needs no control moment: zero-gimbal moment is the trim request
+        m_req = g.moment_b(np.zeros(7))
+        plan = plan_shutdowns(alloc, g, ActuatorFaults(stuck={1: (0.0, 0.0)}), m_req)
+        assert plan.shutdown == () and plan.miss_keep[1] <= 1e-3
+        assert plan.faults.stuck == {1: (0.0, 0.0)}
+        # the stuck engine at (4, 4): its roll moment alone exceeds the 50 kN m thrusters
+        assert abs(m_stuck[0]) > g.rcs_max_nm
+        plan = plan_shutdowns(alloc, g, faults, m_req)
+        if alloc == "thesis":  # roll by thrusters only: cannot be held, shut down
+            assert plan.shutdown == (1,)
+            assert plan.faults.out == (1,) and plan.faults.stuck == {}
+            assert plan.miss_shutdown[1] < plan.miss_keep[1]
+    # roll-capable: the decision follows the miss of the margin-narrowed allocator, and a wider
+    # margin never makes the trim easier to hold
+    m_req = g.moment_b(np.zeros(7))
+    for e in (1, 2, 3):
+        f = ActuatorFaults(stuck={e: (LIM, LIM)})
+        last = -1.0
+        for margin in (0.0, 0.1, 0.2, 0.5):
+            plan = plan_shutdowns("roll-tvc", g, f, m_req, margin=margin)
+            assert plan.miss_keep[e] >= last - 1e-9
+            last = plan.miss_keep[e]
+            assert (plan.shutdown == ()) == (plan.miss_keep[e] <= 1e-3)
+            if plan.shutdown:
+                assert plan.miss_shutdown[e] < plan.miss_keep[e]
+    # engine 1's trim is held only near the limits: kept at margin 0, shut down at 0.1
+    f1 = ActuatorFaults(stuck={1: (LIM, LIM)})
+    assert plan_shutdowns("roll-tvc", g, f1, m_req, margin=0.0).shutdown == ()
+    assert plan_shutdowns("roll-tvc", g, f1, m_req, margin=0.1).shutdown == (1,)
+    ra = make_allocator("roll-tvc", g, f1)
+    with pytest.raises(ValueError, match="margin"):
+        plan_shutdowns("roll-tvc", g, faults, np.zeros(3), margin=1.0)
+    with pytest.raises(ValueError, match="m_trim_b"):
+        plan_shutdowns("roll-tvc", g, faults, np.array([np.nan, 0.0, 0.0]))
+    with pytest.raises(ValueError, match="calls"):
+        trim_miss(ra, np.zeros(3), calls=0)

@@ -15,6 +15,7 @@ from baselines.simulate import (
     CONTROLLERS,
     Fault,
     SensorModel,
+    accommodate,
     actuator_faults,
     make_controller,
     parse_fault,
@@ -211,10 +212,15 @@ def test_engine_out_and_stuck_at_zero_stay_under_control(engine):
 
 def test_stuck_at_4_4_roll_capable_assignment():
     """Thesis 9.3.2: stuck at (4, 4) deg is lost with the thesis's assignment (roll by thrusters
-    only); the fault-aware roll-capable assignment keeps every case whose trim the remaining
-    engines can hold within their limits, and no assignment saves one they cannot."""
+    only). Holding the stuck engine, the fault-aware roll-capable assignment keeps every case
+    whose trim the remaining engines can hold within their limits, and no assignment saves one
+    they cannot (engine 3 at M15). With the shutdown the thesis proposes for such cases ("the
+    engine could be turned off if the disturbing moment is too large to overcome"), every
+    engine's case stays under control and meets the envelope in alpha, beta and bank."""
     stuck = 4.0 * DEG
-    model = NominalModel(plant(15), "roll-tvc")
+    p = plant(15)
+    model = NominalModel(p, "roll-tvc")
+    shut_any = False
     for engine in (1, 2, 3):
         fault = Fault("stuck", engine, stuck, stuck)
         _, miss = trim_attainable(15, (fault,))
@@ -226,6 +232,51 @@ def test_stuck_at_4_4_roll_capable_assignment():
             assert m["lost_control"], (engine, short, m)
         thesis = fly("indi", 15, "sigma", faults=(fault,)).metrics
         assert not thesis["success"], (engine, thesis)
+        acc = accommodate(model, (fault,), fault_aware=True)
+        assert acc.shutdown in ((), (engine,))
+        shut_any |= bool(acc.shutdown)
+        if short > 1e-2:  # what cannot be held at all is shut down
+            assert acc.shutdown == (engine,)
+        ctrl = make_controller("indi", model)
+        for axis in ("alpha", "beta", "sigma"):
+            r = run_episode(
+                ctrl,
+                acc.allocator,
+                p,
+                axis=axis,
+                faults=(fault,),
+                shutdown=acc.shutdown,
+                shutdown_delay_s=acc.shutdown_delay_s,
+            )
+            assert r.metrics["success"], (engine, axis, acc.shutdown, r.metrics)
+    assert shut_any
+
+
+def test_shutdown_cuts_the_engine_after_the_delay():
+    """The commanded shutdown changes nothing before its time and then flies as an engine
+    out; bad shutdown arguments are refused by name."""
+    p = plant(15)
+    model = NominalModel(p, "roll-tvc")
+    ctrl = make_controller("indi", model)
+    fault = Fault("stuck", 3, 4.0 * DEG, 4.0 * DEG)
+    kw = dict(axis="alpha", faults=(fault,), duration_s=2.0)
+    held = run_episode(ctrl, model.make_allocator(actuator_faults([fault])), p, **kw)
+    acc = accommodate(model, (fault,), fault_aware=True)
+    assert acc.shutdown == (3,) and acc.plan.faults.out == (3,)
+    shut = run_episode(ctrl, acc.allocator, p, shutdown=(3,), shutdown_delay_s=0.2, **kw)
+    # the allocators differ from the first step, so compare the faulted rows' effect: with
+    # the shutdown the engine-3 moment is gone after 0.2 s and the rates stay small
+    assert np.nanmax(np.abs(shut.omega_radps)) < np.nanmax(np.abs(held.omega_radps))
+    alloc_same = model.make_allocator(actuator_faults([fault]))
+    late = run_episode(ctrl, alloc_same, p, shutdown=(3,), shutdown_delay_s=1.0, **kw)
+    alloc_same.reset()
+    k = int(round(1.0 / p.control_dt_s))
+    np.testing.assert_array_equal(late.theta_rad[: k + 1], held.theta_rad[: k + 1])
+    assert not np.array_equal(late.theta_rad[k + 2 : k + 10], held.theta_rad[k + 2 : k + 10])
+    with pytest.raises(ValueError, match="shutdown engines"):
+        run_episode(ctrl, alloc_same, p, shutdown=(4,), **kw)
+    with pytest.raises(ValueError, match="shutdown_delay_s"):
+        run_episode(ctrl, alloc_same, p, shutdown=(3,), shutdown_delay_s=-1.0, **kw)
 
 
 @pytest.mark.parametrize("scale", [0.8, 1.2])

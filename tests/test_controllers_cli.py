@@ -61,6 +61,18 @@ def test_evaluate_stuck_roll_tvc(capsys):
     assert rc == 0
     out = json.loads(capsys.readouterr().out)
     assert out["allocation"] == "roll-tvc" and out["fault_aware"] is True
+    assert out["shutdown"] == []  # engine 2's moment is held by the others
+
+
+@pytest.mark.parametrize("extra, shutdown, lost", [([], [3], False), (["--no-shutdown"], [], True)])
+def test_evaluate_stuck_engine_3_shutdown(extra, shutdown, lost, capsys):
+    """Engine 3 stuck at (4, 4) deg at M15 cannot be held by the other actuators: fault-aware,
+    it is shut down and the vehicle stays under control; held, control is lost."""
+    argv = ["evaluate", "--mach", "15", "--command", "beta=1", "--fault", "stuck:3:4:4"]
+    argv += ["--allocation", "roll-tvc", "--fault-aware", "--json", *extra]
+    assert main(argv) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["shutdown"] == shutdown and out["lost_control"] is lost
 
 
 @pytest.mark.parametrize(

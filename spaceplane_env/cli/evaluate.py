@@ -8,7 +8,10 @@ Commands are in degrees on ``alpha``, ``beta`` or ``sigma`` (bank). Faults:
 ``engine-out:N``, ``stuck:N:EPS_DEG:PSI_DEG``, ``thrust:SCALE[:N]``,
 ``fluctuation:AMPLITUDE:PERIOD_S[:N]`` with engines 1 (upper), 2 and 3 (lower). The controller
 and its allocator are built from the nominal vehicle; the faults act on the simulated one only,
-unless ``--fault-aware`` tells the allocator which engines are out or stuck.
+unless ``--fault-aware`` tells the allocator which engines are out or stuck. Fault-aware, a
+stuck engine whose moment the healthy actuators cannot hold with a margin is shut down (thesis
+9.3.2; ``configs/controllers.yaml`` ``accommodation``) unless ``--no-shutdown``; the JSON lists
+the engines shut down under ``shutdown``.
 """
 
 from __future__ import annotations
@@ -54,6 +57,7 @@ def evaluate(
     duration_s: float = 10.0,
     noise_degps2: float = 0.0,
     seed: int = 0,
+    shutdown: bool = True,
 ) -> dict:
     """Run the episode and return its metrics (JSON-friendly: inf and nan become None)."""
     import numpy as np
@@ -62,7 +66,7 @@ def evaluate(
     from baselines.simulate import (
         CONTROLLERS,
         SensorModel,
-        actuator_faults,
+        accommodate,
         load_controller_config,
         make_controller,
         parse_fault,
@@ -81,13 +85,13 @@ def evaluate(
     plant = Plant.from_config(float(mach))
     model = NominalModel(plant, allocation)
     ctrl = make_controller(controller, model, cfg)
-    alloc = model.make_allocator(actuator_faults(fault_objs) if fault_aware else None)
+    acc = accommodate(model, fault_objs, fault_aware=fault_aware, shutdown=shutdown, config=cfg)
     sensor = SensorModel(
         noise_std_radps2=float(np.deg2rad(noise_degps2)), rng=np.random.default_rng(seed)
     )
     res = run_episode(
         ctrl,
-        alloc,
+        acc.allocator,
         plant,
         axis=axis,
         command_rad=float(np.deg2rad(deg)),
@@ -95,6 +99,8 @@ def evaluate(
         faults=fault_objs,
         sensor=sensor,
         envelope=SuccessEnvelope.from_dict(cfg["envelope"]),
+        shutdown=acc.shutdown,
+        shutdown_delay_s=acc.shutdown_delay_s,
     )
     out = {
         "controller": controller,
@@ -103,6 +109,7 @@ def evaluate(
         "faults": list(faults),
         "allocation": allocation,
         "fault_aware": bool(fault_aware),
+        "shutdown": list(acc.shutdown),
         "duration_s": duration_s,
     }
     out.update(res.metrics)
@@ -120,6 +127,7 @@ def run(args: argparse.Namespace) -> int:
         args.duration,
         args.noise,
         args.seed,
+        not args.no_shutdown,
     )
     if args.json:
         print(json.dumps(out))
@@ -149,6 +157,11 @@ def register(subparsers) -> None:
         "--fault-aware",
         action="store_true",
         help="tell the allocator which engines are out or stuck",
+    )
+    p.add_argument(
+        "--no-shutdown",
+        action="store_true",
+        help="fault-aware without shutting down a stuck engine the others cannot balance",
     )
     p.add_argument("--duration", type=float, default=10.0, help="episode length [s]")
     p.add_argument(
