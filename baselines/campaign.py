@@ -19,6 +19,9 @@ Campaigns (:data:`CAMPAIGNS`):
   holding the stuck engine ("no shutdown"), and the fault-aware roll-capable one with the
   stuck-engine shutdown of :func:`baselines.allocation.plan_shutdowns` (column
   ``shutdown_engines``);
+* ``stuck-grid``: each engine stuck at (+-4, +-4), (2, 2), (0, 4), (4, 0) and (-3, 2) deg at
+  the 16 design points, 1 deg alpha, beta and bank steps, fault-aware roll-capable assignment
+  with the shutdown (1152 runs; the plot shows success and shut-downs per Mach number);
 * ``noise``: INDI angular-acceleration noise 0, 0.01, 0.1, 1 deg/s^2 (1 sigma), M15 (Fig. 9.26);
 * ``slosh``: slosh off and on in the simulated vehicle (the controller's nominal model has no
   slosh), 1 deg alpha and bank steps at the 16 design points.
@@ -51,6 +54,7 @@ CAMPAIGNS = (
     "fluctuation",
     "engine-out",
     "stuck",
+    "stuck-grid",
     "noise",
     "slosh",
     "tank-mc",
@@ -90,11 +94,11 @@ def campaign_specs(
     allocation: str = "thesis",
 ) -> list[dict]:
     """The run specs of campaign ``name`` (see the module docstring); ``allocation`` applies to
-    every campaign but ``stuck``, which flies both."""
+    every campaign but ``stuck`` and ``stuck-grid``, which fix their own."""
     specs = _campaign_specs(name, controller, runs, seed)
     if allocation not in ("thesis", "roll-tvc"):
         raise ValueError(f"allocation must be 'thesis' or 'roll-tvc', got {allocation!r}")
-    if name != "stuck":
+    if name not in ("stuck", "stuck-grid"):
         for s in specs:
             s["allocation"] = allocation
     return specs
@@ -174,6 +178,23 @@ def _campaign_specs(name: str, controller: str, runs: int, seed: int) -> list[di
                             )
                         )
         return out
+    if name == "stuck-grid":
+        angles = ((4, 4), (-4, -4), (4, -4), (-4, 4), (2, 2), (0, 4), (4, 0), (-3, 2))
+        return [
+            _spec(
+                controller=c,
+                mach=float(m),
+                axis=ax,
+                faults=[f"stuck:{e}:{a:g}:{b:g}"],
+                allocation="roll-tvc",
+                fault_aware=True,
+                case=f"engine {e}",
+            )
+            for m in MACHS
+            for e in (1, 2, 3)
+            for a, b in angles
+            for ax in ("alpha", "beta", "sigma")
+        ]
     if name == "tank-mc":
         rng = np.random.default_rng(seed)
         out = []
@@ -469,6 +490,26 @@ def write_outputs(name: str, rows: list[dict], out_dir: str | Path) -> list[Path
         axs[0, 0].legend(fontsize=6)
         fig.tight_layout()
         p = out / f"{name}_metrics.png"
+        fig.savefig(p, dpi=120)
+        plt.close(fig)
+        paths.append(p)
+    if name == "stuck-grid":
+        fig, axs = plt.subplots(1, 2, figsize=(11, 3.5))
+        for e in (1, 2, 3):
+            rs = [r for r in rows if r["case"] == f"engine {e}"]
+            mach = sorted({r["mach"] for r in rs})
+            for a, key in zip(axs, ("success", "shutdown_engines"), strict=True):
+                frac = [np.mean([bool(r[key]) for r in rs if r["mach"] == m]) for m in mach]
+                a.plot(mach, frac, "o-", ms=3, label=f"engine {e} stuck")
+        axs[0].set_ylabel("fraction inside the envelope")
+        axs[1].set_ylabel("fraction shut down")
+        for a in axs:
+            a.set_xlabel("Mach [-]")
+            a.set_ylim(-0.05, 1.05)
+        axs[0].legend(fontsize=7)
+        fig.suptitle("stuck nozzles, fault-aware roll-capable assignment with shutdown")
+        fig.tight_layout()
+        p = out / f"{name}.png"
         fig.savefig(p, dpi=120)
         plt.close(fig)
         paths.append(p)
