@@ -73,8 +73,29 @@ def test_parse_policy():
     assert ev.parse_policy("indi") == ev.PolicySpec("indi", "indi")
     assert ev.parse_policy("mine=x/model.zip") == ev.PolicySpec("mine", "x/model.zip")
     assert ev.parse_policy("x/best_model.zip").label == "x/best_model"
+    assert ev.parse_policy("indi:roll-tvc") == ev.PolicySpec("indi:roll-tvc", "indi:roll-tvc")
+    assert ev.parse_policy("rt=indi:roll-tvc").label == "rt"
     with pytest.raises(ValueError, match="neither a classic controller"):
         ev.parse_policy("pid")
+    with pytest.raises(ValueError, match="assignment after ':'"):
+        ev.parse_policy("indi:magic")
+
+
+def test_classic_policy_with_an_assignment_flies_it():
+    """``indi:roll-tvc`` in an evaluation equals INDI on an env built with that allocation."""
+    rows = ev.run_episodes(
+        ["indi:roll-tvc"], suite="none", machs=[15.0], env_kwargs={"task": "alpha=1"}
+    )
+    ref = ev.run_episodes(
+        ["indi"],
+        suite="none",
+        machs=[15.0],
+        env_kwargs={"task": "alpha=1", "allocation": "roll-tvc"},
+    )
+    thesis = ev.run_episodes(["indi"], suite="none", machs=[15.0], env_kwargs={"task": "alpha=1"})
+    assert rows[0]["return"] == ref[0]["return"]
+    assert rows[0]["int_gimbal_deg_s"] == ref[0]["int_gimbal_deg_s"]
+    assert rows[0]["int_gimbal_deg_s"] != thesis[0]["int_gimbal_deg_s"]
 
 
 def test_suite_sweep_visits_every_scenario_in_order():
@@ -162,6 +183,19 @@ def test_zero_residual_flies_exactly_the_base_controller():
         obs, r_ref, *_ = ref.step(a)
         aug, r_res, *_ = res.step(np.zeros(3, np.float32))
         assert r_res == r_ref
+    # the residual's own cost: only the training reward pays it, in proportion to a^2
+    pen = ResidualAction(gym.make(ENV, mach=15.0), base="indi", scale=0.5, penalty=0.2)
+    plain = ResidualAction(gym.make(ENV, mach=15.0), base="indi", scale=0.5)
+    pen.reset(seed=3)
+    plain.reset(seed=3)
+    for a in (np.zeros(3), np.full(3, 0.5), np.array([1.0, -2.0, 0.0])):
+        _, r_pen, *_, info = pen.step(a.astype(np.float32))
+        _, r_plain, *_ = plain.step(a.astype(np.float32))
+        cost = 0.2 * np.mean(np.clip(a, -1, 1) ** 2)
+        assert r_pen == pytest.approx(r_plain - cost, abs=1e-12)
+        assert info.get("residual_cost", 0.0) == pytest.approx(cost)
+    with pytest.raises(ValueError, match="penalty"):
+        ResidualAction(gym.make(ENV, mach=15.0), penalty=-0.1)
     with pytest.raises(ValueError, match="scale"):
         ResidualAction(gym.make(ENV, mach=15.0), scale=0.0)
     with pytest.raises(ValueError, match="base"):

@@ -172,6 +172,9 @@ class ResidualBase:
     commands with ``action_mode="gimbal"``). The agent sees the observation followed by
     ``a_base``. Used by :class:`ResidualAction` in training and by
     :class:`train.evaluate.LearnedPolicy` at evaluation, so both combine actions identically.
+    ``penalty`` (in [0, 1], default 0) is the training reward's cost of the residual itself,
+    ``-penalty * mean(a_agent^2)`` per step (:class:`ResidualAction`): the agent then departs
+    from the base only where that pays in tracking; evaluation never sees it.
     """
 
     def __init__(
@@ -181,6 +184,7 @@ class ResidualBase:
         env: gym.Env | None = None,
         action_mode: str = "moment_fractions",
         allocation: str = "thesis",
+        penalty: float = 0.0,
     ):
         from baselines.policies import _BY_NAME
 
@@ -189,8 +193,12 @@ class ResidualBase:
         scale = float(scale)
         if not (0.0 < scale <= 2.0):
             raise ValueError(f"residual scale must be in (0, 2], got {scale}")
+        penalty = float(penalty)
+        if not (0.0 <= penalty <= 1.0):
+            raise ValueError(f"residual penalty must be in [0, 1], got {penalty}")
         self.base_name = base
         self.scale = scale
+        self.penalty = penalty
         cls = _BY_NAME[base]
         if env is not None:
             self.policy = cls.from_env(env)
@@ -211,12 +219,13 @@ class ResidualAction(gym.Wrapper):
 
     Observation: the env's, then the base controller's action (3 or 7 entries in [-1, 1]).
     Action: the residual in [-1, 1]^n, scaled by ``scale`` and added to the base action.
+    Reward: the env's, minus ``penalty * mean(clip(a_agent, -1, 1)^2)``.
     """
 
-    def __init__(self, env: gym.Env, base: str = "indi", scale: float = 0.5):
+    def __init__(self, env: gym.Env, base: str = "indi", scale: float = 0.5, penalty: float = 0.0):
         super().__init__(env)
         n_act = env.action_space.shape[0]
-        self.residual = ResidualBase(base, scale, env)
+        self.residual = ResidualBase(base, scale, env, penalty=penalty)
         low = np.concatenate([env.observation_space.low, -np.ones(n_act, np.float32)])
         high = np.concatenate([env.observation_space.high, np.ones(n_act, np.float32)])
         self.observation_space = gym.spaces.Box(low, high, dtype=np.float32)
@@ -237,4 +246,9 @@ class ResidualAction(gym.Wrapper):
         a = self.residual.combine(self._base, action)
         obs, reward, terminated, truncated, info = self.env.step(a)
         info["base_action"] = self._base.copy()
+        if self.residual.penalty > 0.0:
+            res = np.clip(np.asarray(action, np.float64), -1.0, 1.0)
+            cost = self.residual.penalty * float(np.mean(res * res))
+            info["residual_cost"] = cost
+            reward = float(reward) - cost
         return self._augment(obs, False), reward, terminated, truncated, info

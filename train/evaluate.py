@@ -8,7 +8,9 @@
 Each policy flies every (scenario, Mach, seed): the env's task (default: the 1 deg alpha step at
 t = 0, 10 s) under the scenario's faults from t = 0 (``nominal`` first unless
 ``--no-nominal``). A policy is a classic controller name (``indi``, ``ndi``, ``ndi-tss``,
-``lqr``, ``mf-lqr``: :mod:`baselines.policies`, built from the nominal configuration), or a
+``lqr``, ``mf-lqr``: :mod:`baselines.policies`, built from the nominal configuration; with
+``:roll-tvc`` or ``:thesis`` appended, e.g. ``indi:roll-tvc``, it flies that actuator
+assignment instead of the env's), or a
 trained SB3 model: a run directory of :mod:`train.train` (uses ``best_model.zip`` if present,
 else ``model.zip``; ``--final`` for ``model.zip``) or a ``.zip`` path, optionally labelled
 ``label=path``. Its observation normalisation (``*vecnormalize.pkl`` beside it) is applied.
@@ -173,10 +175,25 @@ class PolicySpec:
     target: str  # a classic controller name or a model path
 
 
+ALLOCATIONS = ("thesis", "roll-tvc")
+
+
+def _classic(target: str) -> tuple[str, str | None] | None:
+    """``indi`` -> ("indi", None), ``indi:roll-tvc`` -> ("indi", "roll-tvc"), else None."""
+    name, sep, alloc = target.partition(":")
+    if name not in CLASSIC:
+        return None
+    if sep and alloc not in ALLOCATIONS:
+        raise ValueError(
+            f"policy {target!r}: the assignment after ':' must be one of {ALLOCATIONS}"
+        )
+    return name, (alloc if sep else None)
+
+
 def parse_policy(text: str) -> PolicySpec:
-    """``indi`` / ``runs/sac/seed0`` / ``label=path`` -> :class:`PolicySpec`."""
+    """``indi`` / ``indi:roll-tvc`` / ``runs/sac/seed0`` / ``label=path`` -> :class:`PolicySpec`."""
     label, _, target = text.partition("=") if "=" in text else ("", "", text)
-    if target in CLASSIC:
+    if _classic(target) is not None:
         return PolicySpec(label or target, target)
     path = Path(target)
     if not (path.is_dir() or path.suffix == ".zip"):
@@ -189,12 +206,18 @@ def parse_policy(text: str) -> PolicySpec:
     return PolicySpec(label, target)
 
 
-def _make_policy(spec: PolicySpec, env):
-    if spec.target in CLASSIC:
+def _make_policy(spec: PolicySpec, env_for):
+    """The policy of ``spec``; ``env_for(overrides)`` gives the env it flies (a classic policy
+    with an assignment suffix is built from, and flies, the env with that allocation)."""
+    classic = _classic(spec.target)
+    if classic is not None:
         from baselines.policies import make_policy
 
-        pol = make_policy(spec.target, env)
-        pol.name = spec.label
+        name, alloc = classic
+        overrides = {} if alloc is None else {"allocation": alloc}
+        # (the policy's own name picks its controller; rows carry spec.label)
+        pol = make_policy(name, env_for(overrides))
+        pol.env_overrides = overrides
         return pol
     return LearnedPolicy(spec.target, spec.label)
 
@@ -269,7 +292,7 @@ def run_episodes(
 
         for spec in specs:
             if spec.label not in pols:
-                pols[spec.label] = _make_policy(spec, env_for({}))
+                pols[spec.label] = _make_policy(spec, env_for)
             pol = pols[spec.label]
             # A learned model flies the action mode and allocation it was trained with.
             env = env_for(getattr(pol, "env_overrides", {}))
