@@ -111,7 +111,38 @@ from .layout import (
     X_USED_FUEL,
     X_USED_OX,
 )
-from .slosh import rigid_part, slosh_rhs_flat
+from .slosh import (
+    LANES,
+    LR_BADA,
+    LR_BADC,
+    LR_FX,
+    LR_FY,
+    LR_FZ,
+    LR_J00,
+    LR_J01,
+    LR_J02,
+    LR_J11,
+    LR_J12,
+    LR_J22,
+    LR_MR,
+    LR_MX,
+    LR_MY,
+    LR_MZ,
+    LR_OX,
+    LR_OY,
+    LR_OZ,
+    LR_RCX,
+    LR_RCY,
+    LR_RCZ,
+    LR_WX,
+    LR_WY,
+    LR_WZ,
+    N_LANE_ROWS,
+    _ix,
+    rigid_part,
+    slosh_rhs_flat,
+    slosh_rhs_lanes,
+)
 from .threads import run_rows
 
 # Threading layer of the parallel batch drivers, chosen before any parallel launch unless the user
@@ -530,20 +561,14 @@ def _slosh_accel(x, mx, my, mz, fx, fy, fz, H, W, n, K, kr):
 
 
 @njit(cache=True, fastmath=_FAST, inline="always")
-def rhs(x, u, P, AT, MT, H, update_mass, K, kr, D, W, diag):
-    """State derivative ``K[kr]`` at ``x`` with the engines' directions held in ``H``.
-
-    ``update_mass`` recomputes the mass properties in ``H`` from this evaluation's specific force
-    (always done in mass-update mode 0, "stage"). The thrust is recomputed here only when it
-    fluctuates in time; otherwise the values that ``engine_forces`` put in ``H`` at the start of
-    the substep hold (they depend on the gimbal angles and the scale only). Writes diagnostics
-    into ``D`` when ``diag`` (the stage loop needs none of them).
-    """
+def _rhs_loads(x, u, P, AT, MT, H, update_mass, W):
+    """Forces and moments of :func:`rhs` at ``x`` (mass properties updated in ``H`` and, slosh
+    on, the rigid part in ``W`` when ``update_mass``). Returns the tuple ``F_*`` indexes:
+    sin / cos of alpha and beta, mass [kg], the aero out-of-range flag, aero force [N] and
+    moment about the COM [N m], thrust force [N] and moment about the COM [N m], roll-thruster
+    torque [N m] and the total moment about the COM [N m] (body frame)."""
     alpha = x[X_ALPHA]
     beta = x[X_BETA]
-    p = x[X_P]
-    q = x[X_Q]
-    r = x[X_R]
     mass = P[P_MASS_FULL] - x[X_USED_OX] - x[X_USED_FUEL]
     sa, ca = _sincos_near(alpha, H[H_TRIG], H[H_TRIG + 1], H[H_TRIG + 2])
     sb, cb = _sincos_near(beta, H[H_TRIG + 3], H[H_TRIG + 4], H[H_TRIG + 5])
@@ -612,25 +637,28 @@ def rhs(x, u, P, AT, MT, H, update_mass, K, kr, D, W, diag):
     mx = max_ + mtx + m_rcs + P[P_MDIST]
     my = may + mty + P[P_MDIST + 1]
     mz = maz + mtz + P[P_MDIST + 2]
+    return (
+        sa, ca, sb, cb, mass, oor, fax, fay, faz, max_, may, maz,
+        ftx, fty, ftz, mtx, mty, mtz, m_rcs, mx, my, mz,
+    )  # fmt: skip
 
-    if P[P_SLOSH_ON] != 0.0:
-        # coupled rigid body + slosh masses (the slosh package's kernel) replaces Euler's
-        # equation; the moment is about the q = 0 COM (the mass model's COM)
-        _slosh_accel(
-            x, mx, my, mz, fax + ftx, fay + fty, faz + ftz, H, W, slosh_n_modes(x.shape[0]), K, kr
-        )
-    else:
-        # Euler equations (5.14) with the full tensor
-        hx = H[H_J] * p + H[H_J + 1] * q + H[H_J + 2] * r
-        hy = H[H_J + 3] * p + H[H_J + 4] * q + H[H_J + 5] * r
-        hz = H[H_J + 6] * p + H[H_J + 7] * q + H[H_J + 8] * r
-        gx = mx - (q * hz - r * hy)
-        gy = my - (r * hx - p * hz)
-        gz = mz - (p * hy - q * hx)
-        K[kr, X_P] = H[H_JINV] * gx + H[H_JINV + 1] * gy + H[H_JINV + 2] * gz
-        K[kr, X_Q] = H[H_JINV + 3] * gx + H[H_JINV + 4] * gy + H[H_JINV + 5] * gz
-        K[kr, X_R] = H[H_JINV + 6] * gx + H[H_JINV + 7] * gy + H[H_JINV + 8] * gz
 
+# indexes into the tuple of _rhs_loads
+F_SA, F_CA, F_SB, F_CB, F_MASS, F_OOR = 0, 1, 2, 3, 4, 5
+F_FA, F_MA, F_FT, F_MT, F_RCS, F_M = 6, 9, 12, 15, 18, 19
+N_F = 22
+
+
+@njit(cache=True, fastmath=_FAST, inline="always")
+def _rhs_rates(x, P, H, K, kr, D, diag, f):
+    """The kinematic, propellant, gimbal and clock entries of ``K[kr]`` (everything but the
+    angular and slosh accelerations) and, when ``diag``, the diagnostics ``D``, from the
+    tuple ``f`` of :func:`_rhs_loads`."""
+    sa, ca, sb, cb, mass, oor, fax, fay, faz, max_, may, maz = f[:12]
+    ftx, fty, ftz, mtx, mty, mtz, m_rcs, mx, my, mz = f[12:]
+    p = x[X_P]
+    q = x[X_Q]
+    r = x[X_R]
     # single-point kinematics (5.22)
     cpr = ca * p + sa * r
     K[kr, X_ALPHA] = q - sb / cb * cpr
@@ -668,6 +696,44 @@ def rhs(x, u, P, AT, MT, H, update_mass, K, kr, D, W, diag):
     D[D_M_THRUST + 1] = mty
     D[D_M_THRUST + 2] = mtz
     D[D_M_RCS] = m_rcs
+
+
+@njit(cache=True, fastmath=_FAST, inline="always")
+def rhs(x, u, P, AT, MT, H, update_mass, K, kr, D, W, diag):
+    """State derivative ``K[kr]`` at ``x`` with the engines' directions held in ``H``.
+
+    ``update_mass`` recomputes the mass properties in ``H`` from this evaluation's specific force
+    (always done in mass-update mode 0, "stage"). The thrust is recomputed here only when it
+    fluctuates in time; otherwise the values that ``engine_forces`` put in ``H`` at the start of
+    the substep hold (they depend on the gimbal angles and the scale only). Writes diagnostics
+    into ``D`` when ``diag`` (the stage loop needs none of them).
+    """
+    f = _rhs_loads(x, u, P, AT, MT, H, update_mass, W)
+    mx, my, mz = f[F_M], f[F_M + 1], f[F_M + 2]
+    fax, fay, faz = f[F_FA], f[F_FA + 1], f[F_FA + 2]
+    ftx, fty, ftz = f[F_FT], f[F_FT + 1], f[F_FT + 2]
+    p = x[X_P]
+    q = x[X_Q]
+    r = x[X_R]
+    if P[P_SLOSH_ON] != 0.0:
+        # coupled rigid body + slosh masses (the slosh package's kernel) replaces Euler's
+        # equation; the moment is about the q = 0 COM (the mass model's COM)
+        _slosh_accel(
+            x, mx, my, mz, fax + ftx, fay + fty, faz + ftz, H, W, slosh_n_modes(x.shape[0]), K, kr
+        )
+    else:
+        # Euler equations (5.14) with the full tensor
+        hx = H[H_J] * p + H[H_J + 1] * q + H[H_J + 2] * r
+        hy = H[H_J + 3] * p + H[H_J + 4] * q + H[H_J + 5] * r
+        hz = H[H_J + 6] * p + H[H_J + 7] * q + H[H_J + 8] * r
+        gx = mx - (q * hz - r * hy)
+        gy = my - (r * hx - p * hz)
+        gz = mz - (p * hy - q * hx)
+        K[kr, X_P] = H[H_JINV] * gx + H[H_JINV + 1] * gy + H[H_JINV + 2] * gz
+        K[kr, X_Q] = H[H_JINV + 3] * gx + H[H_JINV + 4] * gy + H[H_JINV + 5] * gz
+        K[kr, X_R] = H[H_JINV + 6] * gx + H[H_JINV + 7] * gy + H[H_JINV + 8] * gz
+
+    _rhs_rates(x, P, H, K, kr, D, diag, f)
 
 
 @njit(cache=True, fastmath=_FAST, inline="always")
@@ -741,11 +807,32 @@ def advance(x, u, P, AT, MT, xo, aux, K, H, D, W0):
     """One control step of one vehicle: ``P[P_NSUB]`` DOPRI5 substeps with ``u`` held.
 
     ``K`` (7, n_x), ``H`` (N_HELD,) and ``D`` (N_DIAG,) are workspaces, ``W0`` a flat slosh
-    workspace (``slosh_buffer(n_x)``; a smaller one, e.g. ``slosh_buffer(N_RIGID)``, makes a
-    vehicle with slosh on allocate its own). Writes the new state to ``xo`` and the
-    end-of-step diagnostics to ``aux``. A vehicle whose state is or becomes invalid (|beta|
-    beyond the limit, non-finite) is frozen at its last valid state and flagged.
+    workspace (``slosh_buffer(n_x)``). Writes the new state to ``xo`` and the end-of-step
+    diagnostics to ``aux``. A vehicle whose state is or becomes invalid (|beta| beyond the
+    limit, non-finite) is frozen at its last valid state and flagged. Slosh on (with slosh
+    states): the lockstep path of the batch drivers for one lane (:func:`_advance_lanes`, its
+    own workspaces), so that one vehicle steps bit for bit as it does inside any batch.
     """
+    if P[P_SLOSH_ON] != 0.0 and slosh_n_modes(x.shape[0]) > 0:
+        _run_lanes(
+            carray(_at_ptr(x, 0), (1, x.shape[0])),
+            carray(_at_ptr(u, 0), (1, u.shape[0])),
+            carray(_at_ptr(P, 0), (1, P.shape[0])),
+            carray(_row_ptr(AT, 0), (1, AT.shape[0], AT.shape[1])),
+            carray(_at_ptr(MT, 0), (1, MT.shape[0])),
+            None,
+            carray(_at_ptr(xo, 0), (1, xo.shape[0])),
+            carray(_at_ptr(aux, 0), (1, aux.shape[0])),
+            0,
+            1,
+        )
+    else:
+        _advance_one(x, u, P, AT, MT, xo, aux, K, H, D, W0)
+
+
+@njit(cache=True, fastmath=_FAST)
+def _advance_one(x, u, P, AT, MT, xo, aux, K, H, D, W0):
+    """:func:`advance` one vehicle at a time (rigid; slosh on only without slosh states)."""
     n = x.shape[0]
     for i in range(n):
         xo[i] = x[i]
@@ -884,11 +971,327 @@ def _keep_alive(a):
     return a.size
 
 
+@njit(cache=True, inline="always")
+def _lane_views(WS, lane, wsz, n):
+    """:func:`_ws_views` of lane ``lane``'s slice ``WS[lane * wsz : (lane + 1) * wsz]``."""
+    o = lane * wsz
+    K = carray(_at_ptr(WS, o), (7, n))
+    o += 7 * n
+    H = carray(_at_ptr(WS, o), N_HELD)
+    o += N_HELD
+    D = carray(_at_ptr(WS, o), N_DIAG)
+    o += N_DIAG
+    W = carray(_at_ptr(WS, o), (lane + 1) * wsz - o)
+    return K, H, D, W
+
+
+# Lockstep batches with slosh on. The coupled slosh kernel is ~3/4 of a slosh vehicle's step on
+# one vehicle at a time (0.33 us per evaluation for 9 modes, ~25 evaluations per step). Up to
+# LANES vehicles therefore run their DOPRI stages together: each stage evaluates the rest of the
+# RHS (aero, thrust, mass properties, moments) vehicle by vehicle exactly as rhs does, the
+# coupled kernel once for all of them (slosh.slosh_rhs_lanes, vectorized across vehicles), then
+# each vehicle's kinematics. A vehicle's result does not depend on which lane it runs in or on
+# its companions, so batches stay bit-identical across sizes, chunkings and thread counts, and
+# advance() (rollout, the env's rows) takes the same path with one lane. They equal the
+# one-vehicle-at-a-time arithmetic (_advance_one with rhs's slosh_rhs_flat) to round-off.
+
+
+@njit(cache=True, fastmath=_FAST, inline="always")
+def _lane_load(x, u, P, AT, MT, H, upd, W, nm, lane, LS, LA, FL):
+    """Forces and moments of vehicle ``x`` (:func:`_rhs_loads`) into lane ``lane`` of the
+    lane kernel's inputs ``LA``, its q and qdot into ``LS``, the tuple into ``FL``."""
+    f = _rhs_loads(x, u, P, AT, MT, H, upd, W)
+    for i in range(N_F):
+        FL[lane * N_F + i] = f[i]
+    LA[_ix(LR_WX, lane)] = x[X_P]
+    LA[_ix(LR_WY, lane)] = x[X_Q]
+    LA[_ix(LR_WZ, lane)] = x[X_R]
+    LA[_ix(LR_MX, lane)] = f[F_M]
+    LA[_ix(LR_MY, lane)] = f[F_M + 1]
+    LA[_ix(LR_MZ, lane)] = f[F_M + 2]
+    LA[_ix(LR_FX, lane)] = f[F_FA] + f[F_FT]
+    LA[_ix(LR_FY, lane)] = f[F_FA + 1] + f[F_FT + 1]
+    LA[_ix(LR_FZ, lane)] = f[F_FA + 2] + f[F_FT + 2]
+    # rigid part (slosh masses removed), written into W by the last mass update
+    o = 14 * nm
+    LA[_ix(LR_MR, lane)] = H[H_RIGID_MASS]
+    LA[_ix(LR_RCX, lane)] = W[o]
+    LA[_ix(LR_RCY, lane)] = W[o + 1]
+    LA[_ix(LR_RCZ, lane)] = W[o + 2]
+    LA[_ix(LR_J00, lane)] = W[o + 3]
+    LA[_ix(LR_J01, lane)] = W[o + 4]
+    LA[_ix(LR_J02, lane)] = W[o + 5]
+    LA[_ix(LR_J11, lane)] = W[o + 7]
+    LA[_ix(LR_J12, lane)] = W[o + 8]
+    LA[_ix(LR_J22, lane)] = W[o + 11]
+    for i in range(4 * nm):
+        LS[_ix(i, lane)] = x[X_SLOSH + i]
+
+
+@njit(cache=True, fastmath=_FAST, inline="always")
+def _lane_store(x, P, H, K, kr, D, diag, nm, lane, LQ, LA, FL):
+    """The lane kernel's accelerations of lane ``lane`` and the rest of the derivative
+    (:func:`_rhs_rates`) into ``K[kr]``, as :func:`rhs` writes them."""
+    if LA[_ix(LR_BADC, lane)] != 0.0:
+        raise ValueError("slosh mass matrix is singular (check rigid_mass and mode_mass)")
+    if LA[_ix(LR_BADA, lane)] != 0.0:
+        raise ValueError("slosh mass matrix is singular (check masses and inertia)")
+    K[kr, X_P] = LA[_ix(LR_OX, lane)]
+    K[kr, X_Q] = LA[_ix(LR_OY, lane)]
+    K[kr, X_R] = LA[_ix(LR_OZ, lane)]
+    oqd = X_SLOSH + 2 * nm
+    for i in range(2 * nm):
+        K[kr, X_SLOSH + i] = x[oqd + i]
+        K[kr, oqd + i] = LQ[_ix(i, lane)]
+    o = lane * N_F
+    f = (
+        FL[o], FL[o + 1], FL[o + 2], FL[o + 3], FL[o + 4], FL[o + 5], FL[o + 6], FL[o + 7],
+        FL[o + 8], FL[o + 9], FL[o + 10], FL[o + 11], FL[o + 12], FL[o + 13], FL[o + 14],
+        FL[o + 15], FL[o + 16], FL[o + 17], FL[o + 18], FL[o + 19], FL[o + 20], FL[o + 21],
+    )  # fmt: skip
+    _rhs_rates(x, P, H, K, kr, D, diag, f)
+
+
+@njit(cache=True, fastmath=_FAST, inline="always")
+def _lanes_rhs(X, U, P, AT, MT, XO, rows, mrow, nl, act, upd, WS, wsz, kr, final, ls):
+    """One RHS evaluation of lanes 0 <= l < nl: ``K[kr]`` of each lane with ``act[l]`` at its
+    stage state ``K[6]`` (``final``: at its end-of-step state ``XO[rows[l]]``, diagnostics
+    into D); ``upd[l]`` asks for a mass update. ``ls`` = (LM, LS, LQ, LA, FL) lane arrays."""
+    LM, LS, LQ, LA, FL = ls
+    n = X.shape[1]
+    nm = slosh_n_modes(n)
+    for l in range(nl):
+        if act[l] == 0:
+            continue
+        K, H, D, W = _lane_views(WS, l, wsz, n)
+        b = rows[l]
+        x = _row1(XO, b) if final else K[6]
+        _lane_load(
+            x, _row1(U, b), _row1(P, b), _row2(AT, b), _row1(MT, mrow[l]), H, upd[l] != 0,
+            W, nm, l, LS, LA, FL,
+        )  # fmt: skip
+    # lanes without act keep their last (finite or frozen) inputs: their results are not used
+    slosh_rhs_lanes(nm, nl, LM, LS, LQ, LA)
+    for l in range(nl):
+        if act[l] == 0:
+            continue
+        K, H, D, W = _lane_views(WS, l, wsz, n)
+        b = rows[l]
+        x = _row1(XO, b) if final else K[6]
+        _lane_store(x, _row1(P, b), H, K, kr, D, final, nm, l, LQ, LA, FL)
+
+
+@njit(cache=True, fastmath=_FAST)
+def _advance_lanes(X, U, P, AT, MT, XO, AUX, rows, mrow, nl, WS, wsz, ls, ints, bmax):
+    """:func:`advance` of the vehicles ``rows[:nl]`` (mass-table rows ``mrow``) in lockstep:
+    the same statements, stage by stage, with the coupled slosh kernel evaluated for all lanes
+    at once. ``ints`` (4, LANES) int64 scratch (status, substeps, active, mass update),
+    ``bmax`` (LANES,) scratch."""
+    LM, LS, LQ, LA, FL = ls
+    n = X.shape[1]
+    nm = slosh_n_modes(n)
+    status = ints[0]
+    nsub = ints[1]
+    act = ints[2]
+    upd = ints[3]
+    ns_max = 0
+    for l in range(nl):
+        K, H, D, W = _lane_views(WS, l, wsz, n)
+        b = rows[l]
+        x = _row1(X, b)
+        xo = _row1(XO, b)
+        p = _row1(P, b)
+        for i in range(n):
+            xo[i] = x[i]
+        slosh_load(_row1(MT, mrow[l]), W, nm)
+        for i in range(14 * nm):
+            LM[_ix(i, l)] = W[i]
+        # a lane that never runs a stage still enters the lane kernel: finite inputs
+        for i in range(N_LANE_ROWS):
+            LA[_ix(i, l)] = 0.0
+        for i in range(4 * nm):
+            LS[_ix(i, l)] = 0.0
+        LA[_ix(LR_MR, l)] = 1.0
+        LA[_ix(LR_J00, l)] = 1.0
+        LA[_ix(LR_J11, l)] = 1.0
+        LA[_ix(LR_J22, l)] = 1.0
+        status[l] = _state_status(xo, p)
+        H[H_INCL] = 0.0
+        _trig_base(xo, H)
+        nsub[l] = int(p[P_NSUB])
+        if status[l] == STATUS_OK and nsub[l] > ns_max:
+            ns_max = nsub[l]
+    for s in range(ns_max):
+        for l in range(nl):
+            act[l] = 1 if (status[l] == STATUS_OK and s < nsub[l]) else 0
+            if act[l] == 0:
+                continue
+            K, H, D, W = _lane_views(WS, l, wsz, n)
+            b = rows[l]
+            xo = _row1(XO, b)
+            p = _row1(P, b)
+            u = _row1(U, b)
+            xt = K[6]
+            bmax[l] = 0.0
+            changed = s == 0
+            if not changed:
+                for i in range(6):
+                    xt[i] = xo[X_GIMBAL + i]
+            actuator_update(xo, u, p)
+            if not changed:
+                for i in range(6):
+                    if xt[i] != xo[X_GIMBAL + i]:
+                        changed = True
+            if changed:
+                engine_directions(xo, p, H)
+                engine_forces(xo, p, H)
+            elif H[H_FLUCT] != 0.0 or xo[X_USED_OX] >= p[P_USED_OX_MAX]:
+                engine_forces(xo, p, H)
+            elif xo[X_USED_FUEL] >= p[P_USED_FUEL_MAX]:
+                engine_forces(xo, p, H)
+        for st in range(6):
+            for l in range(nl):
+                if act[l] == 0:
+                    continue
+                K, H, D, W = _lane_views(WS, l, wsz, n)
+                xo = _row1(XO, rows[l])
+                p = _row1(P, rows[l])
+                xt = K[6]
+                h = p[P_DT]
+                if st == 0:
+                    for i in range(n):
+                        xt[i] = xo[i]
+                else:
+                    for i in range(X_GIMBAL):
+                        acc = 0.0
+                        for j in range(st):
+                            acc += _A[st, j] * K[j, i]
+                        xt[i] = xo[i] + h * acc
+                    for i in range(X_TIME, n):
+                        acc = 0.0
+                        for j in range(st):
+                            acc += _A[st, j] * K[j, i]
+                        xt[i] = xo[i] + h * acc
+                    bmax[l] = max(bmax[l], abs(xt[X_BETA]))
+                upd[l] = 1 if (st == 0 and (p[P_MASS_UPDATE] <= 1.0 or s == 0)) else 0
+            _lanes_rhs(X, U, P, AT, MT, XO, rows, mrow, nl, act, upd, WS, wsz, st, False, ls)
+        for l in range(nl):
+            if act[l] == 0:
+                continue
+            K, H, D, W = _lane_views(WS, l, wsz, n)
+            xo = _row1(XO, rows[l])
+            p = _row1(P, rows[l])
+            xt = K[6]
+            h = p[P_DT]
+            for i in range(X_GIMBAL):
+                xt[i] = _dopri_update(xo, K, h, i)
+            for i in range(X_TIME, n):
+                xt[i] = _dopri_update(xo, K, h, i)
+            sn = _state_status(xt, p)
+            if sn == STATUS_OK and bmax[l] > p[P_BETA_LIMIT]:
+                sn = STATUS_BETA_SINGULAR
+            if sn != STATUS_OK:
+                status[l] = sn
+                continue
+            for i in range(n):
+                xo[i] = xt[i]
+    # end-of-step diagnostics, as in advance
+    for l in range(nl):
+        K, H, D, W = _lane_views(WS, l, wsz, n)
+        xo = _row1(XO, rows[l])
+        p = _row1(P, rows[l])
+        if status[l] != STATUS_OK or nsub[l] == 0:
+            engine_directions(xo, p, H)
+        engine_forces(xo, p, H)
+        act[l] = 1
+        upd[l] = 1 if (p[P_MASS_UPDATE] <= 1.0 or status[l] != STATUS_OK) else 0
+    _lanes_rhs(X, U, P, AT, MT, XO, rows, mrow, nl, act, upd, WS, wsz, 0, True, ls)
+    for l in range(nl):
+        K, H, D, W = _lane_views(WS, l, wsz, n)
+        aux = _row1(AUX, rows[l])
+        aux[A_STATUS] = status[l]
+        for i in range(3):
+            aux[A_FSPEC + i] = D[D_FSPEC + i]
+            aux[A_OMEGA_DOT + i] = K[0, X_P + i]
+            aux[A_MOMENT + i] = D[D_MOMENT + i]
+            aux[A_COM + i] = H[H_COM + i]
+        aux[A_MASS] = D[D_MASS]
+        aux[A_INCL] = H[H_INCL]
+        aux[A_AERO_OOR] = D[D_OOR]
+
+
+@njit(cache=True)
+def _run_lanes(X, U, P, AT, MT, MT_index, XO, AUX, b0, b1):
+    """Vehicles b0 <= b < b1 with slosh states: those with slosh on in lockstep groups of up
+    to LANES (:func:`_advance_lanes`), any with slosh off one by one (:func:`_advance_one`)."""
+    n = X.shape[1]
+    nm = slosh_n_modes(n)
+    wsz = _ws_size(n)
+    nl_max = max(min(LANES, b1 - b0), 1)
+    # one allocation for the lane arrays and the lanes' workspaces (a small batch steps in a
+    # few microseconds; a dozen allocations per call showed in its time)
+    sizes = (14 * nm * LANES, 4 * nm * LANES, 2 * nm * LANES, N_LANE_ROWS * LANES, N_F * LANES)
+    n_lane = sizes[0] + sizes[1] + sizes[2] + sizes[3] + sizes[4] + LANES
+    BUF = np.empty(n_lane + nl_max * wsz)
+    o = 0
+    LM = carray(_at_ptr(BUF, o), sizes[0])
+    o += sizes[0]
+    LS = carray(_at_ptr(BUF, o), sizes[1])
+    o += sizes[1]
+    LQ = carray(_at_ptr(BUF, o), sizes[2])
+    o += sizes[2]
+    LA = carray(_at_ptr(BUF, o), sizes[3])
+    o += sizes[3]
+    FL = carray(_at_ptr(BUF, o), sizes[4])
+    o += sizes[4]
+    bmax = carray(_at_ptr(BUF, o), LANES)
+    o += LANES
+    WS = carray(_at_ptr(BUF, o), nl_max * wsz)
+    WS[:] = 0.0
+    ls = (LM, LS, LQ, LA, FL)
+    IBUF = np.empty(6 * LANES, np.int64)
+    rows = carray(_at_ptr(IBUF, 0), LANES)
+    mrow = carray(_at_ptr(IBUF, LANES), LANES)
+    ints = carray(_at_ptr(IBUF, 2 * LANES), (4, LANES))
+    # owner-less views of the batch arrays too: the lockstep loops pass them down at every
+    # stage, and numba counts references on every array that has an owner
+    Xv = carray(_row_ptr(X, 0), X.shape)
+    Uv = carray(_row_ptr(U, 0), U.shape)
+    Pv = carray(_row_ptr(P, 0), P.shape)
+    ATv = carray(_row_ptr(AT, 0), AT.shape)
+    MTv = carray(_row_ptr(MT, 0), MT.shape)
+    XOv = carray(_row_ptr(XO, 0), XO.shape)
+    AUXv = carray(_row_ptr(AUX, 0), AUX.shape)
+    b = b0
+    while b < b1:
+        nl = 0
+        while b < b1 and nl < LANES:
+            m = b if MT_index is None else MT_index[b]
+            if P[b, P_SLOSH_ON] != 0.0:
+                rows[nl] = b
+                mrow[nl] = m
+                nl += 1
+            else:
+                # the next free lane's workspace (nl < nl_max here)
+                K, H, D, W = _lane_views(WS, nl, wsz, n)
+                _advance_one(
+                    _row1(X, b), _row1(U, b), _row1(P, b), _row2(AT, b), _row1(MT, m),
+                    _row1(XO, b), _row1(AUX, b), K, H, D, W,
+                )  # fmt: skip
+            b += 1
+        if nl > 0:
+            _advance_lanes(Xv, Uv, Pv, ATv, MTv, XOv, AUXv, rows, mrow, nl, WS, wsz, ls, ints, bmax)
+    _keep_alive(IBUF)
+    return _keep_alive(BUF)
+
+
 @njit(cache=True)
 def _run_chunk(X, U, P, AT, MT, MT_index, XO, AUX, b0, b1):
     """Vehicles b0 <= b < b1 of the batch, one workspace for all (``MT_index`` None: vehicle b
     uses mass-table row b)."""
     n = X.shape[1]
+    if slosh_n_modes(n) > 0:
+        return _run_lanes(X, U, P, AT, MT, MT_index, XO, AUX, b0, b1)
     WS = np.zeros(_ws_size(n))
     K, H, D, W = _ws_views(WS, n)
     for b in range(b0, b1):
