@@ -252,3 +252,30 @@ def test_heldout_is_refused_for_checkpoint_selection(tmp_path):
             progress=False,
         )
     assert not (tmp_path / "run").exists()
+
+
+def test_envelope_shaping_pays_for_threshold_violations_only_after_its_start():
+    """EnvelopeShaping: nothing before ``after_s``; afterwards ``weight`` per violated threshold
+    (commanded axis outside its band, each other axis beyond the off-axis limit)."""
+    import gymnasium as gym
+    import numpy as np
+
+    from spaceplane_env.envs._kernels import O_ERR
+    from train.envs import EnvelopeShaping
+
+    shaped = EnvelopeShaping(gym.make(ENV, mach=15.0), weight=0.3, after_s=0.2)
+    plain = gym.make(ENV, mach=15.0)
+    obs, _ = shaped.reset(seed=0)
+    plain.reset(seed=0)
+    assert shaped._axis == 0  # the default task steps alpha
+    a = np.zeros(3, np.float32)  # hold the trim: alpha stays 1 deg from its command
+    for k in range(1, 9):
+        obs, r, *_, info = shaped.step(a)
+        _, r0, *_ = plain.step(a)
+        err = np.abs(obs[O_ERR : O_ERR + 3])
+        n = (err[0] > shaped._band) + np.sum(err[1:] > np.deg2rad(0.4))
+        expect = r0 - (0.3 * n if k >= 5 else 0.0)
+        assert r == pytest.approx(expect, abs=1e-12)
+        assert (info.get("envelope_cost", 0.0) > 0) == (k >= 5 and n > 0)
+    with pytest.raises(ValueError, match="shaping weight"):
+        EnvelopeShaping(gym.make(ENV, mach=15.0), weight=-1.0)

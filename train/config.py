@@ -40,6 +40,9 @@ META_DEFAULTS: dict[str, Any] = {
     "action_noise": None,
     # {base: indi, scale: 0.5}: learn a correction of a classic controller (train.envs).
     "residual": None,
+    # {weight: 0.1, after_s: 4.0, ...}: training-reward terms for the envelope's thresholds
+    # (train.envs.EnvelopeShaping); evaluation and checkpoint selection never see them.
+    "shaping": None,
 }
 META_KEYS = tuple(META_DEFAULTS)
 

@@ -22,6 +22,68 @@ ENV_ID = "spaceplane_env/TVCAttitude-v0"
 NOMINAL = "nominal"
 
 
+class EnvelopeShaping(gym.Wrapper):
+    """Training-reward terms for the success envelope's thresholds (evaluation never sees them).
+
+    The env's tracking reward ``tanh(sum (e / s)^2)`` is flat where the envelope decides success
+    (the 2 % band of a 1 deg step is 0.02 deg). From ``after_s`` [s] into the episode, each step
+    pays ``weight`` when the commanded axis is outside ``band_fraction`` of the step, and
+    ``weight`` per other axis further than ``off_axis_deg`` from its command. The step and its
+    axis are read from the first observation's command errors (the task steps at t = 0).
+    """
+
+    def __init__(
+        self,
+        env: gym.Env,
+        weight: float = 0.1,
+        after_s: float = 4.0,
+        band_fraction: float = 0.02,
+        off_axis_deg: float = 0.4,
+        dt_s: float = 0.04,
+    ):
+        super().__init__(env)
+        for name, v, lo, hi in (
+            ("weight", weight, 0.0, 10.0),
+            ("after_s", after_s, 0.0, 600.0),
+            ("band_fraction", band_fraction, 1e-4, 1.0),
+            ("off_axis_deg", off_axis_deg, 1e-3, 10.0),
+            ("dt_s", dt_s, 1e-3, 1.0),
+        ):
+            if not (lo <= float(v) <= hi):
+                raise ValueError(f"shaping {name} must be in [{lo}, {hi}], got {v}")
+        self.weight = float(weight)
+        self.after_steps = int(round(float(after_s) / float(dt_s)))
+        self.band_fraction = float(band_fraction)
+        self.off_axis_rad = float(np.deg2rad(off_axis_deg))
+        self._k = 0
+        self._axis = 0
+        self._band = 0.0
+
+    def reset(self, *, seed: int | None = None, options: dict | None = None):
+        from spaceplane_env.envs._kernels import O_ERR
+
+        obs, info = self.env.reset(seed=seed, options=options)
+        err = np.asarray(obs[O_ERR : O_ERR + 3], dtype=float)
+        self._axis = int(np.argmax(np.abs(err)))
+        self._band = self.band_fraction * max(abs(err[self._axis]), np.deg2rad(0.1))
+        self._k = 0
+        return obs, info
+
+    def step(self, action):
+        from spaceplane_env.envs._kernels import O_ERR
+
+        obs, reward, terminated, truncated, info = self.env.step(action)
+        self._k += 1
+        if self._k >= self.after_steps and self.weight > 0.0:
+            err = np.abs(np.asarray(obs[O_ERR : O_ERR + 3], dtype=float))
+            n = float(err[self._axis] > self._band)
+            n += float(np.sum(np.delete(err, self._axis) > self.off_axis_rad))
+            if n:
+                reward = float(reward) - self.weight * n
+                info["envelope_cost"] = self.weight * n
+        return obs, reward, terminated, truncated, info
+
+
 class SuccessInfo(gym.Wrapper):
     """Copies ``info["metrics"]["success"]`` to ``info["is_success"]`` on the episode's last step.
 
@@ -110,6 +172,7 @@ def make_env(
     include_nominal: bool = False,
     monitor_file: str | Path | None = None,
     residual: dict[str, Any] | None = None,
+    shaping: dict[str, Any] | None = None,
 ) -> gym.Env:
     """One env: ``gymnasium.make(env_id, **env_kwargs)`` + faults + :class:`SuccessInfo` +
     SB3 ``Monitor``. ``train_faults`` draws a scenario per episode (``RandomFault``);
@@ -127,6 +190,8 @@ def make_env(
         env = RandomFault(env, suite=train_faults)
     if residual:
         env = ResidualAction(env, **residual)
+    if shaping:
+        env = EnvelopeShaping(env, **shaping)
     env = SuccessInfo(env)
     return Monitor(env, filename=None if monitor_file is None else str(monitor_file))
 
@@ -141,6 +206,7 @@ def make_vec_env(
     include_nominal: bool = False,
     monitor_dir: str | Path | None = None,
     residual: dict[str, Any] | None = None,
+    shaping: dict[str, Any] | None = None,
 ):
     """An SB3 ``DummyVecEnv`` of ``n_envs`` envs of :func:`make_env`, sub-env i seeded
     ``seed + i`` (one process: training is kept to one core)."""
@@ -156,7 +222,14 @@ def make_vec_env(
                 Path(monitor_dir).mkdir(parents=True, exist_ok=True)
                 mon = Path(monitor_dir) / f"env_{i}"
             return make_env(
-                env_id, env_kwargs, train_faults, eval_faults, include_nominal, mon, residual
+                env_id,
+                env_kwargs,
+                train_faults,
+                eval_faults,
+                include_nominal,
+                mon,
+                residual,
+                shaping,
             )
 
         return _make

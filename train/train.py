@@ -199,6 +199,7 @@ def train(
         train_faults=meta["train_faults"],
         monitor_dir=out / "monitor",
         residual=meta["residual"],
+        shaping=meta["shaping"],
     )
     venv = _wrap_normalize(venv, meta["normalize"], gamma, training=True)
 
