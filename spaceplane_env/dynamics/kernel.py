@@ -112,7 +112,9 @@ from .layout import (
     X_USED_OX,
 )
 from .slosh import (
+    _FAST_LANES,
     LANES,
+    LANES_VECTOR_MIN,
     LR_BADA,
     LR_BADC,
     LR_FX,
@@ -997,9 +999,10 @@ def _lane_views(WS, lane, wsz, n):
 
 
 @njit(cache=True, fastmath=_FAST, inline="always")
-def _lane_load(x, u, P, AT, MT, H, upd, W, nm, lane, LS, LA, FL):
+def _lane_load(x, u, P, AT, MT, H, upd, W, nm, lane, LA, FL):
     """Forces and moments of vehicle ``x`` (:func:`_rhs_loads`) into lane ``lane`` of the
-    lane kernel's inputs ``LA``, its q and qdot into ``LS``, the tuple into ``FL``."""
+    lane kernel's inputs ``LA``, the tuple into ``FL`` (the slosh states are already in the
+    lane layout)."""
     f = _rhs_loads(x, u, P, AT, MT, H, upd, W)
     for i in range(N_F):
         FL[lane * N_F + i] = f[i]
@@ -1024,14 +1027,12 @@ def _lane_load(x, u, P, AT, MT, H, upd, W, nm, lane, LS, LA, FL):
     LA[_ix(LR_J11, lane)] = W[o + 7]
     LA[_ix(LR_J12, lane)] = W[o + 8]
     LA[_ix(LR_J22, lane)] = W[o + 11]
-    for i in range(4 * nm):
-        LS[_ix(i, lane)] = x[X_SLOSH + i]
 
 
 @njit(cache=True, fastmath=_FAST, inline="always")
-def _lane_store(x, P, H, K, kr, D, diag, nm, lane, LQ, LA, FL):
-    """The lane kernel's accelerations of lane ``lane`` and the rest of the derivative
-    (:func:`_rhs_rates`) into ``K[kr]``, as :func:`rhs` writes them."""
+def _lane_store(x, P, H, K, kr, D, diag, lane, LA, FL):
+    """The lane kernel's angular acceleration of lane ``lane`` and the rest of the rigid-body
+    derivative (:func:`_rhs_rates`) into ``K[kr]``, as :func:`rhs` writes them."""
     if LA[_ix(LR_BADC, lane)] != 0.0:
         raise ValueError("slosh mass matrix is singular (check rigid_mass and mode_mass)")
     if LA[_ix(LR_BADA, lane)] != 0.0:
@@ -1039,10 +1040,6 @@ def _lane_store(x, P, H, K, kr, D, diag, nm, lane, LQ, LA, FL):
     K[kr, X_P] = LA[_ix(LR_OX, lane)]
     K[kr, X_Q] = LA[_ix(LR_OY, lane)]
     K[kr, X_R] = LA[_ix(LR_OZ, lane)]
-    oqd = X_SLOSH + 2 * nm
-    for i in range(2 * nm):
-        K[kr, X_SLOSH + i] = x[oqd + i]
-        K[kr, oqd + i] = LQ[_ix(i, lane)]
     o = lane * N_F
     f = (
         FL[o], FL[o + 1], FL[o + 2], FL[o + 3], FL[o + 4], FL[o + 5], FL[o + 6], FL[o + 7],
@@ -1052,44 +1049,168 @@ def _lane_store(x, P, H, K, kr, D, diag, nm, lane, LQ, LA, FL):
     _rhs_rates(x, P, H, K, kr, D, diag, f)
 
 
+# Lane arrays (flat, LANES columns; see slosh.slosh_rhs_lanes): the modes LM, the stage's slosh
+# state LS (q then qdot, 4 n rows) which the kernel reads, the substep's starting slosh state
+# XS, the six stages' slosh derivatives KS (6 x 4 n rows: dq/dt = qdot, then q_ddot, which the
+# kernel writes in place), the kernel's other inputs and outputs LA, the _rhs_loads tuples FL
+# and the lanes' substep lengths HL. The slosh states live in this layout for the whole step,
+# so their stage sums and DOPRI update run vectorized across the vehicles.
+_LS_LM, _LS_LS, _LS_XS, _LS_KS, _LS_LA, _LS_FL, _LS_HL = 0, 1, 2, 3, 4, 5, 6
+# The element-wise lane loops below run without "reassoc" (slosh._FAST_LANES): with it, the
+# compiler hoists products such as h * a_21 out of whichever loop is inner, so a vehicle's bits
+# would depend on the loop order, i.e. on how many lanes its group has.
+
+
+@njit(cache=True, fastmath=_FAST_LANES, inline="always")
+def _lanes_stage_state(st, nm, l0, l1, LS, XS, KS, HL):
+    """LS = XS + h sum_j a_stj KS_j for stage st >= 1 in lanes l0 <= l < l1 (the DOPRI
+    tableau): the stage sums of the slosh states, one vector operation per row."""
+    r = 4 * nm
+    for i in range(r):
+        if st == 1:
+            for l in range(l0, l1):
+                LS[_ix(i, l)] = XS[_ix(i, l)] + HL[l] * (A21 * KS[_ix(i, l)])
+        elif st == 2:
+            for l in range(l0, l1):
+                acc = A31 * KS[_ix(i, l)] + A32 * KS[_ix(r + i, l)]
+                LS[_ix(i, l)] = XS[_ix(i, l)] + HL[l] * acc
+        elif st == 3:
+            for l in range(l0, l1):
+                acc = A41 * KS[_ix(i, l)] + A42 * KS[_ix(r + i, l)]
+                acc += A43 * KS[_ix(2 * r + i, l)]
+                LS[_ix(i, l)] = XS[_ix(i, l)] + HL[l] * acc
+        elif st == 4:
+            for l in range(l0, l1):
+                acc = A51 * KS[_ix(i, l)] + A52 * KS[_ix(r + i, l)]
+                acc += A53 * KS[_ix(2 * r + i, l)] + A54 * KS[_ix(3 * r + i, l)]
+                LS[_ix(i, l)] = XS[_ix(i, l)] + HL[l] * acc
+        else:
+            for l in range(l0, l1):
+                acc = A61 * KS[_ix(i, l)] + A62 * KS[_ix(r + i, l)]
+                acc += A63 * KS[_ix(2 * r + i, l)] + A64 * KS[_ix(3 * r + i, l)]
+                acc += A65 * KS[_ix(4 * r + i, l)]
+                LS[_ix(i, l)] = XS[_ix(i, l)] + HL[l] * acc
+
+
+@njit(cache=True, fastmath=_FAST_LANES, inline="always")
+def _lanes_dopri_update(nm, l0, l1, LS, XS, KS, HL):
+    """LS = the 5th-order DOPRI solution of the slosh states at the substep's end (lanes
+    l0 <= l < l1)."""
+    r = 4 * nm
+    for i in range(r):
+        for l in range(l0, l1):
+            acc = B1 * KS[_ix(i, l)] + B3 * KS[_ix(2 * r + i, l)] + B4 * KS[_ix(3 * r + i, l)]
+            acc += B5 * KS[_ix(4 * r + i, l)] + B6 * KS[_ix(5 * r + i, l)]
+            LS[_ix(i, l)] = XS[_ix(i, l)] + HL[l] * acc
+
+
+@njit(cache=True, fastmath=_FAST_LANES, inline="always")
+def _lanes_copy(dst, d0, src, s0, rows, l0, l1):
+    """Rows [s0, s0 + rows) of the lane array ``src`` into rows [d0, d0 + rows) of ``dst``."""
+    for i in range(rows):
+        for l in range(l0, l1):
+            dst[_ix(d0 + i, l)] = src[_ix(s0 + i, l)]
+
+
+# Drivers of the three element-wise lane loops: compiled apart with _FAST_LANES (inlined into a
+# caller they would take its flags); groups smaller than LANES_VECTOR_MIN lane by lane, where
+# the one-lane loops disappear (see slosh.slosh_rhs_lanes).
+@njit(cache=True, fastmath=_FAST_LANES)
+def _lanes_stage(st, nm, nl, LS, XS, KS, HL):
+    if nl >= LANES_VECTOR_MIN:
+        _lanes_stage_state(st, nm, 0, nl, LS, XS, KS, HL)
+    else:
+        for l in range(nl):
+            _lanes_stage_state(st, nm, l, l + 1, LS, XS, KS, HL)
+
+
+@njit(cache=True, fastmath=_FAST_LANES)
+def _lanes_update(nm, nl, LS, XS, KS, HL):
+    if nl >= LANES_VECTOR_MIN:
+        _lanes_dopri_update(nm, 0, nl, LS, XS, KS, HL)
+    else:
+        for l in range(nl):
+            _lanes_dopri_update(nm, l, l + 1, LS, XS, KS, HL)
+
+
+@njit(cache=True, fastmath=_FAST_LANES)
+def _lanes_copy_rows(dst, d0, src, s0, rows, nl):
+    if nl >= LANES_VECTOR_MIN:
+        _lanes_copy(dst, d0, src, s0, rows, 0, nl)
+    else:
+        for l in range(nl):
+            _lanes_copy(dst, d0, src, s0, rows, l, l + 1)
+
+
+@njit(cache=True)
+def _lane_finite(LS, rows, lane):
+    """Whether rows [0, rows) of lane ``lane`` are finite (no fast-math: see _state_status)."""
+    for i in range(rows):
+        if not math.isfinite(LS[_ix(i, lane)]):
+            return False
+    return True
+
+
+@njit(cache=True)
+def _rigid_status(x, P):
+    """:func:`_state_status` of the rigid-body entries only."""
+    for i in range(N_RIGID):
+        if not math.isfinite(x[i]):
+            return STATUS_NONFINITE
+    if abs(x[X_BETA]) > P[P_BETA_LIMIT]:
+        return STATUS_BETA_SINGULAR
+    return STATUS_OK
+
+
 @njit(cache=True, fastmath=_FAST, inline="always")
 def _lanes_rhs(X, U, P, AT, MT, XO, rows, mrow, nl, act, upd, WS, wsz, kr, final, ls):
     """One RHS evaluation of lanes 0 <= l < nl: ``K[kr]`` of each lane with ``act[l]`` at its
-    stage state ``K[6]`` (``final``: at its end-of-step state ``XO[rows[l]]``, diagnostics
-    into D); ``upd[l]`` asks for a mass update. ``ls`` = (LM, LS, LQ, LA, FL) lane arrays."""
-    LM, LS, LQ, LA, FL = ls
+    stage state (rigid entries in ``K[6]``, slosh states in LS; ``final``: at its end-of-step
+    state ``XO[rows[l]]``, diagnostics into D) and the slosh derivatives into stage ``kr`` of
+    KS; ``upd[l]`` asks for a mass update. ``ls``: the lane arrays (``_LS_*``)."""
+    LM, LS, KS, LA, FL = ls[_LS_LM], ls[_LS_LS], ls[_LS_KS], ls[_LS_LA], ls[_LS_FL]
     n = X.shape[1]
     nm = slosh_n_modes(n)
+    r = 4 * nm
     for l in range(nl):
         if act[l] == 0:
             continue
         K, H, D, W = _lane_views(WS, l, wsz, n)
         b = rows[l]
         x = _row1(XO, b) if final else K[6]
+        if final:
+            for i in range(r):
+                LS[_ix(i, l)] = x[X_SLOSH + i]
         _lane_load(
             x, _row1(U, b), _row1(P, b), _row2(AT, b), _row1(MT, mrow[l]), H, upd[l] != 0,
-            W, nm, l, LS, LA, FL,
+            W, nm, l, LA, FL,
         )  # fmt: skip
     # lanes without act keep their last (finite or frozen) inputs: their results are not used
-    slosh_rhs_lanes(nm, nl, LM, LS, LQ, LA)
+    ko = kr * r * LANES
+    slosh_rhs_lanes(nm, nl, LM, LS, carray(_at_ptr(KS, ko + 2 * nm * LANES), 2 * nm * LANES), LA)
+    # dq/dt = qdot
+    _lanes_copy_rows(KS, kr * r, LS, 2 * nm, 2 * nm, nl)
     for l in range(nl):
         if act[l] == 0:
             continue
         K, H, D, W = _lane_views(WS, l, wsz, n)
         b = rows[l]
         x = _row1(XO, b) if final else K[6]
-        _lane_store(x, _row1(P, b), H, K, kr, D, final, nm, l, LQ, LA, FL)
+        _lane_store(x, _row1(P, b), H, K, kr, D, final, l, LA, FL)
 
 
 @njit(cache=True, fastmath=_FAST)
 def _advance_lanes(X, U, P, AT, MT, XO, AUX, rows, mrow, nl, WS, wsz, ls, ints, bmax):
     """:func:`advance` of the vehicles ``rows[:nl]`` (mass-table rows ``mrow``) in lockstep:
     the same statements, stage by stage, with the coupled slosh kernel evaluated for all lanes
-    at once. ``ints`` (4, LANES) int64 scratch (status, substeps, active, mass update),
-    ``bmax`` (LANES,) scratch."""
-    LM, LS, LQ, LA, FL = ls
+    at once and the slosh states integrated in the lane layout. ``ints`` (4, LANES) int64
+    scratch (status, substeps, active, mass update), ``bmax`` (LANES,) scratch."""
+    LM, LS, XS, KS, LA, HL = (
+        ls[_LS_LM], ls[_LS_LS], ls[_LS_XS], ls[_LS_KS], ls[_LS_LA], ls[_LS_HL],
+    )  # fmt: skip
     n = X.shape[1]
     nm = slosh_n_modes(n)
+    r = 4 * nm
     status = ints[0]
     nsub = ints[1]
     act = ints[2]
@@ -1103,18 +1224,20 @@ def _advance_lanes(X, U, P, AT, MT, XO, AUX, rows, mrow, nl, WS, wsz, ls, ints, 
         p = _row1(P, b)
         for i in range(n):
             xo[i] = x[i]
+        for i in range(r):
+            XS[_ix(i, l)] = x[X_SLOSH + i]
+            LS[_ix(i, l)] = x[X_SLOSH + i]
         slosh_load(_row1(MT, mrow[l]), W, nm)
         for i in range(14 * nm):
             LM[_ix(i, l)] = W[i]
         # a lane that never runs a stage still enters the lane kernel: finite inputs
         for i in range(N_LANE_ROWS):
             LA[_ix(i, l)] = 0.0
-        for i in range(4 * nm):
-            LS[_ix(i, l)] = 0.0
         LA[_ix(LR_MR, l)] = 1.0
         LA[_ix(LR_J00, l)] = 1.0
         LA[_ix(LR_J11, l)] = 1.0
         LA[_ix(LR_J22, l)] = 1.0
+        HL[l] = p[P_DT]
         status[l] = _state_status(xo, p)
         H[H_INCL] = 0.0
         _trig_base(xo, H)
@@ -1157,9 +1280,9 @@ def _advance_lanes(X, U, P, AT, MT, XO, AUX, rows, mrow, nl, WS, wsz, ls, ints, 
                 xo = _row1(XO, rows[l])
                 p = _row1(P, rows[l])
                 xt = K[6]
-                h = p[P_DT]
+                h = HL[l]
                 if st == 0:
-                    for i in range(n):
+                    for i in range(N_RIGID):
                         xt[i] = xo[i]
                 else:
                     for i in range(X_GIMBAL):
@@ -1167,14 +1290,17 @@ def _advance_lanes(X, U, P, AT, MT, XO, AUX, rows, mrow, nl, WS, wsz, ls, ints, 
                         for j in range(st):
                             acc += _A[st, j] * K[j, i]
                         xt[i] = xo[i] + h * acc
-                    for i in range(X_TIME, n):
+                    for i in range(X_TIME, N_RIGID):
                         acc = 0.0
                         for j in range(st):
                             acc += _A[st, j] * K[j, i]
                         xt[i] = xo[i] + h * acc
                     bmax[l] = max(bmax[l], abs(xt[X_BETA]))
                 upd[l] = 1 if (st == 0 and (p[P_MASS_UPDATE] <= 1.0 or s == 0)) else 0
+            if st > 0:
+                _lanes_stage(st, nm, nl, LS, XS, KS, HL)
             _lanes_rhs(X, U, P, AT, MT, XO, rows, mrow, nl, act, upd, WS, wsz, st, False, ls)
+        _lanes_update(nm, nl, LS, XS, KS, HL)
         for l in range(nl):
             if act[l] == 0:
                 continue
@@ -1182,24 +1308,32 @@ def _advance_lanes(X, U, P, AT, MT, XO, AUX, rows, mrow, nl, WS, wsz, ls, ints, 
             xo = _row1(XO, rows[l])
             p = _row1(P, rows[l])
             xt = K[6]
-            h = p[P_DT]
+            h = HL[l]
             for i in range(X_GIMBAL):
                 xt[i] = _dopri_update(xo, K, h, i)
-            for i in range(X_TIME, n):
+            for i in range(X_TIME, N_RIGID):
                 xt[i] = _dopri_update(xo, K, h, i)
-            sn = _state_status(xt, p)
+            sn = _rigid_status(xt, p)
+            if sn == STATUS_OK and not _lane_finite(LS, r, l):
+                sn = STATUS_NONFINITE
             if sn == STATUS_OK and bmax[l] > p[P_BETA_LIMIT]:
                 sn = STATUS_BETA_SINGULAR
             if sn != STATUS_OK:
                 status[l] = sn
                 continue
-            for i in range(n):
+            for i in range(N_RIGID):
                 xo[i] = xt[i]
+            for i in range(r):
+                XS[_ix(i, l)] = LS[_ix(i, l)]
+        # the next substep's first stage reads the substep's starting state
+        _lanes_copy_rows(LS, 0, XS, 0, r, nl)
     # end-of-step diagnostics, as in advance
     for l in range(nl):
         K, H, D, W = _lane_views(WS, l, wsz, n)
         xo = _row1(XO, rows[l])
         p = _row1(P, rows[l])
+        for i in range(r):
+            xo[X_SLOSH + i] = XS[_ix(i, l)]
         if status[l] != STATUS_OK or nsub[l] == 0:
             engine_directions(xo, p, H)
         engine_forces(xo, p, H)
@@ -1230,25 +1364,33 @@ def _run_lanes(X, U, P, AT, MT, MT_index, XO, AUX, b0, b1):
     nl_max = max(min(LANES, b1 - b0), 1)
     # one allocation for the lane arrays and the lanes' workspaces (a small batch steps in a
     # few microseconds; a dozen allocations per call showed in its time)
-    sizes = (14 * nm * LANES, 4 * nm * LANES, 2 * nm * LANES, N_LANE_ROWS * LANES, N_F * LANES)
-    n_lane = sizes[0] + sizes[1] + sizes[2] + sizes[3] + sizes[4] + LANES
+    r = 4 * nm * LANES
+    # sizes of the lane arrays in _LS_* order, then bmax
+    sizes = (14 * nm * LANES, r, r, 6 * r, N_LANE_ROWS * LANES, N_F * LANES, LANES, LANES)
+    n_lane = 0
+    for k in sizes:
+        n_lane += k
     BUF = np.empty(n_lane + nl_max * wsz)
     o = 0
     LM = carray(_at_ptr(BUF, o), sizes[0])
     o += sizes[0]
     LS = carray(_at_ptr(BUF, o), sizes[1])
     o += sizes[1]
-    LQ = carray(_at_ptr(BUF, o), sizes[2])
+    XS = carray(_at_ptr(BUF, o), sizes[2])
     o += sizes[2]
-    LA = carray(_at_ptr(BUF, o), sizes[3])
+    KS = carray(_at_ptr(BUF, o), sizes[3])
     o += sizes[3]
-    FL = carray(_at_ptr(BUF, o), sizes[4])
+    LA = carray(_at_ptr(BUF, o), sizes[4])
     o += sizes[4]
-    bmax = carray(_at_ptr(BUF, o), LANES)
-    o += LANES
+    FL = carray(_at_ptr(BUF, o), sizes[5])
+    o += sizes[5]
+    HL = carray(_at_ptr(BUF, o), sizes[6])
+    o += sizes[6]
+    bmax = carray(_at_ptr(BUF, o), sizes[7])
+    o += sizes[7]
     WS = carray(_at_ptr(BUF, o), nl_max * wsz)
     WS[:] = 0.0
-    ls = (LM, LS, LQ, LA, FL)
+    ls = (LM, LS, XS, KS, LA, FL, HL)
     IBUF = np.empty(6 * LANES, np.int64)
     rows = carray(_at_ptr(IBUF, 0), LANES)
     mrow = carray(_at_ptr(IBUF, LANES), LANES)

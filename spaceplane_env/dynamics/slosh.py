@@ -580,6 +580,13 @@ def slosh_rhs_flat(
     )
 
 
+# The lane kernel's flags: no "reassoc", so that the sums over the modes keep their order
+# whichever way the compiler arranges the loops (vectorized across lanes, or one lane with the
+# accumulators in registers): the same vehicle gives the same bits in every lane layout.
+_FAST_LANES = {"contract", "arcp", "nsz", "afn"}
+# Fewer lanes than this run one at a time (see slosh_rhs_lanes).
+LANES_VECTOR_MIN = 8
+
 # Structure-of-arrays layout of slosh_rhs_lanes: LANES columns (vehicles), one row per quantity.
 # 32 columns: a trip count of 16 or less counts as "tiny" to LLVM's loop vectorizer, which then
 # refuses the run-time alias checks these loops need; the lane count itself is a run-time value
@@ -604,7 +611,7 @@ def _ix(row, lane):
     return np.uint64(row * LANES + lane)
 
 
-@njit(cache=True, fastmath=_FAST, error_model="numpy")
+@njit(cache=True, fastmath=_FAST_LANES, error_model="numpy")
 def slosh_rhs_lanes(n_modes, n_lanes, M, S, Q, A):
     """The coupled kernel of :func:`_coupled_core` for ``n_lanes`` vehicles at once (SIMD across
     vehicles: the plant's batch drivers evaluate up to ``LANES`` vehicles in lockstep).
@@ -622,15 +629,26 @@ def slosh_rhs_lanes(n_modes, n_lanes, M, S, Q, A):
             is singular (the caller raises: nothing is raised in here, so the loops stay
             branch-free), the other rows scratch.
     A vehicle's result does not depend on its column or on ``n_lanes`` (the same
-    instructions run on every column); it equals :func:`_coupled_core`'s to round-off (the
-    statements are the same, the compiler's fast-math contractions may differ).
+    statements, in the same order, run for every column); it equals :func:`_coupled_core`'s to
+    round-off (the statements are the same, the compiler's fast-math contractions may differ).
     """
+    if n_lanes >= LANES_VECTOR_MIN:
+        _lanes_body(n_modes, 0, n_lanes, M, S, Q, A)
+    else:
+        # a few lanes: one at a time (a loop over one lane disappears, and with it the
+        # run-time alias checks and remainder handling that a vector loop pays on entry)
+        for l in range(n_lanes):
+            _lanes_body(n_modes, l, l + 1, M, S, Q, A)
+
+
+@njit(cache=True, fastmath=_FAST_LANES, error_model="numpy", inline="always")
+def _lanes_body(n_modes, l0, l1, M, S, Q, A):
+    """:func:`slosh_rhs_lanes` for lanes l0 <= l < l1."""
     # numba wraps negative indices with a select per access, which keeps the loop vectorizer
     # out; unsigned indices (_ix) have none. error_model="numpy": a division by zero gives inf
     # instead of a branch to a raise.
-    L = n_lanes
     n_modes = max(n_modes, 0)
-    for l in range(L):
+    for l in range(l0, l1):
         A[_ix(LR_TOT, l)] = A[_ix(LR_MR, l)]
         A[_ix(LR_SAX, l)] = 0.0
         A[_ix(LR_SAY, l)] = 0.0
@@ -646,7 +664,7 @@ def slosh_rhs_lanes(n_modes, n_lanes, M, S, Q, A):
         d = 4 * n_modes + 6 * n
         j = 2 * n
         jd = 2 * n_modes + 2 * n
-        for l in range(L):
+        for l in range(l0, l1):
             m = M[_ix(n, l)]
             A[_ix(LR_TOT, l)] += m
             q1 = m * S[_ix(j, l)]
@@ -662,7 +680,7 @@ def slosh_rhs_lanes(n_modes, n_lanes, M, S, Q, A):
             A[_ix(LR_DVX, l)] += v1 * M[_ix(d, l)] + v2 * M[_ix(d + 3, l)]
             A[_ix(LR_DVY, l)] += v1 * M[_ix(d + 1, l)] + v2 * M[_ix(d + 4, l)]
             A[_ix(LR_DVZ, l)] += v1 * M[_ix(d + 2, l)] + v2 * M[_ix(d + 5, l)]
-    for l in range(L):
+    for l in range(l0, l1):
         inv_m = 1.0 / A[_ix(LR_TOT, l)]
         mr = A[_ix(LR_MR, l)]
         A[_ix(LR_SGX, l)] = (mr * A[_ix(LR_RCX, l)] + A[_ix(LR_SAX, l)] + A[_ix(LR_DQX, l)]) * inv_m
@@ -691,7 +709,7 @@ def slosh_rhs_lanes(n_modes, n_lanes, M, S, Q, A):
         jd = 2 * n_modes + 2 * n
         k0 = 10 * n_modes + 2 * n
         c0 = 12 * n_modes + 2 * n
-        for l in range(L):
+        for l in range(l0, l1):
             wx = A[_ix(LR_WX, l)]
             wy = A[_ix(LR_WY, l)]
             wz = A[_ix(LR_WZ, l)]
@@ -782,7 +800,7 @@ def slosh_rhs_lanes(n_modes, n_lanes, M, S, Q, A):
             A[_ix(LR_R1X, l)] -= ry * ez - rz * ey
             A[_ix(LR_R1Y, l)] -= rz * ex - rx * ez
             A[_ix(LR_R1Z, l)] -= rx * ey - ry * ex
-    for l in range(L):
+    for l in range(l0, l1):
         wx = A[_ix(LR_WX, l)]
         wy = A[_ix(LR_WY, l)]
         wz = A[_ix(LR_WZ, l)]
@@ -801,9 +819,9 @@ def slosh_rhs_lanes(n_modes, n_lanes, M, S, Q, A):
         j11 = A[_ix(LR_J11, l)] + mr * (dd - dy * dy)
         j12 = A[_ix(LR_J12, l)] - mr * dy * dz
         j22 = A[_ix(LR_J22, l)] + mr * (dd - dz * dz)
-        hx = A[_ix(LR_HX, l)] + j00 * wx + j01 * wy + j02 * wz
-        hy = A[_ix(LR_HY, l)] + j01 * wx + j11 * wy + j12 * wz
-        hz = A[_ix(LR_HZ, l)] + j02 * wx + j12 * wy + j22 * wz
+        hx = A[_ix(LR_HX, l)] + (j00 * wx + j01 * wy + j02 * wz)
+        hy = A[_ix(LR_HY, l)] + (j01 * wx + j11 * wy + j12 * wz)
+        hz = A[_ix(LR_HZ, l)] + (j02 * wx + j12 * wy + j22 * wz)
         a00 = A[_ix(LR_A00, l)] + j00
         a01 = A[_ix(LR_A01, l)] + j01
         a02 = A[_ix(LR_A02, l)] + j02
@@ -828,9 +846,9 @@ def slosh_rhs_lanes(n_modes, n_lanes, M, S, Q, A):
         shx = -A[_ix(LR_DQX, l)] * inv_m
         shy = -A[_ix(LR_DQY, l)] * inv_m
         shz = -A[_ix(LR_DQZ, l)] * inv_m
-        r1x = A[_ix(LR_R1X, l)] + A[_ix(LR_MX, l)] + (shy * fz - shz * fy) - (wy * hz - wz * hy)
-        r1y = A[_ix(LR_R1Y, l)] + A[_ix(LR_MY, l)] + (shz * fx - shx * fz) - (wz * hx - wx * hz)
-        r1z = A[_ix(LR_R1Z, l)] + A[_ix(LR_MZ, l)] + (shx * fy - shy * fx) - (wx * hy - wy * hx)
+        r1x = A[_ix(LR_R1X, l)] + (A[_ix(LR_MX, l)] + (shy * fz - shz * fy) - (wy * hz - wz * hy))
+        r1y = A[_ix(LR_R1Y, l)] + (A[_ix(LR_MY, l)] + (shz * fx - shx * fz) - (wz * hx - wx * hz))
+        r1z = A[_ix(LR_R1Z, l)] + (A[_ix(LR_MZ, l)] + (shx * fy - shy * fx) - (wx * hy - wy * hx))
         r2x = A[_ix(LR_R2X, l)]
         r2y = A[_ix(LR_R2Y, l)]
         r2z = A[_ix(LR_R2Z, l)]
@@ -898,7 +916,7 @@ def slosh_rhs_lanes(n_modes, n_lanes, M, S, Q, A):
         p = n_modes + 3 * n
         d = 4 * n_modes + 6 * n
         j = 2 * n
-        for l in range(L):
+        for l in range(l0, l1):
             ox = A[_ix(LR_OX, l)]
             oy = A[_ix(LR_OY, l)]
             oz = A[_ix(LR_OZ, l)]
