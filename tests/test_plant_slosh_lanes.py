@@ -66,7 +66,7 @@ def _lane_problem(seed, n_lanes=SL.LANES):
 def _run_lanes(n, M, S, A, n_lanes):
     Mf, Sf, Af = M.ravel().copy(), S.ravel().copy(), A.ravel().copy()
     Qf = np.zeros(2 * n * SL.LANES)
-    SL.slosh_rhs_lanes(n, n_lanes, Mf, Sf, Qf, Af)
+    SL.slosh_rhs_lanes(n, n_lanes, Mf, Sf, Qf, Af, np.empty(SL.lane_scratch_size(n)))
     A2 = Af.reshape(SL.N_LANE_ROWS, SL.LANES)
     return A2[SL.LR_OX : SL.LR_OZ + 1, :n_lanes].copy(), Qf.reshape(2 * n, SL.LANES)[:, :n_lanes]
 
@@ -100,17 +100,22 @@ def test_lane_result_independent_of_column_and_lane_count():
 
 
 def test_lane_kernel_flags_a_singular_mass_matrix_and_lets_nan_through():
-    n, M, S, A, _ = _lane_problem(3, n_lanes=4)
+    n, M, S, A, _ = _lane_problem(3, n_lanes=8)
     A[SL.LR_MR, 1] = 0.0  # C = sum m u u^T has rank <= 3 only with the rigid mass
     M[:n, 1] = 0.0
     S[0, 2] = np.nan
     Af = A.ravel().copy()
-    SL.slosh_rhs_lanes(n, 4, M.ravel().copy(), S.ravel().copy(), np.zeros(2 * n * SL.LANES), Af)
+    Q, T = np.zeros(2 * n * SL.LANES), np.empty(SL.lane_scratch_size(n))
+    SL.slosh_rhs_lanes(n, 8, M.ravel().copy(), S.ravel().copy(), Q, Af, T)
     A2 = Af.reshape(SL.N_LANE_ROWS, SL.LANES)
     assert A2[SL.LR_BADC, 1] == 1.0
-    assert np.all(A2[SL.LR_BADC, [0, 2, 3]] == 0.0) and np.all(A2[SL.LR_BADA, [0, 2, 3]] == 0.0)
+    ok = [0, 2, 3, 4, 5, 6, 7]
+    assert np.all(A2[SL.LR_BADC, ok] == 0.0) and np.all(A2[SL.LR_BADA, ok] == 0.0)
     assert np.all(np.isnan(A2[SL.LR_OX : SL.LR_OZ + 1, 2]))
-    assert np.all(np.isfinite(A2[SL.LR_OX : SL.LR_OZ + 1, [0, 3]]))
+    assert np.all(np.isfinite(A2[SL.LR_OX : SL.LR_OZ + 1, [0, 3, 4, 5, 6, 7]]))
+    # fewer lanes than the vector path takes: the one-lane path raises as slosh_coupled_rhs does
+    with pytest.raises(ValueError, match="singular"):
+        SL.slosh_rhs_lanes(n, 4, M.ravel().copy(), S.ravel().copy(), Q, A.ravel().copy(), T)
 
 
 @pytest.fixture(scope="module")

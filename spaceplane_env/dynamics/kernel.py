@@ -141,6 +141,7 @@ from .slosh import (
     LR_WZ,
     N_LANE_ROWS,
     _ix,
+    lane_scratch_size,
     rigid_part,
     slosh_rhs_flat,
     slosh_rhs_lanes,
@@ -562,6 +563,11 @@ def _slosh_accel(x, mx, my, mz, fx, fy, fz, H, W, n, K, kr):
     )
 
 
+# rhs split at the coupled slosh call, for the lockstep path (which evaluates the slosh kernel
+# for many vehicles between the two halves): _rhs_loads and _rhs_rates are rhs's statements.
+# rhs itself stays in one piece: built from these two, the one-vehicle rigid kernel ran ~14 %
+# slower (2.03 -> 2.31 us per vehicle-step, same results). An edit to one must go to both; the
+# lockstep-vs-one-vehicle test (tests/test_plant_slosh_lanes.py) compares their trajectories.
 @njit(cache=True, fastmath=_FAST, inline="always")
 def _rhs_loads(x, u, P, AT, MT, H, update_mass, W):
     """Forces and moments of :func:`rhs` at ``x`` (mass properties updated in ``H`` and, slosh
@@ -710,13 +716,80 @@ def rhs(x, u, P, AT, MT, H, update_mass, K, kr, D, W, diag):
     the substep hold (they depend on the gimbal angles and the scale only). Writes diagnostics
     into ``D`` when ``diag`` (the stage loop needs none of them).
     """
-    f = _rhs_loads(x, u, P, AT, MT, H, update_mass, W)
-    mx, my, mz = f[F_M], f[F_M + 1], f[F_M + 2]
-    fax, fay, faz = f[F_FA], f[F_FA + 1], f[F_FA + 2]
-    ftx, fty, ftz = f[F_FT], f[F_FT + 1], f[F_FT + 2]
+    alpha = x[X_ALPHA]
+    beta = x[X_BETA]
     p = x[X_P]
     q = x[X_Q]
     r = x[X_R]
+    mass = P[P_MASS_FULL] - x[X_USED_OX] - x[X_USED_FUEL]
+    sa, ca = _sincos_near(alpha, H[H_TRIG], H[H_TRIG + 1], H[H_TRIG + 2])
+    sb, cb = _sincos_near(beta, H[H_TRIG + 3], H[H_TRIG + 4], H[H_TRIG + 5])
+
+    # aerodynamic force (body frame) and moment about the moment reference point
+    fax = 0.0
+    fay = 0.0
+    faz = 0.0
+    max_ = 0.0
+    may = 0.0
+    maz = 0.0
+    oor = 0.0
+    if P[P_AERO_ON] != 0.0:
+        # the aero package's evaluator (alpha clamped to the table and flagged, never
+        # extrapolated); forces in the aerodynamic frame, F_A = -(D, S, L) (eq. 5.4)
+        oor, c_d, c_s, c_l, c_roll, c_pitch, c_yaw = kernel_coefficients(
+            alpha, beta, AT, int(P[P_N_ALPHA])
+        )
+        qs = P[P_QBAR] * P[P_SREF]
+        f1 = -qs * c_d
+        f2 = -qs * c_s
+        f3 = -qs * c_l
+        # body frame, F_B = C_A,B^T F_A (eqs. 5.5, B.1)
+        fax = cb * ca * f1 - sb * ca * f2 - sa * f3
+        fay = sb * f1 + cb * f2
+        faz = cb * sa * f1 - sb * sa * f2 + ca * f3
+        max_ = qs * P[P_BREF] * c_roll
+        may = qs * P[P_CREF] * c_pitch
+        maz = qs * P[P_BREF] * c_yaw
+
+    if H[H_FLUCT] != 0.0:
+        engine_forces(x, P, H)
+    ftx = H[H_FT]
+    fty = H[H_FT + 1]
+    ftz = H[H_FT + 2]
+    if update_mass or P[P_MASS_UPDATE] == 0.0:
+        # the thrust force does not depend on the COM, so the specific force comes first
+        update_mass_properties(
+            x, P, MT, (fax + ftx) / mass, (fay + fty) / mass, (faz + ftz) / mass, H
+        )
+        if P[P_SLOSH_ON] != 0.0:
+            _slosh_rigid_part(mass, H, W, slosh_n_modes(x.shape[0]))
+    cx = H[H_COM]
+    cy = H[H_COM + 1]
+    cz = H[H_COM + 2]
+    # thrust moment about the COM (eqs. 5.12-5.13): sum r_i x F_i - r_com x F_T
+    mtx = H[H_MT0] - (cy * ftz - cz * fty)
+    mty = H[H_MT0 + 1] - (cz * ftx - cx * ftz)
+    mtz = H[H_MT0 + 2] - (cx * fty - cy * ftx)
+
+    # aero moment transferred from the moment reference point to the COM (eqs. 5.6-5.7)
+    rax = P[P_MRP] - cx
+    ray = P[P_MRP + 1] - cy
+    raz = P[P_MRP + 2] - cz
+    max_ += ray * faz - raz * fay
+    may += raz * fax - rax * faz
+    maz += rax * fay - ray * fax
+
+    m_rcs = u[U_RCS_X]
+    lim = P[P_RCS_MAX]
+    if m_rcs > lim:
+        m_rcs = lim
+    elif m_rcs < -lim:
+        m_rcs = -lim
+
+    mx = max_ + mtx + m_rcs + P[P_MDIST]
+    my = may + mty + P[P_MDIST + 1]
+    mz = maz + mtz + P[P_MDIST + 2]
+
     if P[P_SLOSH_ON] != 0.0:
         # coupled rigid body + slosh masses (the slosh package's kernel) replaces Euler's
         # equation; the moment is about the q = 0 COM (the mass model's COM)
@@ -735,7 +808,43 @@ def rhs(x, u, P, AT, MT, H, update_mass, K, kr, D, W, diag):
         K[kr, X_Q] = H[H_JINV + 3] * gx + H[H_JINV + 4] * gy + H[H_JINV + 5] * gz
         K[kr, X_R] = H[H_JINV + 6] * gx + H[H_JINV + 7] * gy + H[H_JINV + 8] * gz
 
-    _rhs_rates(x, P, H, K, kr, D, diag, f)
+    # single-point kinematics (5.22)
+    cpr = ca * p + sa * r
+    K[kr, X_ALPHA] = q - sb / cb * cpr
+    K[kr, X_BETA] = sa * p - ca * r
+    K[kr, X_SIGMA] = -cpr / cb
+
+    of = P[P_OF]
+    mdot = H[H_MDOT]
+    K[kr, X_USED_OX] = mdot * of / (1.0 + of)
+    K[kr, X_USED_FUEL] = mdot / (1.0 + of)
+    for i in range(X_GIMBAL, X_TIME):
+        K[kr, i] = 0.0
+    K[kr, X_TIME] = 1.0
+
+    if not diag:
+        return
+    D[D_FSPEC] = (fax + ftx) / mass
+    D[D_FSPEC + 1] = (fay + fty) / mass
+    D[D_FSPEC + 2] = (faz + ftz) / mass
+    D[D_MOMENT] = mx
+    D[D_MOMENT + 1] = my
+    D[D_MOMENT + 2] = mz
+    D[D_MASS] = mass
+    D[D_OOR] = oor
+    D[D_F_AERO] = fax
+    D[D_F_AERO + 1] = fay
+    D[D_F_AERO + 2] = faz
+    D[D_M_AERO] = max_
+    D[D_M_AERO + 1] = may
+    D[D_M_AERO + 2] = maz
+    D[D_F_THRUST] = ftx
+    D[D_F_THRUST + 1] = fty
+    D[D_F_THRUST + 2] = ftz
+    D[D_M_THRUST] = mtx
+    D[D_M_THRUST + 1] = mty
+    D[D_M_THRUST + 2] = mtz
+    D[D_M_RCS] = m_rcs
 
 
 @njit(cache=True, fastmath=_FAST, inline="always")
@@ -1055,7 +1164,7 @@ def _lane_store(x, P, H, K, kr, D, diag, lane, LA, FL):
 # kernel writes in place), the kernel's other inputs and outputs LA, the _rhs_loads tuples FL
 # and the lanes' substep lengths HL. The slosh states live in this layout for the whole step,
 # so their stage sums and DOPRI update run vectorized across the vehicles.
-_LS_LM, _LS_LS, _LS_XS, _LS_KS, _LS_LA, _LS_FL, _LS_HL = 0, 1, 2, 3, 4, 5, 6
+_LS_LM, _LS_LS, _LS_XS, _LS_KS, _LS_LA, _LS_FL, _LS_HL, _LS_T = 0, 1, 2, 3, 4, 5, 6, 7
 # The element-wise lane loops below run without "reassoc" (slosh._FAST_LANES): with it, the
 # compiler hoists products such as h * a_21 out of whichever loop is inner, so a vehicle's bits
 # would depend on the loop order, i.e. on how many lanes its group has.
@@ -1187,7 +1296,8 @@ def _lanes_rhs(X, U, P, AT, MT, XO, rows, mrow, nl, act, upd, WS, wsz, kr, final
         )  # fmt: skip
     # lanes without act keep their last (finite or frozen) inputs: their results are not used
     ko = kr * r * LANES
-    slosh_rhs_lanes(nm, nl, LM, LS, carray(_at_ptr(KS, ko + 2 * nm * LANES), 2 * nm * LANES), LA)
+    QS = carray(_at_ptr(KS, ko + 2 * nm * LANES), 2 * nm * LANES)
+    slosh_rhs_lanes(nm, nl, LM, LS, QS, LA, ls[_LS_T])
     # dq/dt = qdot
     _lanes_copy_rows(KS, kr * r, LS, 2 * nm, 2 * nm, nl)
     for l in range(nl):
@@ -1367,7 +1477,8 @@ def _run_lanes(X, U, P, AT, MT, MT_index, XO, AUX, b0, b1):
     r = 4 * nm * LANES
     # sizes of the lane arrays in _LS_* order, then bmax
     sizes = (14 * nm * LANES, r, r, 6 * r, N_LANE_ROWS * LANES, N_F * LANES, LANES, LANES)
-    n_lane = 0
+    n_t = lane_scratch_size(nm)
+    n_lane = n_t
     for k in sizes:
         n_lane += k
     BUF = np.empty(n_lane + nl_max * wsz)
@@ -1388,9 +1499,11 @@ def _run_lanes(X, U, P, AT, MT, MT_index, XO, AUX, b0, b1):
     o += sizes[6]
     bmax = carray(_at_ptr(BUF, o), sizes[7])
     o += sizes[7]
+    T = carray(_at_ptr(BUF, o), n_t)
+    o += n_t
     WS = carray(_at_ptr(BUF, o), nl_max * wsz)
     WS[:] = 0.0
-    ls = (LM, LS, XS, KS, LA, FL, HL)
+    ls = (LM, LS, XS, KS, LA, FL, HL, T)
     IBUF = np.empty(6 * LANES, np.int64)
     rows = carray(_at_ptr(IBUF, 0), LANES)
     mrow = carray(_at_ptr(IBUF, LANES), LANES)

@@ -56,6 +56,7 @@ __all__ = [
     "slosh_energy",
     "slosh_rhs_flat",
     "slosh_rhs_lanes",
+    "lane_scratch_size",
     "system_com",
 ]
 
@@ -612,7 +613,7 @@ def _ix(row, lane):
 
 
 @njit(cache=True, fastmath=_FAST_LANES, error_model="numpy")
-def slosh_rhs_lanes(n_modes, n_lanes, M, S, Q, A):
+def slosh_rhs_lanes(n_modes, n_lanes, M, S, Q, A, T):
     """The coupled kernel of :func:`_coupled_core` for ``n_lanes`` vehicles at once (SIMD across
     vehicles: the plant's batch drivers evaluate up to ``LANES`` vehicles in lockstep).
 
@@ -627,7 +628,7 @@ def slosh_rhs_lanes(n_modes, n_lanes, M, S, Q, A):
             COM [m], rigid inertia xx xy xz yy yz zz [kg m^2]), omega_dot out in ``LR_OX`` ..
             ``LR_OZ`` [rad/s^2], ``LR_BADC`` / ``LR_BADA`` set to 1.0 where the mass matrix
             is singular (the caller raises: nothing is raised in here, so the loops stay
-            branch-free), the other rows scratch.
+            branch-free), the other rows scratch; T: scratch of ``lane_scratch_size(n)``.
     A vehicle's result does not depend on its column or on ``n_lanes`` (the same
     statements, in the same order, run for every column); it equals :func:`_coupled_core`'s to
     round-off (the statements are the same, the compiler's fast-math contractions may differ).
@@ -635,10 +636,58 @@ def slosh_rhs_lanes(n_modes, n_lanes, M, S, Q, A):
     if n_lanes >= LANES_VECTOR_MIN:
         _lanes_body(n_modes, 0, n_lanes, M, S, Q, A)
     else:
-        # a few lanes: one at a time (a loop over one lane disappears, and with it the
-        # run-time alias checks and remainder handling that a vector loop pays on entry)
+        # a few lanes: each through _coupled_core on a contiguous copy of its column, the
+        # same statements in the same order with the sums in registers (the vector loops
+        # keep them in memory and pay run-time alias checks on every entry: ~0.41 against
+        # ~0.35 us per evaluation of a lone vehicle)
         for l in range(n_lanes):
-            _lanes_body(n_modes, l, l + 1, M, S, Q, A)
+            _lane_core_one(max(n_modes, 0), l, M, S, Q, A, T)
+
+
+@njit(cache=True)
+def lane_scratch_size(n_modes):
+    """Length of the scratch ``T`` of :func:`slosh_rhs_lanes`."""
+    return 20 * n_modes + 15
+
+
+@njit(cache=True, fastmath=_FAST_LANES, error_model="numpy")
+def _lane_core_one(n, l, M, S, Q, A, T):
+    """Lane ``l`` of :func:`slosh_rhs_lanes` through :func:`_coupled_core` on a contiguous copy
+    in ``T``: modes (14 n), q, qdot (4 n), rigid COM and inertia (12), omega_dot (3), then
+    q_ddot (2 n). The same bits as the vector path (tests/test_plant_slosh_lanes.py)."""
+    for i in range(14 * n):
+        T[i] = M[_ix(i, l)]
+    for i in range(4 * n):
+        T[14 * n + i] = S[_ix(i, l)]
+    o = 18 * n
+    T[o] = A[_ix(LR_RCX, l)]
+    T[o + 1] = A[_ix(LR_RCY, l)]
+    T[o + 2] = A[_ix(LR_RCZ, l)]
+    T[o + 3] = A[_ix(LR_J00, l)]
+    T[o + 4] = A[_ix(LR_J01, l)]
+    T[o + 5] = A[_ix(LR_J02, l)]
+    T[o + 6] = A[_ix(LR_J01, l)]
+    T[o + 7] = A[_ix(LR_J11, l)]
+    T[o + 8] = A[_ix(LR_J12, l)]
+    T[o + 9] = A[_ix(LR_J02, l)]
+    T[o + 10] = A[_ix(LR_J12, l)]
+    T[o + 11] = A[_ix(LR_J22, l)]
+    ow = o + 12
+    _coupled_core(
+        n, T, 0, T, n, T, 4 * n, T, 10 * n, T, 12 * n,
+        A[_ix(LR_MR, l)], T, o, T, o + 3,
+        (A[_ix(LR_WX, l)], A[_ix(LR_WY, l)], A[_ix(LR_WZ, l)]),
+        (A[_ix(LR_MX, l)], A[_ix(LR_MY, l)], A[_ix(LR_MZ, l)]),
+        (A[_ix(LR_FX, l)], A[_ix(LR_FY, l)], A[_ix(LR_FZ, l)]),
+        T, 14 * n, T, 16 * n, T, ow, T, ow + 3,
+    )  # fmt: skip
+    A[_ix(LR_OX, l)] = T[ow]
+    A[_ix(LR_OY, l)] = T[ow + 1]
+    A[_ix(LR_OZ, l)] = T[ow + 2]
+    A[_ix(LR_BADC, l)] = 0.0
+    A[_ix(LR_BADA, l)] = 0.0
+    for i in range(2 * n):
+        Q[_ix(i, l)] = T[ow + 3 + i]
 
 
 @njit(cache=True, fastmath=_FAST_LANES, error_model="numpy", inline="always")
