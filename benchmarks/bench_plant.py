@@ -15,7 +15,10 @@ too). Each line also gives the rate per CPU-second of this process (all its thre
 other load on a shared machine does not distort; on an idle machine with 2 cores the batch
 line's wall rate approaches 2x the serial per-CPU-second rate.
 Targets (plant issue, Done-when 5): single >= 50,000 steps/s, batch >= 500,000 vehicle-steps/s
-on 2 cores, slosh off and on (slosh issue, Done-when 5). The parallel kernel uses numba's
+on 2 cores, slosh off and on (slosh issue, Done-when 5). With slosh on, batches of two or more
+run their vehicles in lockstep groups of up to 32 with the coupled slosh kernel vectorized
+across them (``kernel._advance_lanes``, ``slosh.slosh_rhs_lanes``); a batch of one takes the
+one-vehicle path. The parallel kernel uses numba's
 workqueue threading layer unless NUMBA_THREADING_LAYER says otherwise (see dynamics/kernel.py).
 """
 

@@ -154,15 +154,26 @@ def test_slosh_batches_bit_identical_across_sizes_orders_and_threads(sp):
     perm = np.random.default_rng(1).permutation(n)
     Xp, Ap = _steps(sp, X[perm], U[perm], 5, parallel=False)
     assert np.array_equal(Xp, Xs[perm]) and np.array_equal(Ap, As[perm])
-    for b in (0, 33, 69):
-        x1, a1 = _steps(sp, X[b : b + 1], U[b : b + 1], 5)
-        assert np.array_equal(x1[0], Xs[b]) and np.array_equal(a1[0], As[b])
+    for rows in ([0, 1], [33, 5, 69], list(range(9))):
+        xb, ab = _steps(sp, X[rows], U[rows], 5)
+        assert np.array_equal(xb, Xs[rows]) and np.array_equal(ab, As[rows])
+
+
+def test_single_vehicle_equals_its_row_of_a_batch_to_round_off(sp):
+    """A batch of one, Plant.step and rollout take the one-vehicle path (same bits as each
+    other); a batch row the lockstep path."""
+    n = 4
+    X, U = _batch(sp, n, 6)
+    Xs, _ = _steps(sp, X, U, 5, parallel=False)
+    for b in range(n):
+        x1, _ = _steps(sp, X[b : b + 1], U[b : b + 1], 5)
         x = X[b]
         for _ in range(5):
             x = sp.step(x, U[b])
-        assert np.array_equal(x, Xs[b])
-    XS, _ = sp.rollout(X[5], np.tile(U[5], (5, 1)))
-    assert np.array_equal(XS[-1], Xs[5])
+        XS, _ = sp.rollout(X[b], np.tile(U[b], (5, 1)))
+        assert np.array_equal(x1[0], x) and np.array_equal(XS[-1], x)
+        # measured (23:13 UTC): 9.7e-17 at most
+        assert np.max(np.abs(x - Xs[b])) < 1e-12
 
 
 @pytest.mark.parametrize("mass_update", ["stage", "substep", "step"])

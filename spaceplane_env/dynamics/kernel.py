@@ -920,30 +920,16 @@ def advance(x, u, P, AT, MT, xo, aux, K, H, D, W0):
     ``K`` (7, n_x), ``H`` (N_HELD,) and ``D`` (N_DIAG,) are workspaces, ``W0`` a flat slosh
     workspace (``slosh_buffer(n_x)``). Writes the new state to ``xo`` and the end-of-step
     diagnostics to ``aux``. A vehicle whose state is or becomes invalid (|beta| beyond the
-    limit, non-finite) is frozen at its last valid state and flagged. Slosh on (with slosh
-    states): the lockstep path of the batch drivers for one lane (:func:`_advance_lanes`, its
-    own workspaces), so that one vehicle steps bit for bit as it does inside any batch.
+    limit, non-finite) is frozen at its last valid state and flagged. This is the one-vehicle
+    path (single plant steps, rollouts, the env's rows); batches of two or more with slosh on
+    run in lockstep (:func:`_advance_lanes`), equal to it to round-off.
     """
-    if P[P_SLOSH_ON] != 0.0 and slosh_n_modes(x.shape[0]) > 0:
-        _run_lanes(
-            carray(_at_ptr(x, 0), (1, x.shape[0])),
-            carray(_at_ptr(u, 0), (1, u.shape[0])),
-            carray(_at_ptr(P, 0), (1, P.shape[0])),
-            carray(_row_ptr(AT, 0), (1, AT.shape[0], AT.shape[1])),
-            carray(_at_ptr(MT, 0), (1, MT.shape[0])),
-            None,
-            carray(_at_ptr(xo, 0), (1, xo.shape[0])),
-            carray(_at_ptr(aux, 0), (1, aux.shape[0])),
-            0,
-            1,
-        )
-    else:
-        _advance_one(x, u, P, AT, MT, xo, aux, K, H, D, W0)
+    _advance_one(x, u, P, AT, MT, xo, aux, K, H, D, W0)
 
 
 @njit(cache=True, fastmath=_FAST)
 def _advance_one(x, u, P, AT, MT, xo, aux, K, H, D, W0):
-    """:func:`advance` one vehicle at a time (rigid; slosh on only without slosh states)."""
+    """:func:`advance` (kept apart so that the lockstep driver's slosh-off rows call it)."""
     n = x.shape[0]
     for i in range(n):
         xo[i] = x[i]
@@ -1102,9 +1088,9 @@ def _lane_views(WS, lane, wsz, n):
 # RHS (aero, thrust, mass properties, moments) vehicle by vehicle exactly as rhs does, the
 # coupled kernel once for all of them (slosh.slosh_rhs_lanes, vectorized across vehicles), then
 # each vehicle's kinematics. A vehicle's result does not depend on which lane it runs in or on
-# its companions, so batches stay bit-identical across sizes, chunkings and thread counts, and
-# advance() (rollout, the env's rows) takes the same path with one lane. They equal the
-# one-vehicle-at-a-time arithmetic (_advance_one with rhs's slosh_rhs_flat) to round-off.
+# its companions, so batches stay bit-identical across sizes (two or more), orders, chunkings
+# and thread counts. They equal the one-vehicle path (advance: single steps, batches of one,
+# rollouts, the env's rows; rhs with slosh_rhs_flat) to round-off.
 
 
 @njit(cache=True, fastmath=_FAST, inline="always")
@@ -1545,7 +1531,10 @@ def _run_chunk(X, U, P, AT, MT, MT_index, XO, AUX, b0, b1):
     """Vehicles b0 <= b < b1 of the batch, one workspace for all (``MT_index`` None: vehicle b
     uses mass-table row b)."""
     n = X.shape[1]
-    if slosh_n_modes(n) > 0:
+    # lockstep only from two vehicles: a lone one is faster alone (the lane layout costs it
+    # ~20 against ~14 us per step). The choice depends on the whole batch's size, not on the
+    # rows of this chunk, so that thread counts do not change any result.
+    if slosh_n_modes(n) > 0 and X.shape[0] > 1:
         return _run_lanes(X, U, P, AT, MT, MT_index, XO, AUX, b0, b1)
     WS = np.zeros(_ws_size(n))
     K, H, D, W = _ws_views(WS, n)

@@ -1449,9 +1449,49 @@ def _bench_loop_flat(n_calls, w, m, f, mr, cr, jr, mm, pos, dirs, k, c, q, qd, w
     return acc
 
 
+@njit(cache=True)
+def _bench_loop_lanes(n_calls, n_lanes, w, m, f, mr, cr, jr, mm, pos, dirs, k, c, q, qd, wd, qdd):
+    # every lane the same vehicle, in the lane layout; n_calls evaluations of n_lanes lanes
+    n = mm.size
+    flat = np.concatenate((mm, pos.ravel(), dirs.ravel(), k.ravel(), c.ravel()))
+    M = np.empty(14 * n * LANES)
+    S = np.empty(4 * n * LANES)
+    Q = np.empty(2 * n * LANES)
+    A = np.zeros(N_LANE_ROWS * LANES)
+    T = np.empty(lane_scratch_size(n))
+    rows_in = (LR_WX, LR_WY, LR_WZ, LR_MX, LR_MY, LR_MZ, LR_FX, LR_FY, LR_FZ)
+    vals_in = (w[0], w[1], w[2], m[0], m[1], m[2], f[0], f[1], f[2])
+    for lane in range(LANES):
+        for i in range(14 * n):
+            M[_ix(i, lane)] = flat[i]
+        for i in range(2 * n):
+            S[_ix(i, lane)] = q.flat[i]
+            S[_ix(2 * n + i, lane)] = qd.flat[i]
+        for r in range(9):
+            A[_ix(rows_in[r], lane)] = vals_in[r]
+        A[_ix(LR_MR, lane)] = mr
+        A[_ix(LR_RCX, lane)] = cr[0]
+        A[_ix(LR_RCY, lane)] = cr[1]
+        A[_ix(LR_RCZ, lane)] = cr[2]
+        A[_ix(LR_J00, lane)] = jr[0, 0]
+        A[_ix(LR_J01, lane)] = jr[0, 1]
+        A[_ix(LR_J02, lane)] = jr[0, 2]
+        A[_ix(LR_J11, lane)] = jr[1, 1]
+        A[_ix(LR_J12, lane)] = jr[1, 2]
+        A[_ix(LR_J22, lane)] = jr[2, 2]
+    acc = 0.0
+    for i in range(n_calls):
+        # a changing state, so that nothing can be hoisted out of the loop
+        A[_ix(LR_WX, i % n_lanes)] = 1e-3 * (i % 7)
+        slosh_rhs_lanes(n, n_lanes, M, S, Q, A, T)
+        acc += A[_ix(LR_OY, 0)]
+    return acc
+
+
 def _benchmark(n_calls: int = 300_000) -> None:
     """Prints the cost of one rhs evaluation [us, CPU time, best of 3] for 0 (rigid Euler), 3,
-    6 and 9 modes through the three entry points."""
+    6 and 9 modes through the two one-vehicle entry points, and per vehicle through the lane
+    kernel with 1, 8 and 32 lanes."""
     import os
     import time
     from types import SimpleNamespace
@@ -1490,7 +1530,16 @@ def _benchmark(n_calls: int = 300_000) -> None:
                 loop(n_calls, *args)
                 best = min(best, (time.process_time() - t0) / n_calls * 1e6)
             line.append(f"{name} {best:6.3f}")
-        print(f"slosh modes {n:2d}: " + ", ".join(line) + " us per rhs evaluation")
+        for nl in (1, 8, LANES):
+            calls = max(n_calls // nl, 1)
+            _bench_loop_lanes(10, nl, *args)
+            best = np.inf
+            for _ in range(3):
+                t0 = time.process_time()
+                _bench_loop_lanes(calls, nl, *args)
+                best = min(best, (time.process_time() - t0) / (calls * nl) * 1e6)
+            line.append(f"lanes x{nl} {best:6.3f}")
+        print(f"slosh modes {n:2d}: " + ", ".join(line) + " us per rhs evaluation (per vehicle)")
 
 
 if __name__ == "__main__":
