@@ -84,16 +84,24 @@ BETA_LIMIT_RAD = math.radians(89.0)
 #: evaluation, at the start of every 0.01 s substep, or once per 0.04 s control step.
 MASS_UPDATE_MODES = {"stage": 0.0, "substep": 1.0, "step": 2.0}
 #: Batches at least this large use the parallel driver: rigid vehicles (~2 us per vehicle-step)
-#: and with slosh on (~13 us). Below, waking a worker costs more than it saves (2 cores, best
-#: block of 200 calls: 16 rigid vehicles 488k serial vs 201k vehicle-steps/s in parallel, 64
-#: 442k vs 346k, 128 488k vs 606k).
+#: and with slosh on, vehicle by vehicle (the env's rows, ~13 us). Below, waking a worker costs
+#: more than it saves (2 cores, best block of 200 calls: 16 rigid vehicles 488k serial vs 201k
+#: vehicle-steps/s in parallel, 64 442k vs 346k, 128 488k vs 606k).
 PARALLEL_MIN_BATCH = 96
 PARALLEL_MIN_BATCH_SLOSH = 16
+#: The same for Plant.step_batch with slosh on, whose batches run in lockstep groups of up to 32
+#: vehicles (kernel._run_lanes): a thread's share must fill its groups (23:19 UTC, load 1.1,
+#: ``benchmarks/bench_plant.py --batch B --threads 2``: 32 vehicles 180k serial vs 170k in
+#: parallel, 64 183k vs 215k, 128 181k vs 297k).
+PARALLEL_MIN_BATCH_SLOSH_LOCKSTEP = 64
 
 
-def parallel_min_batch(n_x: int) -> int:
-    """Smallest batch that takes the parallel driver for states of ``n_x`` entries."""
-    return PARALLEL_MIN_BATCH_SLOSH if n_x > N_RIGID else PARALLEL_MIN_BATCH
+def parallel_min_batch(n_x: int, lockstep: bool = False) -> int:
+    """Smallest batch that takes the parallel driver for states of ``n_x`` entries
+    (``lockstep``: the plant's slosh batches, which run in lockstep groups)."""
+    if n_x <= N_RIGID:
+        return PARALLEL_MIN_BATCH
+    return PARALLEL_MIN_BATCH_SLOSH_LOCKSTEP if lockstep else PARALLEL_MIN_BATCH_SLOSH
 
 
 @dataclass(frozen=True)
@@ -495,7 +503,7 @@ class Plant:
         if aux is None:
             aux = np.empty((n, N_AUX))
         if parallel is None:
-            parallel = n >= parallel_min_batch(X.shape[1])
+            parallel = n >= parallel_min_batch(X.shape[1], lockstep=True)
         fn = K.step_batch_threads if parallel else K.step_batch_indexed_serial
         fn(X, U, P, AT, MT, MT_index, out, aux)
         return out, aux
