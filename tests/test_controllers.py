@@ -342,3 +342,25 @@ def test_measurement_forms_and_errors():
         parse_fault("engine-out:4")
     with pytest.raises(ValueError, match="dx_max"):
         lqr_gains(np.zeros((6, 6)), np.zeros((6, 3)), np.zeros(6), np.ones(3), decoupled=True)
+
+
+def test_stuck_engine_with_another_engine_out_is_shut_down_and_flown():
+    """Two faults at M15: engine 2 out and engine 1 stuck at (4, 4) deg. The fault-aware
+    accommodation shuts engine 1 down too (one engine left) and the vehicle stays under control
+    in a bank step."""
+    p = plant(15)
+    model = NominalModel(p, "roll-tvc")
+    faults = (Fault("engine-out", 2), Fault("stuck", 1, 4.0 * DEG, 4.0 * DEG))
+    acc = accommodate(model, faults, fault_aware=True)
+    assert acc.shutdown == (1,) and set(acc.plan.faults.out) == {1, 2}
+    r = run_episode(
+        make_controller("indi", model),
+        acc.allocator,
+        p,
+        axis="sigma",
+        faults=faults,
+        shutdown=acc.shutdown,
+        shutdown_delay_s=acc.shutdown_delay_s,
+    )
+    assert not r.metrics["lost_control"], r.metrics
+    assert stable(r), r.metrics
