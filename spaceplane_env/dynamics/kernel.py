@@ -177,7 +177,9 @@ H_MDOT = H_MT0 + 3  # total mass flow [kg/s]
 H_FLUCT = H_MDOT + 1  # 1.0 when some engine's thrust fluctuates (recompute at every stage)
 H_RIGID_MASS = H_FLUCT + 1  # slosh on: mass of the vehicle without the slosh masses [kg]
 H_TRIG = H_RIGID_MASS + 1  # 6: alpha0, sin, cos, beta0, sin, cos at the substep's start
-N_HELD = H_TRIG + 6
+# 6: slosh on, deferred (the lockstep path): moment about the COM and force [N m, N, body]
+H_LOADS = H_TRIG + 6
+N_HELD = H_LOADS + 6
 
 # Diagnostics row D written by every RHS evaluation.
 D_FSPEC = 0  # 3 specific force [m/s^2]
@@ -563,152 +565,14 @@ def _slosh_accel(x, mx, my, mz, fx, fy, fz, H, W, n, K, kr):
     )
 
 
-# rhs split at the coupled slosh call, for the lockstep path (which evaluates the slosh kernel
-# for many vehicles between the two halves): _rhs_loads and _rhs_rates are rhs's statements.
-# rhs itself stays in one piece: built from these two, the one-vehicle rigid kernel ran ~14 %
-# slower (2.03 -> 2.31 us per vehicle-step, same results). An edit to one must go to both; the
-# lockstep-vs-one-vehicle test (tests/test_plant_slosh_lanes.py) compares their trajectories.
 @njit(cache=True, fastmath=_FAST, inline="always")
-def _rhs_loads(x, u, P, AT, MT, H, update_mass, W):
-    """Forces and moments of :func:`rhs` at ``x`` (mass properties updated in ``H`` and, slosh
-    on, the rigid part in ``W`` when ``update_mass``). Returns the tuple ``F_*`` indexes:
-    sin / cos of alpha and beta, mass [kg], the aero out-of-range flag, aero force [N] and
-    moment about the COM [N m], thrust force [N] and moment about the COM [N m], roll-thruster
-    torque [N m] and the total moment about the COM [N m] (body frame)."""
-    alpha = x[X_ALPHA]
-    beta = x[X_BETA]
-    mass = P[P_MASS_FULL] - x[X_USED_OX] - x[X_USED_FUEL]
-    sa, ca = _sincos_near(alpha, H[H_TRIG], H[H_TRIG + 1], H[H_TRIG + 2])
-    sb, cb = _sincos_near(beta, H[H_TRIG + 3], H[H_TRIG + 4], H[H_TRIG + 5])
-
-    # aerodynamic force (body frame) and moment about the moment reference point
-    fax = 0.0
-    fay = 0.0
-    faz = 0.0
-    max_ = 0.0
-    may = 0.0
-    maz = 0.0
-    oor = 0.0
-    if P[P_AERO_ON] != 0.0:
-        # the aero package's evaluator (alpha clamped to the table and flagged, never
-        # extrapolated); forces in the aerodynamic frame, F_A = -(D, S, L) (eq. 5.4)
-        oor, c_d, c_s, c_l, c_roll, c_pitch, c_yaw = kernel_coefficients(
-            alpha, beta, AT, int(P[P_N_ALPHA])
-        )
-        qs = P[P_QBAR] * P[P_SREF]
-        f1 = -qs * c_d
-        f2 = -qs * c_s
-        f3 = -qs * c_l
-        # body frame, F_B = C_A,B^T F_A (eqs. 5.5, B.1)
-        fax = cb * ca * f1 - sb * ca * f2 - sa * f3
-        fay = sb * f1 + cb * f2
-        faz = cb * sa * f1 - sb * sa * f2 + ca * f3
-        max_ = qs * P[P_BREF] * c_roll
-        may = qs * P[P_CREF] * c_pitch
-        maz = qs * P[P_BREF] * c_yaw
-
-    if H[H_FLUCT] != 0.0:
-        engine_forces(x, P, H)
-    ftx = H[H_FT]
-    fty = H[H_FT + 1]
-    ftz = H[H_FT + 2]
-    if update_mass or P[P_MASS_UPDATE] == 0.0:
-        # the thrust force does not depend on the COM, so the specific force comes first
-        update_mass_properties(
-            x, P, MT, (fax + ftx) / mass, (fay + fty) / mass, (faz + ftz) / mass, H
-        )
-        if P[P_SLOSH_ON] != 0.0:
-            _slosh_rigid_part(mass, H, W, slosh_n_modes(x.shape[0]))
-    cx = H[H_COM]
-    cy = H[H_COM + 1]
-    cz = H[H_COM + 2]
-    # thrust moment about the COM (eqs. 5.12-5.13): sum r_i x F_i - r_com x F_T
-    mtx = H[H_MT0] - (cy * ftz - cz * fty)
-    mty = H[H_MT0 + 1] - (cz * ftx - cx * ftz)
-    mtz = H[H_MT0 + 2] - (cx * fty - cy * ftx)
-
-    # aero moment transferred from the moment reference point to the COM (eqs. 5.6-5.7)
-    rax = P[P_MRP] - cx
-    ray = P[P_MRP + 1] - cy
-    raz = P[P_MRP + 2] - cz
-    max_ += ray * faz - raz * fay
-    may += raz * fax - rax * faz
-    maz += rax * fay - ray * fax
-
-    m_rcs = u[U_RCS_X]
-    lim = P[P_RCS_MAX]
-    if m_rcs > lim:
-        m_rcs = lim
-    elif m_rcs < -lim:
-        m_rcs = -lim
-
-    mx = max_ + mtx + m_rcs + P[P_MDIST]
-    my = may + mty + P[P_MDIST + 1]
-    mz = maz + mtz + P[P_MDIST + 2]
-    return (
-        sa, ca, sb, cb, mass, oor, fax, fay, faz, max_, may, maz,
-        ftx, fty, ftz, mtx, mty, mtz, m_rcs, mx, my, mz,
-    )  # fmt: skip
-
-
-# indexes into the tuple of _rhs_loads
-F_SA, F_CA, F_SB, F_CB, F_MASS, F_OOR = 0, 1, 2, 3, 4, 5
-F_FA, F_MA, F_FT, F_MT, F_RCS, F_M = 6, 9, 12, 15, 18, 19
-N_F = 22
-
-
-@njit(cache=True, fastmath=_FAST, inline="always")
-def _rhs_rates(x, P, H, K, kr, D, diag, f):
-    """The kinematic, propellant, gimbal and clock entries of ``K[kr]`` (everything but the
-    angular and slosh accelerations) and, when ``diag``, the diagnostics ``D``, from the
-    tuple ``f`` of :func:`_rhs_loads`."""
-    sa, ca, sb, cb, mass, oor, fax, fay, faz, max_, may, maz = f[:12]
-    ftx, fty, ftz, mtx, mty, mtz, m_rcs, mx, my, mz = f[12:]
-    p = x[X_P]
-    q = x[X_Q]
-    r = x[X_R]
-    # single-point kinematics (5.22)
-    cpr = ca * p + sa * r
-    K[kr, X_ALPHA] = q - sb / cb * cpr
-    K[kr, X_BETA] = sa * p - ca * r
-    K[kr, X_SIGMA] = -cpr / cb
-
-    of = P[P_OF]
-    mdot = H[H_MDOT]
-    K[kr, X_USED_OX] = mdot * of / (1.0 + of)
-    K[kr, X_USED_FUEL] = mdot / (1.0 + of)
-    for i in range(X_GIMBAL, X_TIME):
-        K[kr, i] = 0.0
-    K[kr, X_TIME] = 1.0
-
-    if not diag:
-        return
-    D[D_FSPEC] = (fax + ftx) / mass
-    D[D_FSPEC + 1] = (fay + fty) / mass
-    D[D_FSPEC + 2] = (faz + ftz) / mass
-    D[D_MOMENT] = mx
-    D[D_MOMENT + 1] = my
-    D[D_MOMENT + 2] = mz
-    D[D_MASS] = mass
-    D[D_OOR] = oor
-    D[D_F_AERO] = fax
-    D[D_F_AERO + 1] = fay
-    D[D_F_AERO + 2] = faz
-    D[D_M_AERO] = max_
-    D[D_M_AERO + 1] = may
-    D[D_M_AERO + 2] = maz
-    D[D_F_THRUST] = ftx
-    D[D_F_THRUST + 1] = fty
-    D[D_F_THRUST + 2] = ftz
-    D[D_M_THRUST] = mtx
-    D[D_M_THRUST + 1] = mty
-    D[D_M_THRUST + 2] = mtz
-    D[D_M_RCS] = m_rcs
-
-
-@njit(cache=True, fastmath=_FAST, inline="always")
-def rhs(x, u, P, AT, MT, H, update_mass, K, kr, D, W, diag):
+def rhs(x, u, P, AT, MT, H, update_mass, K, kr, D, W, diag, defer):
     """State derivative ``K[kr]`` at ``x`` with the engines' directions held in ``H``.
+
+    ``defer`` (slosh on, the lockstep path): the angular and slosh accelerations are left to the
+    caller, who evaluates the coupled slosh kernel for many vehicles at once; the moment about
+    the COM and the force it needs go into ``H[H_LOADS : H_LOADS + 6]`` instead, and every
+    other entry of ``K[kr]`` (and ``D``) is written as usual.
 
     ``update_mass`` recomputes the mass properties in ``H`` from this evaluation's specific force
     (always done in mass-update mode 0, "stage"). The thrust is recomputed here only when it
@@ -790,7 +654,14 @@ def rhs(x, u, P, AT, MT, H, update_mass, K, kr, D, W, diag):
     my = may + mty + P[P_MDIST + 1]
     mz = maz + mtz + P[P_MDIST + 2]
 
-    if P[P_SLOSH_ON] != 0.0:
+    if P[P_SLOSH_ON] != 0.0 and defer:
+        H[H_LOADS] = mx
+        H[H_LOADS + 1] = my
+        H[H_LOADS + 2] = mz
+        H[H_LOADS + 3] = fax + ftx
+        H[H_LOADS + 4] = fay + fty
+        H[H_LOADS + 5] = faz + ftz
+    elif P[P_SLOSH_ON] != 0.0:
         # coupled rigid body + slosh masses (the slosh package's kernel) replaces Euler's
         # equation; the moment is about the q = 0 COM (the mass model's COM)
         _slosh_accel(
@@ -856,7 +727,7 @@ def _dopri_update(xo, K, h, i):
 @njit(cache=True)
 def rhs_call(x, u, P, AT, MT, H, update_mass, K, kr, D, W):
     """``rhs`` behind a call (not inlined): for the evaluations outside the stage loop."""
-    rhs(x, u, P, AT, MT, H, update_mass, K, kr, D, W, True)
+    rhs(x, u, P, AT, MT, H, update_mass, K, kr, D, W, True, False)
 
 
 @njit(cache=True)
@@ -991,7 +862,7 @@ def _advance_one(x, u, P, AT, MT, xo, aux, K, H, D, W0):
                         xt[i] = xo[i] + h * acc
                     bmax = max(bmax, abs(xt[X_BETA]))
                 upd = st == 0 and (upd_sub or _s == 0)
-                rhs(xt, u, P, AT, MT, H, upd, K, st, D, W, False)
+                rhs(xt, u, P, AT, MT, H, upd, K, st, D, W, False, False)
             for i in range(X_GIMBAL):
                 xt[i] = _dopri_update(xo, K, h, i)
             for i in range(X_TIME, n):
@@ -1094,22 +965,20 @@ def _lane_views(WS, lane, wsz, n):
 
 
 @njit(cache=True, fastmath=_FAST, inline="always")
-def _lane_load(x, u, P, AT, MT, H, upd, W, nm, lane, LA, FL):
-    """Forces and moments of vehicle ``x`` (:func:`_rhs_loads`) into lane ``lane`` of the
-    lane kernel's inputs ``LA``, the tuple into ``FL`` (the slosh states are already in the
-    lane layout)."""
-    f = _rhs_loads(x, u, P, AT, MT, H, upd, W)
-    for i in range(N_F):
-        FL[lane * N_F + i] = f[i]
+def _lane_load(x, u, P, AT, MT, H, upd, K, kr, D, diag, W, nm, lane, LA):
+    """:func:`rhs` of vehicle ``x`` with the slosh deferred (``K[kr]`` but the angular
+    acceleration, ``D`` when ``diag``), and the lane kernel's inputs of lane ``lane`` into
+    ``LA`` (the slosh states are already in the lane layout)."""
+    rhs(x, u, P, AT, MT, H, upd, K, kr, D, W, diag, True)
     LA[_ix(LR_WX, lane)] = x[X_P]
     LA[_ix(LR_WY, lane)] = x[X_Q]
     LA[_ix(LR_WZ, lane)] = x[X_R]
-    LA[_ix(LR_MX, lane)] = f[F_M]
-    LA[_ix(LR_MY, lane)] = f[F_M + 1]
-    LA[_ix(LR_MZ, lane)] = f[F_M + 2]
-    LA[_ix(LR_FX, lane)] = f[F_FA] + f[F_FT]
-    LA[_ix(LR_FY, lane)] = f[F_FA + 1] + f[F_FT + 1]
-    LA[_ix(LR_FZ, lane)] = f[F_FA + 2] + f[F_FT + 2]
+    LA[_ix(LR_MX, lane)] = H[H_LOADS]
+    LA[_ix(LR_MY, lane)] = H[H_LOADS + 1]
+    LA[_ix(LR_MZ, lane)] = H[H_LOADS + 2]
+    LA[_ix(LR_FX, lane)] = H[H_LOADS + 3]
+    LA[_ix(LR_FY, lane)] = H[H_LOADS + 4]
+    LA[_ix(LR_FZ, lane)] = H[H_LOADS + 5]
     # rigid part (slosh masses removed), written into W by the last mass update
     o = 14 * nm
     LA[_ix(LR_MR, lane)] = H[H_RIGID_MASS]
@@ -1125,9 +994,8 @@ def _lane_load(x, u, P, AT, MT, H, upd, W, nm, lane, LA, FL):
 
 
 @njit(cache=True, fastmath=_FAST, inline="always")
-def _lane_store(x, P, H, K, kr, D, diag, lane, LA, FL):
-    """The lane kernel's angular acceleration of lane ``lane`` and the rest of the rigid-body
-    derivative (:func:`_rhs_rates`) into ``K[kr]``, as :func:`rhs` writes them."""
+def _lane_store(K, kr, lane, LA):
+    """The lane kernel's angular acceleration of lane ``lane`` into ``K[kr]``."""
     if LA[_ix(LR_BADC, lane)] != 0.0:
         raise ValueError("slosh mass matrix is singular (check rigid_mass and mode_mass)")
     if LA[_ix(LR_BADA, lane)] != 0.0:
@@ -1135,22 +1003,15 @@ def _lane_store(x, P, H, K, kr, D, diag, lane, LA, FL):
     K[kr, X_P] = LA[_ix(LR_OX, lane)]
     K[kr, X_Q] = LA[_ix(LR_OY, lane)]
     K[kr, X_R] = LA[_ix(LR_OZ, lane)]
-    o = lane * N_F
-    f = (
-        FL[o], FL[o + 1], FL[o + 2], FL[o + 3], FL[o + 4], FL[o + 5], FL[o + 6], FL[o + 7],
-        FL[o + 8], FL[o + 9], FL[o + 10], FL[o + 11], FL[o + 12], FL[o + 13], FL[o + 14],
-        FL[o + 15], FL[o + 16], FL[o + 17], FL[o + 18], FL[o + 19], FL[o + 20], FL[o + 21],
-    )  # fmt: skip
-    _rhs_rates(x, P, H, K, kr, D, diag, f)
 
 
 # Lane arrays (flat, LANES columns; see slosh.slosh_rhs_lanes): the modes LM, the stage's slosh
 # state LS (q then qdot, 4 n rows) which the kernel reads, the substep's starting slosh state
 # XS, the six stages' slosh derivatives KS (6 x 4 n rows: dq/dt = qdot, then q_ddot, which the
-# kernel writes in place), the kernel's other inputs and outputs LA, the _rhs_loads tuples FL
-# and the lanes' substep lengths HL. The slosh states live in this layout for the whole step,
+# kernel writes in place), the kernel's other inputs and outputs LA and the lanes' substep
+# lengths HL. The slosh states live in this layout for the whole step,
 # so their stage sums and DOPRI update run vectorized across the vehicles.
-_LS_LM, _LS_LS, _LS_XS, _LS_KS, _LS_LA, _LS_FL, _LS_HL, _LS_T = 0, 1, 2, 3, 4, 5, 6, 7
+_LS_LM, _LS_LS, _LS_XS, _LS_KS, _LS_LA, _LS_HL, _LS_T = 0, 1, 2, 3, 4, 5, 6
 # The element-wise lane loops below run without "reassoc" (slosh._FAST_LANES): with it, the
 # compiler hoists products such as h * a_21 out of whichever loop is inner, so a vehicle's bits
 # would depend on the loop order, i.e. on how many lanes its group has.
@@ -1263,7 +1124,7 @@ def _lanes_rhs(X, U, P, AT, MT, XO, rows, mrow, nl, act, upd, WS, wsz, kr, final
     stage state (rigid entries in ``K[6]``, slosh states in LS; ``final``: at its end-of-step
     state ``XO[rows[l]]``, diagnostics into D) and the slosh derivatives into stage ``kr`` of
     KS; ``upd[l]`` asks for a mass update. ``ls``: the lane arrays (``_LS_*``)."""
-    LM, LS, KS, LA, FL = ls[_LS_LM], ls[_LS_LS], ls[_LS_KS], ls[_LS_LA], ls[_LS_FL]
+    LM, LS, KS, LA = ls[_LS_LM], ls[_LS_LS], ls[_LS_KS], ls[_LS_LA]
     n = X.shape[1]
     nm = slosh_n_modes(n)
     r = 4 * nm
@@ -1278,7 +1139,7 @@ def _lanes_rhs(X, U, P, AT, MT, XO, rows, mrow, nl, act, upd, WS, wsz, kr, final
                 LS[_ix(i, l)] = x[X_SLOSH + i]
         _lane_load(
             x, _row1(U, b), _row1(P, b), _row2(AT, b), _row1(MT, mrow[l]), H, upd[l] != 0,
-            W, nm, l, LA, FL,
+            K, kr, D, final, W, nm, l, LA,
         )  # fmt: skip
     # lanes without act keep their last (finite or frozen) inputs: their results are not used
     ko = kr * r * LANES
@@ -1290,9 +1151,7 @@ def _lanes_rhs(X, U, P, AT, MT, XO, rows, mrow, nl, act, upd, WS, wsz, kr, final
         if act[l] == 0:
             continue
         K, H, D, W = _lane_views(WS, l, wsz, n)
-        b = rows[l]
-        x = _row1(XO, b) if final else K[6]
-        _lane_store(x, _row1(P, b), H, K, kr, D, final, l, LA, FL)
+        _lane_store(K, kr, l, LA)
 
 
 @njit(cache=True, fastmath=_FAST)
@@ -1462,7 +1321,7 @@ def _run_lanes(X, U, P, AT, MT, MT_index, XO, AUX, b0, b1):
     # few microseconds; a dozen allocations per call showed in its time)
     r = 4 * nm * LANES
     # sizes of the lane arrays in _LS_* order, then bmax
-    sizes = (14 * nm * LANES, r, r, 6 * r, N_LANE_ROWS * LANES, N_F * LANES, LANES, LANES)
+    sizes = (14 * nm * LANES, r, r, 6 * r, N_LANE_ROWS * LANES, LANES, LANES)
     n_t = lane_scratch_size(nm)
     n_lane = n_t
     for k in sizes:
@@ -1479,17 +1338,15 @@ def _run_lanes(X, U, P, AT, MT, MT_index, XO, AUX, b0, b1):
     o += sizes[3]
     LA = carray(_at_ptr(BUF, o), sizes[4])
     o += sizes[4]
-    FL = carray(_at_ptr(BUF, o), sizes[5])
+    HL = carray(_at_ptr(BUF, o), sizes[5])
     o += sizes[5]
-    HL = carray(_at_ptr(BUF, o), sizes[6])
+    bmax = carray(_at_ptr(BUF, o), sizes[6])
     o += sizes[6]
-    bmax = carray(_at_ptr(BUF, o), sizes[7])
-    o += sizes[7]
     T = carray(_at_ptr(BUF, o), n_t)
     o += n_t
     WS = carray(_at_ptr(BUF, o), nl_max * wsz)
     WS[:] = 0.0
-    ls = (LM, LS, XS, KS, LA, FL, HL, T)
+    ls = (LM, LS, XS, KS, LA, HL, T)
     IBUF = np.empty(6 * LANES, np.int64)
     rows = carray(_at_ptr(IBUF, 0), LANES)
     mrow = carray(_at_ptr(IBUF, LANES), LANES)
