@@ -258,34 +258,15 @@ class GridEvaluator:
         )
 
     def _episode(self, k: int, ret: float) -> dict:
-        # The metrics of TVCAttitudeEnv.episode_metrics, from sub-env k's trace buffer (the
-        # vector env returns no infos); tests/test_train_validation.py checks them against the
-        # single env's info["metrics"] episode by episode.
-        from spaceplane_env.envs import _kernels as Kn
-        from spaceplane_env.metrics import episode_metrics
-
-        fl = self.env.fleet
-        b = fl.trace_columns(k)
-        u = np.concatenate([b[:, Kn.T_GIMBAL : Kn.T_GIMBAL + 6], b[:, Kn.T_RCS : Kn.T_RCS + 1]], 1)
-        ang = b[:, Kn.T_ANG : Kn.T_ANG + 3]
-        m = episode_metrics(
-            b[:, Kn.T_T],
-            ang,
-            b[:, Kn.T_CMD : Kn.T_CMD + 3],
-            b[:, Kn.T_OMEGA : Kn.T_OMEGA + 3],
-            b[:, Kn.T_ETA : Kn.T_ETA + 3],
-            u,
-            axis=fl.task.axis,
-            theta_0_rad=float(ang[0, fl.task.axis]),
-            gimbal_limit_rad=fl.gimbal_limit_rad,
-            t_step_s=fl.task.time_s,
-        )
+        # From sub-env k's trace buffer (the vector env returns no infos), as the single env's
+        # info["metrics"]; tests/test_train_validation.py compares them episode by episode.
+        m = self.env.fleet.episode_metrics(k)
         p = self.grid[k]
         return {
             "scenario": p.scenario,
             "mach": p.mach,
             "seed": p.seed,
-            "steps": int(fl.steps[k]),
+            "steps": int(self.env.fleet.steps[k]),
             "return": ret,
             "success": bool(m["success"]),
             "lost_control": bool(m["lost_control"]),

@@ -601,6 +601,29 @@ class Fleet:
         """Vehicle ``k``'s trace buffer rows of the current episode (view; layout K.T_*)."""
         return self.tbuf[k, : int(self.steps[k]) + 1]
 
+    def episode_metrics(self, k: int) -> dict:
+        """Response metrics (:func:`spaceplane_env.metrics.episode_metrics`) of vehicle ``k``'s
+        step-command episode so far, from its trace buffer (needs ``record_trace=True``)."""
+        if not self.record_trace:
+            raise ValueError("episode_metrics needs record_trace=True")
+        from spaceplane_env.metrics import episode_metrics
+
+        b = self.trace_columns(k)
+        u = np.concatenate([b[:, K.T_GIMBAL : K.T_GIMBAL + 6], b[:, K.T_RCS : K.T_RCS + 1]], 1)
+        ang = b[:, K.T_ANG : K.T_ANG + 3]
+        return episode_metrics(
+            b[:, K.T_T],
+            ang,
+            b[:, K.T_CMD : K.T_CMD + 3],
+            b[:, K.T_OMEGA : K.T_OMEGA + 3],
+            b[:, K.T_ETA : K.T_ETA + 3],
+            u,
+            axis=self.task.axis,
+            theta_0_rad=float(ang[0, self.task.axis]),
+            gimbal_limit_rad=self.gimbal_limit_rad,
+            t_step_s=self.task.time_s,
+        )
+
     def trace(self, k: int):
         """The :class:`~spaceplane_env.trace.EpisodeTrace` of vehicle ``k``'s episode so far
         (built from the compiled step's buffer when asked for; cached until the next step)."""

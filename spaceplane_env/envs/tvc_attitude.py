@@ -9,7 +9,6 @@ import numpy as np
 from gymnasium import spaces
 
 from spaceplane_env.dynamics import layout as L
-from spaceplane_env.envs import _kernels as Kn
 from spaceplane_env.envs.core import Fleet, load_config, parse_mach, parse_task
 
 OBSERVATION_NAMES = (
@@ -265,25 +264,7 @@ class TVCAttitudeEnv(gym.Env):
 
     def episode_metrics(self) -> dict:
         """Response metrics of the episode so far (needs ``record_trace=True``)."""
-        from spaceplane_env.metrics import episode_metrics
-
-        if not self.fleet.record_trace:
-            raise ValueError("episode_metrics needs record_trace=True")
-        b = self.fleet.trace_columns(0)
-        u = np.concatenate([b[:, Kn.T_GIMBAL : Kn.T_GIMBAL + 6], b[:, Kn.T_RCS : Kn.T_RCS + 1]], 1)
-        ang = b[:, Kn.T_ANG : Kn.T_ANG + 3]
-        return episode_metrics(
-            b[:, Kn.T_T],
-            ang,
-            b[:, Kn.T_CMD : Kn.T_CMD + 3],
-            b[:, Kn.T_OMEGA : Kn.T_OMEGA + 3],
-            b[:, Kn.T_ETA : Kn.T_ETA + 3],
-            u,
-            axis=self.task.axis,
-            theta_0_rad=float(ang[0, self.task.axis]),
-            gimbal_limit_rad=self.fleet.gimbal_limit_rad,
-            t_step_s=self.task.time_s,
-        )
+        return self.fleet.episode_metrics(0)
 
     def render(self):
         if self.render_mode is None:
