@@ -16,6 +16,7 @@ import gymnasium as gym
 import numpy as np
 
 import spaceplane_env.envs  # noqa: F401  (registers the env ids)
+from spaceplane_env.envs._kernels import O_ERR
 from spaceplane_env.faults import load_suite
 
 ENV_ID = "spaceplane_env/TVCAttitude-v0"
@@ -60,8 +61,6 @@ class EnvelopeShaping(gym.Wrapper):
         self._band = 0.0
 
     def reset(self, *, seed: int | None = None, options: dict | None = None):
-        from spaceplane_env.envs._kernels import O_ERR
-
         obs, info = self.env.reset(seed=seed, options=options)
         err = np.asarray(obs[O_ERR : O_ERR + 3], dtype=float)
         self._axis = int(np.argmax(np.abs(err)))
@@ -70,8 +69,6 @@ class EnvelopeShaping(gym.Wrapper):
         return obs, info
 
     def step(self, action):
-        from spaceplane_env.envs._kernels import O_ERR
-
         obs, reward, terminated, truncated, info = self.env.step(action)
         self._k += 1
         if self._k >= self.after_steps and self.weight > 0.0:
