@@ -19,6 +19,7 @@ BENCHMARKS = {
     "plant": "bench_plant.py",
     "env": "bench_env.py",
     "recording": "bench_recording.py",
+    "threads": "bench_threads.py",
 }
 
 

@@ -1,0 +1,69 @@
+"""Cost of the row-range parallel driver per call, beside the serial call in the same run.
+
+    .venv/bin/python benchmarks/bench_threads.py [--seconds 1]
+
+``spaceplane_env.dynamics.threads.run_rows`` splits a batch between the calling thread and
+persistent workers. Every call hands the workers their rows and waits for them; this prints
+what that costs per call for a compiled ``nogil`` function of a given amount of work per row
+(0 up to ~2.5 ms, on 2 rows: one for the caller, one for the worker), against the same
+function on one row in the calling thread alone. The difference is the driver's overhead
+(waking the worker, the GIL handovers, the dispatch of two calls): it bounds the speed-up of a
+batch whose half takes about as long as that overhead, and is the gap between
+``bench_plant.py``'s parallel and 2x its serial rate.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import time
+
+import numba
+import numpy as np
+from numba import njit
+
+from spaceplane_env.dynamics.threads import run_rows
+
+
+@njit(nogil=True, cache=True)
+def _work(out, n_iter, b0, b1):
+    for k in range(b0, b1):
+        s = 0.0
+        for i in range(n_iter):
+            s += np.sqrt(i + k + 1.0)
+        out[k] = s
+
+
+def _per_call(fn, seconds: float) -> float:
+    fn()
+    best = float("inf")
+    t_end = time.perf_counter() + seconds
+    while time.perf_counter() < t_end:
+        t0 = time.perf_counter()
+        for _ in range(20):
+            fn()
+        best = min(best, (time.perf_counter() - t0) / 20)
+    return best
+
+
+def main(argv=None) -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--seconds", type=float, default=1.0)
+    args = ap.parse_args(argv)
+    if numba.config.NUMBA_NUM_THREADS < 2:
+        raise SystemExit("one CPU: run_rows runs everything in the calling thread")
+    numba.set_num_threads(2)
+    la = os.getloadavg()
+    print(f"machine: {os.cpu_count()} CPUs, load average {la[0]:.2f} {la[1]:.2f} {la[2]:.2f}")
+    out = np.zeros(2)
+    for n_iter in (0, 10_000, 100_000, 1_000_000):
+        t_par = _per_call(lambda n_iter=n_iter: run_rows(_work, 2, out, n_iter), args.seconds)
+        t_one = _per_call(lambda n_iter=n_iter: _work(out, n_iter, 0, 1), args.seconds)
+        print(
+            f"work per row {t_one * 1e6:9.1f} us: 2 rows on 2 threads {t_par * 1e6:9.1f} us per "
+            f"call, overhead {(t_par - t_one) * 1e6:6.1f} us (best block of 20 calls)"
+        )
+
+
+if __name__ == "__main__":
+    main()
