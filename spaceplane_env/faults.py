@@ -190,6 +190,29 @@ def parse_scenario(faults: Sequence[Mapping[str, Any]] | None, gimbal_limit_deg:
     return tuple(parse_fault(f, gimbal_limit_deg) for f in faults)
 
 
+def check_thrust_scales(scales, specs: Sequence[FaultSpec]) -> None:
+    """Raise ValueError if applying ``specs`` in onset order to the engines' present thrust
+    ``scales`` (3,) would take an engine's combined scale outside [0, 2].
+
+    Thrust deviations multiply (two +50 % deviations give 2.25), so faults that are valid one
+    by one can together exceed the plant's range; the fault interface checks a vehicle's whole
+    schedule when the faults are scheduled (at reset), not when the last one's onset comes.
+    """
+    cur = [float(v) for v in scales]
+    for spec in sorted(specs, key=lambda f: f.onset_s):
+        if spec.type == "engine_out":
+            cur[int(spec.get("engine")) - 1] = 0.0
+        elif spec.type == "thrust_deviation":
+            for e, s in enumerate(spec.get("scale")):
+                cur[e] *= s
+                if cur[e] > 2.0:
+                    raise ValueError(
+                        f"thrust_deviation: the thrust deviations of engine {e + 1} multiply to "
+                        f"a scale of {cur[e]:.6g} (from onset {spec.onset_s:g} s); the combined "
+                        f"scale must lie in [0, 2]"
+                    )
+
+
 def apply_fault(fi, spec: FaultSpec, index: int = 0, time_s: float = 0.0) -> None:
     """Apply one parsed fault to vehicle ``index`` through a FaultInterface ``fi`` at ``time_s``.
 
@@ -202,6 +225,7 @@ def apply_fault(fi, spec: FaultSpec, index: int = 0, time_s: float = 0.0) -> Non
     elif t == "stuck_nozzle":
         fi.set_stuck(spec.get("engine"), spec.get("eps_deg"), spec.get("psi_deg"), index=index)
     elif t == "thrust_deviation":
+        check_thrust_scales(fi.thrust_scale[index], [spec])
         for e, s in enumerate(spec.get("scale"), start=1):
             fi.set_thrust_scale(e, fi.thrust_scale[index, e - 1] * s, index=index)
     elif t == "thrust_fluctuation":

@@ -229,3 +229,26 @@ def test_bad_wrapper_arguments_raise(build, match):
 def test_fault_wrapper_needs_the_tvc_env():
     with pytest.raises(ValueError, match="fault_interface"):
         EngineOut(gym.make("Pendulum-v1"), engine=1)
+
+
+def test_stacked_thrust_deviations_multiply_and_fail_at_reset_beyond_the_range():
+    """Two deviations multiply (1.2 x 1.5 = 1.8 holds); a third that takes an engine past 2 is
+    refused when the episode is reset, naming the engine, not deep in a later step at its
+    onset; an engine out scheduled before the deviations keeps that engine at 0."""
+    env = ThrustDeviation(ThrustDeviation(gym.make(ENV_ID), scale=1.2), scale=1.5, onset_s=0.08)
+    env.reset(seed=0)
+    for _ in range(3):
+        env.step(np.zeros(3))
+    np.testing.assert_allclose(env.unwrapped.fault_interface.thrust_scale[0], 1.8, rtol=1e-12)
+    over = ThrustDeviation(env, scale=[1.0, 1.2, 1.0], onset_s=1.0)
+    with pytest.raises(ValueError, match=r"engine 2 multiply to a scale of 2\.16"):
+        over.reset(seed=0)
+    dev2 = [1.0, 1.5, 1.0]
+    out_first = ThrustDeviation(
+        ThrustDeviation(EngineOut(gym.make(ENV_ID), engine=2), scale=dev2), scale=dev2
+    )
+    out_first.reset(seed=0)
+    out_first.step(np.zeros(3))
+    np.testing.assert_allclose(
+        out_first.unwrapped.fault_interface.thrust_scale[0], [1.0, 0.0, 1.0], rtol=1e-12
+    )

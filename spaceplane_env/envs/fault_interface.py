@@ -107,8 +107,12 @@ class FaultInterface:
         is due at the start of each step (before the action acts), so an onset of 1.0 s acts
         from the step that starts at t = 1.0 s.
         """
-        from spaceplane_env.faults import apply_fault
+        from spaceplane_env.faults import apply_fault, check_thrust_scales
 
+        specs = list(specs)
+        # the whole schedule at once: stacked thrust deviations that multiply beyond the
+        # plant's range fail here, at reset, with the scenario named, not at the last onset
+        check_thrust_scales(self.thrust_scale[index], self.pending[index] + specs)
         now = self.clock(index)
         for spec in specs:
             if spec.onset_s <= now + 1e-9:
