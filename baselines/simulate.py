@@ -30,7 +30,17 @@ from baselines.controllers import (
 )
 from baselines.gains import cascade_gains, lqr_gains, ndi_gains
 from baselines.model import NominalModel
-from spaceplane_env.dynamics.layout import A_OMEGA_DOT, A_STATUS, STATUS_OK, X_ALPHA, X_P
+from spaceplane_env.dynamics.layout import (
+    A_OMEGA_DOT,
+    A_STATUS,
+    E_EPS_MAX,
+    E_PSI_MAX,
+    E_SCALE,
+    STATUS_OK,
+    X_ALPHA,
+    X_P,
+    engine_slot,
+)
 from spaceplane_env.dynamics.params import set_stuck, set_thrust_fluctuation, set_thrust_scale
 from spaceplane_env.metrics import SuccessEnvelope, episode_metrics
 
@@ -136,14 +146,38 @@ class Fault:
     period_s: float = 1.0
 
     def apply(self, params: np.ndarray) -> None:
+        """Apply the fault to one vehicle's parameter row ``params`` (N_PARAM,), composing
+        with the faults already applied to it."""
+        if np.ndim(params) != 1:
+            raise ValueError(f"params must be one parameter row, got shape {np.shape(params)}")
         engines = (1, 2, 3) if self.engine == 0 else (self.engine,)
         for e in engines:
             if self.kind == "engine-out":
                 set_thrust_scale(params, e, 0.0)
             elif self.kind == "stuck":
+                for name, v, k in (
+                    ("eps", self.eps_rad, E_EPS_MAX),
+                    ("psi", self.psi_rad, E_PSI_MAX),
+                ):
+                    lim = float(params[engine_slot(e, k)])
+                    if not (np.isfinite(v) and abs(v) <= lim + 1e-12):
+                        raise ValueError(
+                            f"stuck {name} of engine {e} must lie within the gimbal limit "
+                            f"+-{np.rad2deg(lim):.6g} deg, got {np.rad2deg(v):.6g} deg"
+                        )
                 set_stuck(params, e, self.eps_rad, self.psi_rad)
             elif self.kind == "thrust":
-                set_thrust_scale(params, e, self.scale)
+                # deviations compose as in the env's fault wrappers: they multiply (an engine
+                # that is out stays out), and the product must stay in the plant's [0, 2]
+                if not (np.isfinite(self.scale) and 0.0 <= self.scale <= 2.0):
+                    raise ValueError(f"thrust scale must be in [0, 2], got {self.scale!r}")
+                combined = float(params[engine_slot(e, E_SCALE)]) * self.scale
+                if combined > 2.0:
+                    raise ValueError(
+                        f"thrust faults on engine {e} multiply to a scale of {combined:.6g}; "
+                        f"the combined scale must lie in [0, 2]"
+                    )
+                set_thrust_scale(params, e, combined)
             elif self.kind == "fluctuation":
                 set_thrust_fluctuation(params, e, self.amplitude, self.period_s)
             else:

@@ -21,6 +21,7 @@ from baselines.simulate import (
     parse_fault,
     run_episode,
 )
+from spaceplane_env.dynamics.layout import E_SCALE, engine_slot
 from spaceplane_env.dynamics.plant import Plant
 
 DEG = np.pi / 180.0
@@ -364,3 +365,25 @@ def test_stuck_engine_with_another_engine_out_is_shut_down_and_flown():
     )
     assert not r.metrics["lost_control"], r.metrics
     assert stable(r), r.metrics
+
+
+def test_thrust_faults_compose_like_the_env_wrappers():
+    """Thrust faults multiply the engine's present scale (as the env's ThrustDeviation does):
+    an engine that is out stays out whichever order the faults come in, two deviations
+    multiply, and a product beyond the plant's [0, 2] is refused with the engine named."""
+    p = plant(15)
+    row = p.params.copy()
+    for f in (parse_fault("thrust:0.9"), parse_fault("engine-out:2"), parse_fault("thrust:1.1:3")):
+        f.apply(row)
+    other = p.params.copy()
+    for f in (parse_fault("engine-out:2"), parse_fault("thrust:1.1:3"), parse_fault("thrust:0.9")):
+        f.apply(other)
+    np.testing.assert_array_equal(row, other)
+    scales = [row[engine_slot(e, E_SCALE)] for e in (1, 2, 3)]
+    np.testing.assert_allclose(scales, [0.9, 0.0, 0.99], rtol=1e-15)
+    fresh = p.params.copy()
+    parse_fault("thrust:1.5").apply(fresh)
+    with pytest.raises(ValueError, match="engine 1 multiply to a scale of 2.25"):
+        parse_fault("thrust:1.5").apply(fresh)
+    with pytest.raises(ValueError, match="one parameter row"):
+        Fault("thrust", scale=0.9).apply(np.tile(p.params, (2, 1)))
