@@ -14,7 +14,7 @@ COMMANDS = ("engine", "evaluate", "campaign", "replay", "propulsion", "bench", "
 
 def test_every_documented_command_is_registered():
     parser = build_parser()
-    sub = next(a for a in parser._actions if a.dest == "command")
+    sub = next(a for a in parser._actions if a.dest == "subcommand")
     assert set(COMMANDS) <= set(sub.choices)
 
 
@@ -24,6 +24,16 @@ def test_help_of_each_command(command, capsys):
         main([command, "--help"])
     assert exc.value.code == 0
     assert "usage: spaceplane " + command in capsys.readouterr().out
+
+
+def test_error_line_names_the_sub_command(capsys):
+    """``evaluate`` has its own --command option; the error line still names the sub-command."""
+    assert main(["evaluate", "--command", "alpha=1", "--mach", "25"]) == 2
+    assert capsys.readouterr().err.startswith("spaceplane evaluate: error: mach must be in [5, 20]")
+    assert main(["evaluate", "--noise", "-1"]) == 2
+    assert "noise must be >= 0 deg/s^2" in capsys.readouterr().err
+    assert main(["evaluate", "--fault", "stuck:1:5:0"]) == 2
+    assert "within the gimbal limit +-4 deg, got 5 deg" in capsys.readouterr().err
 
 
 def test_bench_rejects_unknown_benchmark(capsys):

@@ -19,7 +19,8 @@ def build_parser() -> argparse.ArgumentParser:
         prog="spaceplane",
         description="FSSC-12 spaceplane TVC attitude-control environment and tools.",
     )
-    sub = parser.add_subparsers(dest="command", metavar="COMMAND")
+    # dest is not "command": ``evaluate`` has a --command option of its own
+    sub = parser.add_subparsers(dest="subcommand", metavar="COMMAND")
     sub.required = True
     for info in sorted(pkgutil.iter_modules(__path__), key=lambda m: m.name):
         if info.name.startswith("_"):
@@ -38,7 +39,7 @@ def main(argv: list[str] | None = None) -> int:
         return int(args.func(args) or 0)
     except ValueError as exc:
         # Bad input is reported as one line naming the parameter, not a traceback.
-        print(f"spaceplane {args.command}: error: {exc}", file=sys.stderr)
+        print(f"spaceplane {args.subcommand}: error: {exc}", file=sys.stderr)
         return 2
 
 
