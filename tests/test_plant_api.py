@@ -13,6 +13,7 @@ from spaceplane_env.dynamics.layout import (
     A_STATUS,
     N_AUX,
     N_RIGID,
+    P_USED_OX_MAX,
     X_ALPHA,
     X_BETA,
     X_GIMBAL,
@@ -281,3 +282,56 @@ def test_mass_update_modes_agree(plant15):
     for mode in ("substep", "step"):
         err = np.max(np.abs(runs[mode][:, :3] - runs["stage"][:, :3]))
         assert err < 1e-3 * motion, (mode, err, motion)
+
+
+def test_bad_inputs_are_named_not_computed(plant15):
+    """Wrong shapes, non-finite commands or parameters and propellant outside the tanks raise
+    ValueError naming the entry (before the kernel reads memory it does not own, or computes a
+    negative mass); a state that leaves the valid set within a step is told apart from a bad
+    input."""
+    p = plant15
+    x, u = p.initial_state(), p.trim().u
+    cap = p.params[P_USED_OX_MAX]
+    cases = [
+        (lambda: p.rollout(x[:5], np.zeros((2, 7))), r"x0 must have shape \(15,\)"),
+        (lambda: p.rollout(x, np.zeros((2, 5))), r"U must have shape \(n_steps, 7\)"),
+        (lambda: p.rollout(x, np.full((2, 7), np.nan)), r"U\[0, 0\] must be finite"),
+        (lambda: p.step(np.r_[x[:6], cap + 5e4, x[7:]], u), r"x\[6\] \(used_ox\) must be in"),
+        (lambda: p.step(np.r_[x[:7], -10.0, x[8:]], u), r"x\[7\] \(used_fuel\) must be in"),
+        (lambda: p.step(x, np.r_[u[:6], np.nan]), r"u\[6\] \(m_rcs_x\) must be finite"),
+        (lambda: p.step(x, u, params=np.full(p.params.size, np.nan)), r"params\[0\] must be"),
+        (lambda: p.step(np.r_[x[:1], 1.6, x[2:]], u), r"x\[1\] \(beta\) = 91.673 deg"),
+        (lambda: p.step(np.r_[x[:5], 1e4, x[6:]], u), "beyond .* within the step"),
+        (lambda: p.derivative(np.r_[np.nan, x[1:]], u), r"x\[0\] \(alpha\) must be finite"),
+        (lambda: p.mass(np.r_[x[:6], np.inf, x[7:]]), r"x\[6\] \(used_ox\) must be finite"),
+        (lambda: p.trim(xtol=1.0), r"xtol must be in \(0, 1e-3\]"),
+        (lambda: p.trim(x=x[:5]), r"x must be a finite state of shape \(15,\)"),
+        (
+            lambda: p.step_batch(np.tile(x, (2, 1)), np.r_[[u], [np.r_[np.nan, u[1:]]]]),
+            r"U\[1, 0\] \(eps_1\) must be finite",
+        ),
+        (
+            lambda: p.step_batch(np.tile(np.r_[x[:7], 1e6, x[8:]], (3, 1)), np.tile(u, (3, 1))),
+            r"x\[7\] \(used_fuel\) must be in .* \(row 0\)",
+        ),
+    ]
+    for call, match in cases:
+        with pytest.raises(ValueError, match=match):
+            call()
+    # a non-finite state row in a batch is still flagged and frozen, not raised
+    X = np.tile(x, (2, 1))
+    X[1, X_ALPHA] = np.nan
+    out, aux = p.step_batch(X, np.tile(u, (2, 1)))
+    assert aux[0, A_STATUS] == 0 and aux[1, A_STATUS] == 2
+
+
+def test_engines_starve_without_tripping_the_propellant_check():
+    """Run to an empty oxidizer tank through Plant.step: the used mass overshoots the capacity
+    by less than one substep's flow and the following steps are still accepted."""
+    p = Plant.from_config(20.0)
+    x, u = p.initial_state(), p.trim().u
+    cap = p.params[P_USED_OX_MAX]
+    x[X_USED_OX] = cap - 30.0
+    for _ in range(20):
+        x = p.step(x, u)
+    assert cap < x[X_USED_OX] < cap + 0.02 * 600.0

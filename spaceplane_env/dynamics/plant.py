@@ -74,6 +74,8 @@ from .layout import (
     U_RCS_X,
     X_BETA,
     X_GIMBAL,
+    X_USED_FUEL,
+    X_USED_OX,
 )
 
 MACH_MIN = 5.0
@@ -307,14 +309,71 @@ class ControlEffectiveness:
     rcs_roll_max_nm: float
 
 
+_STATE_NAMES = (
+    "alpha", "beta", "sigma", "p", "q", "r", "used_ox", "used_fuel",
+    "eps_1", "psi_1", "eps_2", "psi_2", "eps_3", "psi_3", "t",
+)  # fmt: skip
+_CONTROL_NAMES = ("eps_1", "psi_1", "eps_2", "psi_2", "eps_3", "psi_3", "m_rcs_x")
+
+
+def _first_bad(a) -> int:
+    """Index of the first non-finite entry of ``a`` (-1: all finite)."""
+    bad = np.flatnonzero(~np.isfinite(np.ravel(a)))
+    return int(bad[0]) if bad.size else -1
+
+
+def _check_vector(a, name: str, n: int, names=()) -> np.ndarray:
+    """``a`` as a float64 (n,) array, or ValueError naming the shape or the non-finite entry."""
+    a = np.ascontiguousarray(a, dtype=np.float64)
+    if a.shape != (n,):
+        raise ValueError(f"{name} must have shape ({n},), got {a.shape}")
+    k = _first_bad(a)
+    if k >= 0:
+        label = f" ({names[k]})" if k < len(names) else ""
+        raise ValueError(f"{name}[{k}]{label} must be finite, got {float(a[k])!r}")
+    return a
+
+
+def _propellant_slack(P) -> np.ndarray:
+    """How far beyond a tank's capacity the used mass may legitimately be [kg]: the engines
+    starve when a substep starts at or beyond it, so a substep's flow (at up to twice the
+    nominal thrust scale) can overshoot it once."""
+    P = np.atleast_2d(P)
+    flow = sum(P[:, P_ENG + i * ENG_STRIDE + E_MDOT] for i in range(N_ENGINES))
+    return 2.0 * P[:, P_DT] * flow + 1e-6
+
+
+def _check_propellant(x, P) -> None:
+    """Used oxidizer and fuel (x (n_x,) or (n, n_x), P its row or rows) must lie in [0,
+    capacity] (up to a substep's overshoot, :func:`_propellant_slack`): the mass is computed
+    from them, so a value beyond the tanks gives a vehicle lighter than it can be, or a
+    negative mass."""
+    if np.ndim(x) == 1:
+        ox, fu = float(x[X_USED_OX]), float(x[X_USED_FUEL])
+        # the cheap test first: this runs before every Plant.step
+        if 0.0 <= ox <= float(P[P_USED_OX_MAX]) and 0.0 <= fu <= float(P[P_USED_FUEL_MAX]):
+            return
+        x, P = np.asarray(x)[None, :], np.asarray(P)[None, :]
+    slack = _propellant_slack(P)
+    for i, slot, what in (
+        (X_USED_OX, P_USED_OX_MAX, "used_ox"),
+        (X_USED_FUEL, P_USED_FUEL_MAX, "used_fuel"),
+    ):
+        v, cap = x[:, i], P[:, slot]
+        bad = np.flatnonzero((v < -1e-6) | (v > cap + slack))
+        if bad.size:
+            k = int(bad[0])
+            row = f" (row {k})" if x.shape[0] > 1 else ""
+            raise ValueError(
+                f"x[{i}] ({what}) must be in [0, {cap[k]:.6g}] kg (the tanks' capacity){row}, "
+                f"got {float(v[k])!r}"
+            )
+
+
 def _diag(plant, x, u, P=None):
-    x = np.ascontiguousarray(x, dtype=np.float64)
-    u = np.ascontiguousarray(np.zeros(N_CONTROL) if u is None else u, dtype=np.float64)
-    if x.shape != (plant.n_x,):
-        raise ValueError(f"x must have shape ({plant.n_x},), got {x.shape}")
-    if u.shape != (N_CONTROL,):
-        raise ValueError(f"u must have shape ({N_CONTROL},), got {u.shape}")
-    P = plant.params if P is None else np.ascontiguousarray(P, dtype=np.float64)
+    x = _check_vector(x, "x", plant.n_x, _STATE_NAMES)
+    u = _check_vector(np.zeros(N_CONTROL) if u is None else u, "u", N_CONTROL, _CONTROL_NAMES)
+    P = plant.params if P is None else _check_vector(P, "params", N_PARAM)
     dx = np.empty(plant.n_x)
     D = np.empty(K.N_DIAG)
     H = np.empty(K.N_HELD)
@@ -446,9 +505,29 @@ class Plant:
         """
         self._X1[0] = x
         self._U1[0] = u
-        P = self._P1 if params is None else np.ascontiguousarray(params).reshape(1, N_PARAM)
+        if params is None:
+            P = self._P1
+        else:
+            P = np.ascontiguousarray(params, dtype=np.float64)
+            if P.size != N_PARAM:
+                raise ValueError(f"params must have shape ({N_PARAM},), got {P.shape}")
+            P = P.reshape(1, N_PARAM)
+            if check:
+                _check_vector(P[0], "params", N_PARAM)
+        if check:
+            _check_propellant(self._X1[0], P[0])
         K.step_batch_serial(self._X1, self._U1, P, self._AT1, self._MT1, self._XO1, self._AUX1)
         if check and self.last_aux[0] != STATUS_OK:
+            # the cause, named: a bad input, or the state leaving the valid set within the step
+            _check_vector(self._X1[0], "x", self.n_x, _STATE_NAMES)
+            _check_vector(self._U1[0], "u", N_CONTROL, _CONTROL_NAMES)
+            beta = float(self._X1[0, X_BETA])
+            if abs(beta) > float(P[0, P_BETA_LIMIT]):
+                raise ValueError(
+                    f"x[1] (beta) = {math.degrees(beta):.3f} deg is beyond "
+                    f"+-{math.degrees(float(P[0, P_BETA_LIMIT])):.6g} deg: the aerodynamic-angle "
+                    "kinematics (eq. 5.22) are singular at beta = +-90 deg"
+                )
             _raise_status(int(self.last_aux[0]), self._XO1[0])
         if out is None:
             return self._XO1[0].copy()
@@ -482,12 +561,31 @@ class Plant:
             raise ValueError(
                 f"X must be (n, {self.n_x}) and U (n, {N_CONTROL}), got {X.shape}, {U.shape}"
             )
+        k = _first_bad(U)
+        if k >= 0:
+            # a non-finite command would be written into the gimbal states before the step
+            raise ValueError(
+                f"U[{k // N_CONTROL}, {k % N_CONTROL}] ({_CONTROL_NAMES[k % N_CONTROL]}) must be "
+                f"finite, got {float(U.flat[k])!r}"
+            )
         if P is None:
             P = self._tiled_params(n)
         else:
             P = np.ascontiguousarray(P, dtype=np.float64)
             if P.shape != (n, N_PARAM):
                 raise ValueError(f"P must be (n, {N_PARAM}), got {P.shape}")
+            k = _first_bad(P)
+            if k >= 0:
+                raise ValueError(
+                    f"P[{k // N_PARAM}, {k % N_PARAM}] must be finite, got {P.flat[k]!r}"
+                )
+        with np.errstate(invalid="ignore"):
+            # non-finite rows are flagged by the kernel; out-of-range propellant is an input error
+            fin = np.isfinite(X[:, X_USED_OX]) & np.isfinite(X[:, X_USED_FUEL])
+            if not fin.all():
+                _check_propellant(X[fin], P[fin])
+            else:
+                _check_propellant(X, P)
         at, mt = self._tables(n)
         AT = at if AT is None else np.ascontiguousarray(AT, dtype=np.float64)
         MT = mt if MT is None else np.ascontiguousarray(MT, dtype=np.float64)
@@ -518,12 +616,21 @@ class Plant:
 
     def rollout(self, x0, U, params=None):
         """Open-loop run from ``x0`` with commands ``U`` (n_steps, 7): (XS (n+1, n_x), AUX)."""
+        x0 = _check_vector(x0, "x0", self.n_x, _STATE_NAMES)
         U = np.ascontiguousarray(U, dtype=np.float64)
+        if U.ndim != 2 or U.shape[1] != N_CONTROL:
+            raise ValueError(f"U must have shape (n_steps, {N_CONTROL}), got {U.shape}")
+        k = _first_bad(U)
+        if k >= 0:
+            raise ValueError(
+                f"U[{k // N_CONTROL}, {k % N_CONTROL}] must be finite, got {U.flat[k]!r}"
+            )
+        P = self.params if params is None else _check_vector(params, "params", N_PARAM)
+        _check_propellant(x0, P)
         XS = np.empty((U.shape[0] + 1, self.n_x))
         AUX = np.empty((U.shape[0], N_AUX))
-        P = self.params if params is None else np.ascontiguousarray(params, dtype=np.float64)
         K.rollout(
-            np.ascontiguousarray(x0, dtype=np.float64),
+            x0,
             U,
             P,
             self.aero_table,
@@ -736,10 +843,11 @@ def stack_plants(plants):
 def _raise_status(status: int, x) -> None:
     if status == 1:
         raise ValueError(
-            f"beta = {math.degrees(x[X_BETA]):.3f} deg is beyond +-{math.degrees(BETA_LIMIT_RAD)}"
-            " deg: the aerodynamic-angle kinematics (eq. 5.22) are singular at beta = +-90 deg"
+            f"|beta| went beyond +-{math.degrees(BETA_LIMIT_RAD)} deg within the step (the state "
+            f"is frozen at beta = {math.degrees(x[X_BETA]):.3f} deg, its last valid value): the "
+            "aerodynamic-angle kinematics (eq. 5.22) are singular at beta = +-90 deg"
         )
-    raise ValueError(f"plant state became non-finite: {x!r}")
+    raise ValueError(f"plant state became non-finite within the step (last valid state: {x!r})")
 
 
 __all__ = [

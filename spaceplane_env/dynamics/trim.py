@@ -57,7 +57,11 @@ def _u_common(eps: float) -> np.ndarray:
 
 def trim(plant, x=None, xtol: float = 1.0e-12) -> TrimResult:
     """Trim ``plant`` at state ``x`` (default: its design state); see the module docstring."""
+    if not (np.isfinite(xtol) and 0.0 < xtol <= 1.0e-3):
+        raise ValueError(f"xtol must be in (0, 1e-3] rad, got {xtol!r}")
     x = np.array(plant.x_design if x is None else x, dtype=float)
+    if x.shape != (plant.n_x,) or not np.all(np.isfinite(x)):
+        raise ValueError(f"x must be a finite state of shape ({plant.n_x},), got {x!r}")
     x[X_P] = x[X_Q] = x[X_R] = 0.0
     lim = min(plant.params[P_ENG + i * ENG_STRIDE + E_EPS_MAX] for i in range(N_ENGINES))
 
