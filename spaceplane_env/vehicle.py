@@ -163,6 +163,27 @@ class VehicleConfig:
     source: Path | None = None
 
     def __post_init__(self):
+        # overrides (Plant.from_config(..., field=value)) arrive here unchecked by the loader
+        for name, typ in (
+            ("gimbal", GimbalDynamics),
+            ("rcs", RollThrusters),
+            ("integrator", IntegratorConfig),
+        ):
+            if not isinstance(getattr(self, name), typ):
+                raise ValueError(
+                    f"{name} must be a {typ.__name__}, got {type(getattr(self, name)).__name__}"
+                )
+        if not isinstance(self.engines, (tuple, list)) or not all(
+            isinstance(e, EngineMount) for e in self.engines
+        ):
+            raise ValueError(f"engines must be a sequence of {N_ENGINES} EngineMount")
+        if not isinstance(self.slosh, bool):
+            raise ValueError(f"slosh must be True or False, got {self.slosh!r}")
+        for name in ("engine_config", "mass_config", "mission_config"):
+            path = Path(getattr(self, name))
+            # the loaders also look relative to the repository root
+            if not (path.is_file() or (REPO_ROOT / path).is_file()):
+                raise ValueError(f"{name}: file not found: {path}")
         if len(self.engines) != N_ENGINES:
             raise ValueError(
                 f"engines must list exactly {N_ENGINES} engines (FSSC-12: engine 1 upper, "
@@ -274,5 +295,18 @@ class VehicleConfig:
             inclination_mode=str(raw.get("inclination_mode", "specific_force")),
             source=source,
         )
+        check_overrides(overrides)
         kwargs.update(overrides)
         return cls(**kwargs)
+
+
+def check_overrides(overrides) -> None:
+    """Raise ValueError unless every key of ``overrides`` is a VehicleConfig field."""
+    from dataclasses import fields
+
+    allowed = {f.name for f in fields(VehicleConfig)} - {"source"}
+    unknown = sorted(set(overrides) - allowed)
+    if unknown:
+        raise ValueError(
+            f"unknown vehicle configuration field(s) {unknown}; allowed: {sorted(allowed)}"
+        )

@@ -111,3 +111,22 @@ def test_bad_integrator_settings():
     raw["integrator"]["dt_s"] = 0.0
     with pytest.raises(ValueError, match="integrator.dt_s"):
         VehicleConfig.from_dict(raw, base_dir=DEFAULT_ACTUATOR_CONFIG.parent)
+
+
+def test_bad_overrides_are_named():
+    """Plant.from_config's keyword overrides are VehicleConfig fields with their types; an
+    unknown one, a None for a nested block, a non-bool slosh or a missing / wrong file raise
+    ValueError naming it (not TypeError, AttributeError or KeyError from deep inside)."""
+    from spaceplane_env.dynamics import Plant
+
+    for kw, match in (
+        ({"bogus": 1}, r"unknown vehicle configuration field\(s\) \['bogus'\]"),
+        ({"gimbal": None}, "gimbal must be a GimbalDynamics"),
+        ({"integrator": None}, "integrator must be a IntegratorConfig"),
+        ({"engines": None}, "engines must be a sequence"),
+        ({"slosh": "no"}, "slosh must be True, False or None"),
+        ({"mass_config": "configs/no_such_file.yaml"}, "mass_config: file not found"),
+        ({"mass_config": "configs/engine_fssc12.yaml"}, "mass config is missing the field 'dry'"),
+    ):
+        with pytest.raises(ValueError, match=match):
+            Plant.from_config(12.0, **kw)

@@ -23,7 +23,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..vehicle import VehicleConfig
+from ..vehicle import VehicleConfig, check_overrides
 from .layout import (
     AT_COLS,
     N_RIGID,
@@ -122,6 +122,7 @@ def build_from_config(cls, mach, config=None, *, slosh=None, mass_update=None, *
     from spaceplane_env.mission import design_point
 
     m = _check_mach(mach)
+    check_overrides(overrides)
     if isinstance(config, VehicleConfig):
         cfg = config
         if overrides:
@@ -133,6 +134,8 @@ def build_from_config(cls, mach, config=None, *, slosh=None, mass_update=None, *
     if slosh is not None:
         from dataclasses import replace
 
+        if not isinstance(slosh, (bool, np.bool_)):
+            raise ValueError(f"slosh must be True, False or None, got {slosh!r}")
         cfg = replace(cfg, slosh=bool(slosh))
     mass_update = mass_update or cfg.integrator.mass_update
     dp = design_point(m, cfg.mission_config)

@@ -303,6 +303,16 @@ class VehicleMassModel:
     @classmethod
     def from_dict(cls, cfg, n_slices=None):
         """Build from the parsed YAML mapping."""
+        if not isinstance(cfg, dict):
+            raise ValueError(f"mass config must be a mapping, got {type(cfg).__name__}")
+        try:
+            return cls._from_dict(cfg, n_slices)
+        except KeyError as exc:
+            # a file of another kind (or a truncated one) names its first missing field
+            raise ValueError(f"mass config is missing the field {exc.args[0]!r}") from None
+
+    @classmethod
+    def _from_dict(cls, cfg, n_slices=None):
         d = cfg["dry"]
         ji = d["inertia_kgm2"]
         jd = np.array(
