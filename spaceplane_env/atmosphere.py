@@ -155,8 +155,12 @@ def _check_altitude(h_m, name: str = "h_m") -> np.ndarray:
 
 
 def geopotential_altitude(z_m) -> np.ndarray:
-    """Geopotential altitude [m'] for geometric altitude ``z_m`` [m] (US76 eq. 18)."""
+    """Geopotential altitude [m'] for geometric altitude ``z_m`` [m] (US76 eq. 18), for
+    0 <= z_m <= 100 km (ValueError naming ``z_m`` otherwise, as :func:`us76`)."""
     z = np.asarray(z_m, dtype=np.float64)
+    if not np.all(np.isfinite(z)) or np.any(z < 0.0) or np.any(z > H_MAX_M):
+        bad = z[~(np.isfinite(z) & (z >= 0.0) & (z <= H_MAX_M))].ravel()
+        raise ValueError(f"z_m must be in [0, {H_MAX_M:.0f}] m, got {float(bad[0])!r}")
     return R_EARTH_US76_M * z / (R_EARTH_US76_M + z)
 
 

@@ -121,3 +121,12 @@ def test_bad_altitude_raises(bad):
         gravity(bad)
     with pytest.raises(ValueError, match="h_m"):
         us76(np.array([0.0, bad]))
+
+
+def test_geopotential_altitude_names_z_outside_the_model():
+    from spaceplane_env.atmosphere import geopotential_altitude
+
+    for z in (-7.0e6, -1.0, 1.0e7, float("nan")):
+        with pytest.raises(ValueError, match=r"z_m must be in \[0, 100000\] m"):
+            geopotential_altitude(z)
+    assert geopotential_altitude(0.0) == 0.0

@@ -67,3 +67,14 @@ def test_replay_accepts_the_evaluate_fault_spelling(evaluate_form, replay_form):
     from spaceplane_env.cli.replay import parse_fault_arg
 
     assert parse_fault_arg(evaluate_form) == parse_fault_arg(replay_form)
+
+
+def test_missing_or_malformed_files_are_one_line_errors(tmp_path, capsys):
+    """A config file that does not exist or is not YAML: exit 2 and one line, no traceback."""
+    assert main(["engine", "--config", str(tmp_path / "nope.yaml")]) == 2
+    assert "No such file or directory" in capsys.readouterr().err
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("a: [1, 2\nb: `x`\n")
+    assert main(["engine", "--config", str(bad)]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("spaceplane engine: error: not valid YAML") and err.count("\n") == 1

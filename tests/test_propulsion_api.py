@@ -134,3 +134,13 @@ def test_converges_over_the_whole_input_domain_and_conserves_energy(fuel, u_of, 
     assert r.exit.area_ratio == pytest.approx(eps, rel=1e-8)
     assert r.exit_mach > 1.0 and r.pe < r.throat.p
     assert r.isp_vac > r.exit_velocity > r.throat.velocity > 0.0
+
+
+def test_tol_scale_is_checked_and_a_negative_ambient_isp_warns():
+    from spaceplane_env.propulsion import rocket_performance as rp
+
+    for bad in (0.0, -1.0, float("nan"), 1e6):
+        with pytest.raises(ValueError, match=r"tol_scale must be a number in \(0, 100\]"):
+            rp("LH2", of=6.0, pc=5e6, area_ratio=30.0, tol_scale=bad)
+    with pytest.warns(RuntimeWarning, match="gives no thrust"):
+        assert rp("LH2", of=6.0, pc=1e7, area_ratio=50.0, pa=9e6).isp < 0.0

@@ -156,3 +156,10 @@ def test_cli_engine_config_table_and_errors(capsys):
     assert "of must be > 0" in capsys.readouterr().err
     assert main(["engine", "--of", "6"]) == 2
     assert "give --config or --fuel" in capsys.readouterr().err
+
+
+def test_thrust_names_pc_scale_and_warns_where_the_nozzle_gives_no_thrust(engine):
+    with pytest.raises(ValueError, match="pc_scale must be finite and > 0"):
+        engine.thrust(0.0, pc_scale=0.0)
+    with pytest.warns(RuntimeWarning, match="gives no thrust"):
+        assert engine.thrust(2.0e7) < 0.0

@@ -245,3 +245,11 @@ def test_liquid_geometry_agrees_with_the_mass_model(fill, f):
     if modes.case == "axial":
         # the mass model integrates 1000 slices: ~3e-6 relative
         np.testing.assert_allclose(modes.liquid_inertia, state.inertia, rtol=1e-5, atol=1e-3)
+
+
+def test_slosh_modes_rejects_an_overflowing_force_and_a_bool_mode_count():
+    tank = Tank(5.2, 2.0, 1080.0, (-23.14, 0.0, 1.31))
+    with pytest.raises(ValueError, match=r"specific_force_b must be finite with magnitude in"):
+        slosh_modes(tank, 1e4, [1e200, 0.0, 0.0])
+    with pytest.raises(ValueError, match="n_modes must be an integer"):
+        slosh_modes(tank, 1e4, [30.0, 0.0, 0.0], n_modes=True)

@@ -37,10 +37,22 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     try:
         return int(args.func(args) or 0)
-    except ValueError as exc:
-        # Bad input is reported as one line naming the parameter, not a traceback.
+    except (ValueError, OSError) as exc:
+        # Bad input (a value out of range, a file that is missing or cannot be written) is
+        # reported as one line naming it, not a traceback.
         print(f"spaceplane {args.subcommand}: error: {exc}", file=sys.stderr)
         return 2
+    except Exception as exc:
+        import yaml
+
+        if isinstance(exc, yaml.YAMLError):
+            msg = " ".join(str(exc).split())
+            print(
+                f"spaceplane {args.subcommand}: error: not valid YAML: {msg}",
+                file=sys.stderr,
+            )
+            return 2
+        raise
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -343,12 +343,18 @@ def slosh_modes(
     mass_used = float(mass_used)
     if not (0.0 <= mass_used < full_mass):
         raise ValueError(f"mass_used must be in [0, {full_mass:.6g}) kg, got {mass_used!r}")
-    if not (isinstance(n_modes, int | np.integer) and 1 <= n_modes <= _MAX_MODES):
+    if isinstance(n_modes, bool) or not (
+        isinstance(n_modes, int | np.integer) and 1 <= n_modes <= _MAX_MODES
+    ):
         raise ValueError(f"n_modes must be an integer in [1, {_MAX_MODES}], got {n_modes!r}")
     f_b = np.asarray(specific_force_b, dtype=np.float64).reshape(3)
-    f_mag = float(np.linalg.norm(f_b))
-    if not (np.all(np.isfinite(f_b)) and f_mag > 1e-9):
-        raise ValueError("specific_force_b must be finite with magnitude > 1e-9 m/s^2")
+    with np.errstate(over="ignore"):
+        f_mag = float(np.linalg.norm(f_b))
+    # 1e6 m/s^2 (1e5 g) bounds any vehicle's specific force; beyond, the norm may overflow
+    if not (np.all(np.isfinite(f_b)) and 1e-9 < f_mag <= 1e6):
+        raise ValueError(
+            f"specific_force_b must be finite with magnitude in (1e-9, 1e6] m/s^2, got {f_mag:.6g}"
+        )
     if isinstance(damping, str):
         if damping != "eq3.41":
             raise ValueError(f"damping must be 'eq3.41' or a number >= 0, got {damping!r}")

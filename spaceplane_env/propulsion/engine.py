@@ -9,6 +9,7 @@ modelled (the thesis does not either).
 from __future__ import annotations
 
 import math
+import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -161,7 +162,8 @@ class Engine:
         )
 
     def _vacuum(self, pc_scale, of):
-        """(mdot [kg/s], vacuum thrust [N]) at pc_scale and of; scalars are cached."""
+        """(mdot [kg/s], vacuum thrust [N], exit pressure [Pa]) at pc_scale and of; scalars
+        are cached."""
         of = self.of if of is None else of
         if np.ndim(pc_scale) == 0 and np.ndim(of) == 0:
             key = (float(pc_scale), float(of))
@@ -169,13 +171,13 @@ class Engine:
             if hit is None:
                 perf = self.performance(0.0, key[0], key[1])
                 mdot = self.throat_area * perf.mass_flux_throat
-                hit = (mdot, mdot * perf.isp_vac)
+                hit = (mdot, mdot * perf.isp_vac, perf.pe)
                 if len(self._cache) < 4096:
                     self._cache[key] = hit
             return hit
         perf = self.performance(0.0, pc_scale, of)
         mdot = self.throat_area * perf.mass_flux_throat
-        return mdot, mdot * perf.isp_vac
+        return mdot, mdot * perf.isp_vac, perf.pe
 
     def mass_flow(self, pc_scale=1.0, of=None):
         """Propellant mass flow pc A_t / c* [kg/s] (eq. 3.25)."""
@@ -190,9 +192,21 @@ class Engine:
         pa_a = np.asarray(pa, dtype=float)
         if not np.all(np.isfinite(pa_a)) or np.any(pa_a < 0.0):
             raise ValueError(f"pa must be finite and >= 0 Pa, got {pa!r}")
-        if np.any(pa_a >= self.pc * np.asarray(pc_scale, dtype=float)):
+        scale = np.asarray(pc_scale, dtype=float)
+        if not np.all(np.isfinite(scale)) or np.any(scale <= 0.0):
+            raise ValueError(f"pc_scale must be finite and > 0, got {pc_scale!r}")
+        if np.any(pa_a >= self.pc * scale):
             raise ValueError("pa must be lower than the chamber pressure (pc > pa)")
-        out = self._vacuum(pc_scale, of)[1] - pa_a * self.exit_area
+        _, f_vac, pe = self._vacuum(pc_scale, of)
+        out = f_vac - pa_a * self.exit_area
+        if np.any(np.asarray(out) <= 0.0):
+            warnings.warn(
+                f"engine thrust at ambient {np.max(pa_a):.4g} Pa is {np.min(out):.4g} N (exit "
+                f"pressure {np.min(pe):.4g} Pa): a full-flowing nozzle this overexpanded gives no "
+                "thrust, and a real one's flow would separate",
+                RuntimeWarning,
+                stacklevel=2,
+            )
         return float(out) if np.ndim(out) == 0 else out
 
     def isp(self, pa, pc_scale=1.0, of=None):

@@ -515,6 +515,9 @@ def rocket_performance(
         missing = [n for n, v in (("of", of), ("pc", pc), ("area_ratio", area_ratio)) if v is None]
         raise ValueError(f"rocket_performance needs {', '.join(missing)}")
     of_b, pc_b, eps_b, pa_b = validate_inputs(fuel, oxidizer, of, pc, area_ratio, pa)
+    ts = float(tol_scale) if np.ndim(tol_scale) == 0 else float("nan")
+    if not (math.isfinite(ts) and 0.0 < ts <= 1e2):
+        raise ValueError(f"tol_scale must be a number in (0, 100], got {tol_scale!r}")
     prop = propellant(fuel, oxidizer)
     shape = of_b.shape
     out, x, status = solve_rocket_arrays(prop, of_b, pc_b, eps_b, tol_scale)
@@ -548,7 +551,25 @@ def rocket_performance(
             RuntimeWarning,
             stacklevel=2,
         )
-    return _assemble(prop, out, x, shape, of_b, pc_b, eps_b, pa_b)
+    res = _assemble(prop, out, x, shape, of_b, pc_b, eps_b, pa_b)
+    _warn_separation(fuel, oxidizer, np.ravel(res.isp), np.ravel(res.pe), pa_b.reshape(-1))
+    return res
+
+
+def _warn_separation(fuel, oxidizer, isp, pe, pa) -> None:
+    """RuntimeWarning where the ambient Isp is not positive: the nozzle is so overexpanded
+    that the full-flowing-nozzle model gives no thrust; a real nozzle's flow would have
+    separated long before (Summerfield criterion, pe < 0.4 pa)."""
+    bad = isp <= 0.0
+    if np.any(bad):
+        c = int(np.flatnonzero(bad)[0])
+        warnings.warn(
+            f"{fuel}/{oxidizer}: the Isp at ambient {pa[c]:.4g} Pa is {isp[c]:.4g} m/s (exit "
+            f"pressure {pe[c]:.4g} Pa): a full-flowing nozzle this overexpanded gives no thrust, "
+            f"and a real one's flow would separate ({int(bad.sum())} of {bad.size} cases)",
+            RuntimeWarning,
+            stacklevel=3,
+        )
 
 
 def _assemble(prop, out, x, shape, of_b, pc_b, eps_b, pa_b) -> RocketPerformance:
