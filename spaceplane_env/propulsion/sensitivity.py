@@ -168,6 +168,18 @@ def evaluate(case: SensitivityCase, **inputs) -> dict[str, np.ndarray]:
     return ordered
 
 
+def _evaluate_spread(case, spread, **inputs):
+    """:func:`evaluate`, with an input that the spread took outside the solver's range named
+    as the spread's doing."""
+    try:
+        return evaluate(case, **inputs)
+    except ValueError as exc:
+        raise ValueError(
+            f"spread {spread:g} takes an input outside the solver's range ({exc}); "
+            "use a smaller spread"
+        ) from None
+
+
 @dataclass(frozen=True)
 class OatTable:
     """One-at-a-time sensitivities: ``minimum[output][input]`` and ``maximum[...]`` are the
@@ -226,7 +238,7 @@ def one_at_a_time(
     maxs: dict = {o: {} for o in nominal}
     nom_in = case.nominal()
     for inp in case.inputs:
-        res = evaluate(case, **{inp: nom_in[inp] * factors})
+        res = _evaluate_spread(case, spread, **{inp: nom_in[inp] * factors})
         for o, vals in res.items():
             dev = _deviation(np.broadcast_to(vals, factors.shape), nominal[o])
             mins[o][inp] = float(dev.min())
@@ -269,7 +281,7 @@ def monte_carlo(
     parts: dict = {o: [] for o in nominal}
     for start in range(0, n_runs, chunk):
         sl = slice(start, min(start + chunk, n_runs))
-        res = evaluate(case, **{k: v[sl] for k, v in draws.items()})
+        res = _evaluate_spread(case, spread, **{k: v[sl] for k, v in draws.items()})
         for o, vals in res.items():
             parts[o].append(np.broadcast_to(vals, (sl.stop - sl.start,)))
         if progress is not None:
