@@ -211,3 +211,31 @@ def test_small_rigid_batches_run_serially():
     assert not TVCAttitudeVectorEnv(PARALLEL_MIN_BATCH - 1).fleet.parallel
     vec = TVCAttitudeVectorEnv(PARALLEL_MIN_BATCH)
     assert vec.fleet.parallel and vec.fleet.step_fn is kernel.step_batch_threads
+
+
+def _run_with_rejected_step(inject: bool, n_steps: int = 120):
+    vec = TVCAttitudeVectorEnv(3, mach=(5.0, 20.0), task="random", faults="training")
+    vec.reset(seed=3)
+    rng = np.random.default_rng(0)
+    obs, injected_at = [], None
+    for k in range(n_steps):
+        a = rng.uniform(-1.0, 1.0, (3, 3))
+        if inject and injected_at is None and vec._autoreset.any():
+            bad = a.copy()
+            bad[np.flatnonzero(~vec._autoreset)[0], 0] = np.nan
+            with pytest.raises(ValueError, match="actions of row .* must be finite"):
+                vec.step(bad)
+            with pytest.raises(ValueError, match=r"actions must have shape \(3, 3\)"):
+                vec.step(a[:2])
+            injected_at = k
+        obs.append(vec.step(a)[0])
+    return np.array(obs), injected_at
+
+
+def test_a_rejected_vector_step_changes_nothing():
+    """A NaN action (or a wrong shape) is refused before the pending autoresets run, so the
+    rows' generators are not drawn and the run goes on exactly as without the bad call."""
+    ref, _ = _run_with_rejected_step(False)
+    got, k = _run_with_rejected_step(True)
+    assert k is not None
+    np.testing.assert_array_equal(got, ref)

@@ -490,6 +490,9 @@ class Fleet:
         if a.shape != (self.n, self.n_action):
             raise ValueError(f"actions must have shape ({self.n}, {self.n_action}), got {a.shape}")
         act = self._all if active is None else active
+        # checked first: a rejected step changes nothing
+        if not K.actions_finite(a, act):
+            raise _nan_error()
         if self.fi.pending_any:
             self.apply_due(active)
         if self._pnom_dirty.any() or self.fi.dirty.any():
@@ -498,8 +501,6 @@ class Fleet:
             grown = np.zeros((self.n, 2 * self.tbuf.shape[1], self.tbuf.shape[2]))
             grown[:, : self.tbuf.shape[1]] = self.tbuf
             self.tbuf = grown
-        if not K.actions_finite(a, act):
-            raise _nan_error()
         if self.mode == K.MODE_EXTERNAL:
             K.clip_actions(a, act, self.action)
             for k in np.flatnonzero(act):

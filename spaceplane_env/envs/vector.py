@@ -160,14 +160,27 @@ class TVCAttitudeVectorEnv(VectorEnv):
             raise RuntimeError("call reset() before step()")
         fl = self.fleet
         ar = self._autoreset
+        a = actions if isinstance(actions, np.ndarray) else np.asarray(actions)
+        if a.dtype != np.float32 and a.dtype != np.float64:
+            a = a.astype(np.float64)
+        a = np.ascontiguousarray(a)
+        # the actions are checked before the autoresets run: a rejected step must change
+        # nothing (the resets draw from the rows' generators)
+        shape = (self.num_envs, fl.n_action)
+        if a.shape != shape and a.size != fl.n * fl.n_action:
+            raise ValueError(f"actions must have shape {shape}, got {a.shape}")
+        a2 = a.reshape(shape)
+        bad = ~np.isfinite(a2).all(axis=1) & ~ar
+        if bad.any():
+            raise ValueError(
+                f"actions of row {int(np.flatnonzero(bad)[0])} must be finite (NaN or inf "
+                "given); actions outside [-1, 1] are clipped, non-finite ones are rejected"
+            )
         active = None
         if ar.any():
             self._reset_rows(np.flatnonzero(ar))
             active = ~ar
-        a = actions if isinstance(actions, np.ndarray) else np.asarray(actions)
-        if a.dtype != np.float32 and a.dtype != np.float64:
-            a = a.astype(np.float64)
-        fl.step(np.ascontiguousarray(a), active)
+        fl.step(a2, active)
         terminated = fl.lost.copy()
         # As Gymnasium's TimeLimit: truncated at the horizon even on the step that terminates.
         truncated = fl.steps >= self.max_episode_steps
