@@ -189,3 +189,34 @@ def test_tiny_evaluation_table(runs, tmp_path):
     assert tuple(episodes[0].keys()) == ev.EPISODE_COLUMNS
     md = (out / "summary.md").read_text()
     assert "| policy | scenario | n | success_rate |" in md
+
+
+def test_replay_of_a_run_equals_its_evaluation(runs, tmp_path, capsys):
+    """``spaceplane replay --model`` flies a training run as ``train.evaluate`` does: the saved
+    observation normalisation applies (without it the PPO smoke model flew another episode)."""
+    import json
+
+    from spaceplane_env.cli import main
+
+    out = tmp_path / "eval"
+    ev.main(
+        [
+            "--policies",
+            f"ppo={runs['ppo'] / 'model.zip'}",
+            "--suite",
+            "none",
+            "--mach",
+            "15",
+            "--seeds",
+            "0",
+        ]
+        + ["--out", str(out), "--no-progress"]
+    )
+    with (out / "episodes.csv").open() as f:
+        row = next(csv.DictReader(f))
+    capsys.readouterr()
+    assert main(["replay", "--model", str(runs["ppo"] / "model.zip"), "--seed", "0", "--json"]) == 0
+    text = capsys.readouterr().out
+    got = json.loads(text[text.index("{") :])
+    assert got["steps"] == int(row["steps"])
+    assert got["return"] == pytest.approx(float(row["return"]), rel=1e-9)

@@ -30,6 +30,8 @@ import zipfile
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 CONTROLLERS = ("indi", "ndi", "ndi-tss", "lqr", "mf-lqr")
 _SIGNALS = ("rates", "angular_acceleration")
 
@@ -138,8 +140,10 @@ def make_env(
     duration_s: float | None,
     slosh: bool,
     render_mode: str | None = None,
+    overrides: dict | None = None,
 ):
-    """The registered env (TimeLimit set from ``duration_s``), with a fault scenario."""
+    """The registered env (TimeLimit set from ``duration_s``), with a fault scenario;
+    ``overrides`` (action mode, allocation) come from a trained model's configuration."""
     import gymnasium as gym
 
     import spaceplane_env.envs  # noqa: F401  (registers the env)
@@ -150,6 +154,7 @@ def make_env(
         kwargs["task"] = task
     if render_mode:
         kwargs["render_mode"] = render_mode
+    kwargs.update(overrides or {})
     if duration_s is not None:
         if not (math.isfinite(duration_s) and duration_s > 0):
             raise ValueError(f"--duration must be a positive number of seconds, got {duration_s}")
@@ -166,7 +171,7 @@ def make_policy(controller: str | None, model: str | None, env, algo: str = "aut
     """A policy with SB3's ``predict``: a classic controller from ``baselines.policies``
     (built from the nominal configuration) or a trained SB3 model loaded from a ``.zip``."""
     if model:
-        return load_sb3_model(model, algo)
+        return load_trained(model, algo)[0]
     import baselines.policies as policies
 
     if controller not in CONTROLLERS:
@@ -181,6 +186,49 @@ def make_policy(controller: str | None, model: str | None, env, algo: str = "aut
         "mf-lqr": "MfLqrPolicy",
     }[controller]
     return getattr(policies, class_name).from_env(env)
+
+
+def load_trained(path: str, algo: str = "auto"):
+    """A trained model as a policy. A run of ``train.train`` (its directory, or a zip with the
+    run's ``config.yaml`` beside it) goes through :class:`train.evaluate.LearnedPolicy`: the
+    saved observation normalisation, a residual base and the env settings it was trained
+    with all apply, as in the held-out evaluation. A bare zip is loaded as it is, with a
+    ``vecnormalize.pkl`` beside it applied to the observations. Returns ``(policy, env
+    overrides)``."""
+    p = Path(path)
+    if p.is_dir() or (p.is_file() and (p.parent / "config.yaml").is_file()):
+        if algo != "auto":
+            raise ValueError(f"--algo: {path!r} is a training run; its config names the algorithm")
+        from train.evaluate import LearnedPolicy
+
+        pol = LearnedPolicy(p)
+        return pol, dict(pol.env_overrides)
+    model = load_sb3_model(path, algo)
+    vn = p.parent / "vecnormalize.pkl"
+    if vn.is_file():
+        return _Normalized(model, vn), {}
+    return model, {}
+
+
+class _Normalized:
+    """``model.predict`` on observations normalised with saved VecNormalize statistics."""
+
+    def __init__(self, model, vn_path: Path):
+        import pickle
+
+        with vn_path.open("rb") as f:
+            vn = pickle.load(f)
+        self.model = model
+        self.obs_rms = vn.obs_rms if getattr(vn, "norm_obs", False) else None
+        self.clip = float(getattr(vn, "clip_obs", 10.0))
+        self.eps = float(getattr(vn, "epsilon", 1e-8))
+
+    def predict(self, observation, state=None, episode_start=None, deterministic=True):
+        obs = np.asarray(observation, dtype=np.float32)
+        if self.obs_rms is not None:
+            z = (obs - self.obs_rms.mean) / np.sqrt(self.obs_rms.var + self.eps)
+            obs = np.clip(z, -self.clip, self.clip).astype(np.float32)
+        return self.model.predict(obs, state, episode_start, deterministic)
 
 
 def load_sb3_model(path: str, algo: str = "auto"):
@@ -278,9 +326,14 @@ def run(args: argparse.Namespace) -> int:
     faults = [parse_fault_arg(f) for f in (args.fault or [])]
     if args.model is None and args.controller is None:
         args.controller = "indi"
-    env = make_env(args.mach, args.task, faults, args.duration, args.slosh)
+    overrides: dict = {}
+    if args.model is not None:
+        # the model first: the env must be built with the action mode it was trained on
+        policy, overrides = load_trained(args.model, args.algo)
+    env = make_env(args.mach, args.task, faults, args.duration, args.slosh, overrides=overrides)
     try:
-        policy = make_policy(args.controller, args.model, env, args.algo)
+        if args.model is None:
+            policy = make_policy(args.controller, None, env, args.algo)
         trace, info, total, n = run_episode(env, policy, seed=args.seed, progress=True)
     finally:
         env.close()
