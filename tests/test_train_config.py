@@ -279,3 +279,30 @@ def test_envelope_shaping_pays_for_threshold_violations_only_after_its_start():
         assert (info.get("envelope_cost", 0.0) > 0) == (k >= 5 and n > 0)
     with pytest.raises(ValueError, match="shaping weight"):
         EnvelopeShaping(gym.make(ENV, mach=15.0), weight=-1.0)
+
+
+def test_training_scripts_report_bad_input_in_one_line(capsys):
+    """Bad arguments to the training CLIs: exit status 2 and one line, no traceback."""
+    from train import evaluate as ev
+    from train import train as tr
+    from train._cli import run
+
+    cases = [
+        (
+            lambda: ev.main(["--policies", "indi:bogus", "--no-progress"]),
+            "python -m train.evaluate",
+        ),
+        (lambda: ev.main(["--mach", "99", "--no-progress"]), "python -m train.evaluate"),
+        (
+            lambda: tr.main(["--algo", "ppo", "--config", "/nonexistent.yaml"]),
+            "python -m train.train",
+        ),
+        (
+            lambda: tr.main(["--algo", "ppo", "--set", "bogus=1", "--total-timesteps", "64"]),
+            "python -m train.train",
+        ),
+    ]
+    for call, prog in cases:
+        assert run(call, prog) == 2
+        err = capsys.readouterr().err
+        assert err.startswith(f"{prog}: error: ") and err.count("\n") == 1, err

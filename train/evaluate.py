@@ -486,4 +486,6 @@ def main(argv: list[str] | None = None) -> int:
 
 
 if __name__ == "__main__":
-    raise SystemExit(main())
+    from train._cli import run
+
+    raise SystemExit(run(main, "python -m train.evaluate"))

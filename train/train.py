@@ -181,6 +181,16 @@ def train(
     if n_timesteps < 1:
         raise ValueError(f"total timesteps must be >= 1, got {n_timesteps}")
     meta, kwargs = split_hyperparams(hp)
+    import inspect
+
+    # an unknown key would otherwise fail as a TypeError inside the algorithm's constructor
+    allowed = set(inspect.signature(cls.__init__).parameters) - {"self", "policy", "env"}
+    unknown = sorted(set(kwargs) - allowed)
+    if unknown:
+        raise ValueError(
+            f"unknown hyperparameter(s) {unknown} for {algo}; {algo} takes {sorted(allowed)} "
+            "(and the project keys of train.config)"
+        )
     check_eval_selection(meta["eval_selection"])
     if int(meta["eval_freq"]) > 0:
         check_eval_suite(meta["eval_faults"])
@@ -300,4 +310,6 @@ def main(argv: list[str] | None = None) -> int:
 
 
 if __name__ == "__main__":
-    raise SystemExit(main())
+    from train._cli import run
+
+    raise SystemExit(run(main, "python -m train.train"))
