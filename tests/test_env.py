@@ -224,3 +224,24 @@ def test_observations_stay_in_the_space_for_any_actions():
                 break
 
     run()
+
+
+@pytest.mark.parametrize(
+    "config, match",
+    [
+        ({"mach_grid_step": 0}, r"config\['mach_grid_step'\] must be a number in \(0, 15\]"),
+        ({"termination": {"rate_dps": float("nan")}}, r"config\['termination'\]\['rate_dps'\]"),
+        ({"termination": {"angle_error_deg": -1.0}}, r"\['angle_error_deg'\] must be a number"),
+        ({"reward": {"w_track": "a"}}, r"config\['reward'\]\['w_track'\] must be a number"),
+        ({"reward": None}, r"config\['reward'\] must be a mapping"),
+        ({"random_task": {"hold_s": [3.0, 1.0]}}, r"\['hold_s'\]\[1\] must be a number in \[3"),
+        (5, "config must be a mapping, a file path or None"),
+        ("a YAML list", "must hold a mapping at the top level"),
+    ],
+)
+def test_bad_config_entries_are_named(config, match, tmp_path):
+    if config == "a YAML list":
+        config = tmp_path / "list.yaml"
+        config.write_text("- 1\n- 2\n")
+    with pytest.raises(ValueError, match=match):
+        gym.make(ENV_ID, mach=[5, 20], config=config)

@@ -43,8 +43,12 @@ def main(argv: list[str] | None = None) -> int:
         print(f"spaceplane {args.subcommand}: error: {exc}", file=sys.stderr)
         return 2
     except Exception as exc:
+        import gymnasium
         import yaml
 
+        if isinstance(exc, gymnasium.error.Error):
+            print(f"spaceplane {args.subcommand}: error: {exc}", file=sys.stderr)
+            return 2
         if isinstance(exc, yaml.YAMLError):
             msg = " ".join(str(exc).split())
             print(

@@ -44,11 +44,18 @@ def load_config(config: str | Path | Mapping | None) -> dict:
         return base
     if isinstance(config, Mapping):
         extra = dict(config)
-    else:
+    elif isinstance(config, (str, Path)):
         path = Path(config)
         if not path.is_file():
             raise ValueError(f"config file {config!r} does not exist")
-        extra = yaml.safe_load(path.read_text()) or {}
+        try:
+            extra = yaml.safe_load(path.read_text()) or {}
+        except yaml.YAMLError as exc:
+            raise ValueError(f"config file {config!r} is not valid YAML: {exc}") from None
+        if not isinstance(extra, Mapping):
+            raise ValueError(f"config file {config!r} must hold a mapping at the top level")
+    else:
+        raise ValueError(f"config must be a mapping, a file path or None, got {config!r}")
     for key, value in extra.items():
         if key not in base:
             raise ValueError(f"unknown config key {key!r}; known: {sorted(base)}")
@@ -59,7 +66,48 @@ def load_config(config: str | Path | Mapping | None) -> dict:
             base[key] = {**base[key], **value}
         else:
             base[key] = value
+    _check_config(base)
     return base
+
+
+def _config_number(where: str, value, lo: float, hi: float, lo_open: bool = False) -> float:
+    """``value`` as a finite float in [lo, hi] (or (lo, hi]), else ValueError naming ``where``."""
+    ok = isinstance(value, (int, float, np.integer, np.floating)) and not isinstance(value, bool)
+    v = float(value) if ok else math.nan
+    if not (math.isfinite(v) and (v > lo if lo_open else v >= lo) and v <= hi):
+        rng = f"({lo:g}, {hi:g}]" if lo_open else f"[{lo:g}, {hi:g}]"
+        raise ValueError(f"{where} must be a number in {rng}, got {value!r}")
+    return v
+
+
+def _check_config(cfg: dict) -> None:
+    """Types and ranges of the env configuration, each entry named as config[...]."""
+    pc = cfg.get("plant_config")
+    if pc is not None and not isinstance(pc, (str, Path)):
+        raise ValueError(f"config['plant_config'] must be a file path or null, got {pc!r}")
+    _config_number("config['mach_grid_step']", cfg["mach_grid_step"], 0.0, 15.0, lo_open=True)
+    for key in ("task", "random_task", "reward", "termination"):
+        if not isinstance(cfg[key], Mapping):
+            raise ValueError(f"config[{key!r}] must be a mapping, got {cfg[key]!r}")
+    rt = cfg["random_task"]
+    md, hs = rt["max_deg"], rt["hold_s"]
+    if not (
+        isinstance(md, Sequence) and len(md) == 3 and isinstance(hs, Sequence) and len(hs) == 2
+    ):
+        raise ValueError("config['random_task']: max_deg needs 3 numbers and hold_s 2 numbers")
+    for i, v in enumerate(md):
+        _config_number(f"config['random_task']['max_deg'][{i}]", v, 0.0, 30.0)
+    h0 = _config_number("config['random_task']['hold_s'][0]", hs[0], 0.0, 600.0, lo_open=True)
+    _config_number("config['random_task']['hold_s'][1]", hs[1], h0, 600.0)
+    rw = cfg["reward"]
+    _config_number("config['reward']['angle_scale_deg']", rw["angle_scale_deg"], 0.0, 90.0, True)
+    for k in ("w_track", "w_effort", "termination_penalty"):
+        _config_number(f"config['reward'][{k!r}]", rw[k], 0.0, 1e6)
+    tm = cfg["termination"]
+    _config_number(
+        "config['termination']['angle_error_deg']", tm["angle_error_deg"], 0.0, 180.0, True
+    )
+    _config_number("config['termination']['rate_dps']", tm["rate_dps"], 0.0, 1e4, True)
 
 
 def parse_mach(mach: Any) -> tuple[float, float]:
