@@ -87,9 +87,14 @@ def _finite(value: Any, name: str, lo: float = -math.inf, hi: float = math.inf) 
 
 
 def _vec3(value: Any, name: str, lo: float = -math.inf, hi: float = math.inf) -> np.ndarray:
+    if value is None or isinstance(value, str):
+        raise ValueError(f"{name} must be a number or a list of 3 numbers, got {value!r}")
     if np.isscalar(value):
         return np.full(3, _finite(value, name, lo, hi))
-    arr = list(value)
+    try:
+        arr = list(value)
+    except TypeError:
+        raise ValueError(f"{name} must be a number or a list of 3 numbers, got {value!r}") from None
     if len(arr) != 3:
         raise ValueError(f"{name} must be a number or a list of 3 numbers, got {value!r}")
     return np.array([_finite(v, f"{name}[{i}]", lo, hi) for i, v in enumerate(arr)])
@@ -187,6 +192,11 @@ def parse_scenario(faults: Sequence[Mapping[str, Any]] | None, gimbal_limit_deg:
         return ()
     if isinstance(faults, Mapping):
         faults = [faults]
+    if isinstance(faults, (str, bytes)) or not isinstance(faults, Sequence):
+        raise ValueError(
+            f"faults must be a list of fault specs (mappings with a 'type' key) or one spec, "
+            f"got {faults!r}"
+        )
     return tuple(parse_fault(f, gimbal_limit_deg) for f in faults)
 
 
@@ -268,6 +278,8 @@ def load_suite(name_or_path: str | Path, gimbal_limit_deg: float = 4.0) -> Fault
     """Load a suite by name (``configs/faults/NAME.yaml``) or by path; validate every fault."""
     import yaml
 
+    if not isinstance(name_or_path, (str, Path)):
+        raise ValueError(f"suite must be a suite name or a YAML path, got {name_or_path!r}")
     path = Path(name_or_path)
     if path.suffix not in (".yaml", ".yml"):
         path = CONFIG_DIR / f"{name_or_path}.yaml"
@@ -275,9 +287,13 @@ def load_suite(name_or_path: str | Path, gimbal_limit_deg: float = 4.0) -> Fault
         known = sorted(p.stem for p in CONFIG_DIR.glob("*.yaml"))
         raise ValueError(f"fault suite {name_or_path!r} not found; known suites: {known}")
     data = yaml.safe_load(path.read_text())
-    entries = data.get("scenarios")
+    entries = data.get("scenarios") if isinstance(data, Mapping) else None
     if not entries:
         raise ValueError(f"fault suite {path} has no 'scenarios'")
+    if not isinstance(entries, list) or not all(isinstance(e, Mapping) for e in entries):
+        raise ValueError(
+            f"fault suite {path}: 'scenarios' must be a list of mappings (name, faults, weight)"
+        )
     names, scenarios, weights = [], [], []
     for i, entry in enumerate(entries):
         names.append(str(entry.get("name", f"scenario_{i}")))

@@ -252,3 +252,27 @@ def test_stacked_thrust_deviations_multiply_and_fail_at_reset_beyond_the_range()
     np.testing.assert_allclose(
         out_first.unwrapped.fault_interface.thrust_scale[0], [1.0, 0.0, 1.0], rtol=1e-12
     )
+
+
+@pytest.mark.parametrize(
+    "build, match",
+    [
+        (lambda e: ThrustDeviation(e, scale=None), "scale must be a number or a list of 3"),
+        (lambda e: FaultScenario(e, [{"type": "sensor_noise", "signal": "rates"}]), "std must be"),
+        (lambda e: FaultScenario(e, "engine_out"), "faults must be a list of fault specs"),
+        (lambda e: RandomFault(e, suite=None), "suite must be a suite name or a YAML path"),
+    ],
+)
+def test_malformed_fault_specs_are_named(build, match):
+    with pytest.raises(ValueError, match=match):
+        build(gym.make(ENV_ID))
+
+
+def test_malformed_suite_file_is_named(tmp_path):
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("scenarios: [1, 2]\n")
+    with pytest.raises(ValueError, match="'scenarios' must be a list of mappings"):
+        RandomFault(gym.make(ENV_ID), suite=str(bad))
+    (tmp_path / "empty.yaml").write_text("")
+    with pytest.raises(ValueError, match="has no 'scenarios'"):
+        RandomFault(gym.make(ENV_ID), suite=str(tmp_path / "empty.yaml"))
