@@ -239,3 +239,15 @@ def test_a_rejected_vector_step_changes_nothing():
     got, k = _run_with_rejected_step(True)
     assert k is not None
     np.testing.assert_array_equal(got, ref)
+
+
+def test_vector_reset_and_constructor_arguments_are_named():
+    vec = TVCAttitudeVectorEnv(4)
+    for seed in (1.5, "x", [1, 2, 3, 4.5]):
+        with pytest.raises(ValueError, match="seed must be an int, a list of ints"):
+            vec.reset(seed=seed)
+    vec.reset(seed=np.arange(4))  # numpy integers are ints
+    with pytest.raises(ValueError, match="options must be a dict"):
+        vec.reset(options="x")
+    with pytest.raises(ValueError, match="slosh must be True or False"):
+        TVCAttitudeVectorEnv(2, slosh="no")

@@ -64,6 +64,8 @@ class TVCAttitudeVectorEnv(VectorEnv):
             raise ValueError(
                 f"max_episode_steps must be an integer >= 1, got {max_episode_steps!r}"
             )
+        if not isinstance(slosh, (bool, np.bool_)):
+            raise ValueError(f"slosh must be True or False, got {slosh!r}")
         n = int(num_envs)
         self.num_envs = n
         self.max_episode_steps = int(max_episode_steps)
@@ -137,10 +139,25 @@ class TVCAttitudeVectorEnv(VectorEnv):
             seeds = [None] * n
         elif isinstance(seed, (int, np.integer)):
             seeds = [int(seed) + i for i in range(n)]
-        else:
-            seeds = list(seed)
+        elif isinstance(seed, Sequence) or isinstance(seed, np.ndarray):
+            seeds = (
+                [None if s is None else int(s) for s in seed]
+                if all(
+                    s is None or (isinstance(s, (int, np.integer)) and not isinstance(s, bool))
+                    for s in seed
+                )
+                else None
+            )
+            if seeds is None:
+                raise ValueError(
+                    f"seed must be an int, a list of ints (or None) or None, got {seed!r}"
+                )
             if len(seeds) != n:
                 raise ValueError(f"seed list must have {n} entries, got {len(seeds)}")
+        else:
+            raise ValueError(f"seed must be an int, a list of ints (or None) or None, got {seed!r}")
+        if options is not None and not isinstance(options, Mapping):
+            raise ValueError(f"options must be a dict or None, got {options!r}")
         mask = None if options is None else options.get("reset_mask")
         mask = np.ones(n, dtype=bool) if mask is None else np.asarray(mask, dtype=bool)
         if mask.shape != (n,):
