@@ -91,6 +91,9 @@ def main(argv=None) -> int:
     ap.add_argument("--vector-steps", type=int, default=400)
     ap.add_argument("--json", action="store_true")
     args = ap.parse_args(argv)
+    for name in ("steps", "num_envs", "vector_steps"):
+        if getattr(args, name) < 1:
+            ap.error(f"--{name.replace('_', '-')} must be >= 1, got {getattr(args, name)}")
 
     import os
 

@@ -87,6 +87,12 @@ def main(argv=None) -> None:
     ap.add_argument("--seconds", type=float, default=2.0)
     ap.add_argument("--threads", type=int, default=None, help="numba threads (default: all)")
     args = ap.parse_args(argv)
+    if args.batch < 1:
+        ap.error(f"--batch must be >= 1, got {args.batch}")
+    if not args.seconds > 0:
+        ap.error(f"--seconds must be > 0, got {args.seconds}")
+    if args.threads is not None and args.threads < 1:
+        ap.error(f"--threads must be >= 1, got {args.threads}")
 
     import numba
 

@@ -78,3 +78,10 @@ def test_missing_or_malformed_files_are_one_line_errors(tmp_path, capsys):
     assert main(["engine", "--config", str(bad)]) == 2
     err = capsys.readouterr().err
     assert err.startswith("spaceplane engine: error: not valid YAML") and err.count("\n") == 1
+
+
+def test_unknown_option_names_the_sub_command(capsys):
+    with pytest.raises(SystemExit) as exc:
+        main(["evaluate", "--bogus"])
+    assert exc.value.code == 2
+    assert "spaceplane evaluate: error: unrecognized arguments: --bogus" in capsys.readouterr().err

@@ -34,7 +34,11 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
-    args = parser.parse_args(argv)
+    args, extra = parser.parse_known_args(argv)
+    if extra:
+        # name the sub-command whose options these are not (the top-level parser would)
+        sub = next(a for a in parser._actions if a.dest == "subcommand")
+        sub.choices[args.subcommand].error(f"unrecognized arguments: {' '.join(extra)}")
     try:
         return int(args.func(args) or 0)
     except (ValueError, OSError) as exc:
