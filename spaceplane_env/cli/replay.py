@@ -365,6 +365,11 @@ def run(args: argparse.Namespace) -> int:
     if args.png:
         from spaceplane_env.viz.plots import plot_step_response
 
+        png = Path(args.png)
+        if png.suffix.lower() != ".png":
+            # matplotlib would append .png itself; report the file that is written
+            png = png.with_name(png.name + ".png")
+        args.png = str(png)
         plot_step_response(
             trace,
             labels=[f"{name} M{args.mach:g}"],
