@@ -1,6 +1,7 @@
 """Cross-check against NASA's own CEA (the ``cea`` package, Apache-2.0, a test dependency).
 
-60 (O/F, pc, area ratio) cases per propellant pair, drawn with a fixed seed over wide ranges;
+60 (O/F, pc, area ratio) cases per propellant pair, drawn with a fixed seed over wide ranges, and
+150 more per pair over wider ones (fuel-rich to lean O/F, 1-400 bar, area ratios 1.05-1000);
 CEA solves the same problem (same reactants, same gaseous product list, infinite-area
 combustor, shifting equilibrium). Tolerances are those of issue 2 "Done when" 1:
 LOX/LH2 Tc 0.5 K, c* and Isp_vac 0.05 %, exit Mach 0.1 %, pe 0.5 %; LOX/CH4 and LOX/RP-1
@@ -23,19 +24,28 @@ TOLERANCES = {
 }
 
 
-def _cases(fuel):
-    rng = np.random.default_rng({"LH2": 11, "CH4": 12, "RP-1": 13}[fuel])
-    lo, hi = OF_RANGES[fuel]
-    of = rng.uniform(lo, hi, N_CASES)
-    pc = np.exp(rng.uniform(np.log(5e5), np.log(3e7), N_CASES))
-    eps = np.exp(rng.uniform(np.log(1.5), np.log(400.0), N_CASES))
-    pa = rng.uniform(0.0, 0.5, N_CASES) * np.minimum(pc / 50.0, 1e5)
+# Wider draws (fuel-rich to lean, 1 bar to 400 bar, area ratios 1.05 to 1000), another seed.
+WIDE_OF_RANGES = {"LH2": (1.0, 16.0), "CH4": (1.2, 7.0), "RP-1": (1.0, 5.5)}
+
+
+def _cases(fuel, wide=False):
+    n = 150 if wide else N_CASES
+    seed = 99 if wide else {"LH2": 11, "CH4": 12, "RP-1": 13}[fuel]
+    rng = np.random.default_rng(seed)
+    lo, hi = (WIDE_OF_RANGES if wide else OF_RANGES)[fuel]
+    of = rng.uniform(lo, hi, n)
+    p_lo, p_hi = (1e5, 4e7) if wide else (5e5, 3e7)
+    pc = np.exp(rng.uniform(np.log(p_lo), np.log(p_hi), n))
+    e_lo, e_hi = (1.05, 1000.0) if wide else (1.5, 400.0)
+    eps = np.exp(rng.uniform(np.log(e_lo), np.log(e_hi), n))
+    pa = rng.uniform(0.0, 0.5, n) * np.minimum(pc / 50.0, 1e5)
     return of, pc, eps, pa
 
 
+@pytest.mark.parametrize("wide", [False, True], ids=["issue-ranges", "wide-ranges"])
 @pytest.mark.parametrize("fuel", ["LH2", "CH4", "RP-1"])
-def test_matches_nasa_cea_over_many_cases(fuel):
-    of, pc, eps, pa = _cases(fuel)
+def test_matches_nasa_cea_over_many_cases(fuel, wide):
+    of, pc, eps, pa = _cases(fuel, wide)
     mine = rocket_performance(fuel, of=of, pc=pc, area_ratio=eps, pa=pa)
     solver = CeaRocketSolver(fuel)
     ref = [solver.solve(o, p, e, a) for o, p, e, a in zip(of, pc, eps, pa, strict=True)]
