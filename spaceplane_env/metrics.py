@@ -152,7 +152,10 @@ def step_metrics(
 
     t_s: sample times [s], strictly increasing; y: response (any unit, same as y_cmd);
     y_0: value before the step (default y[0]); band: settling band as a fraction of the step;
-    t_step_s: time of the step's onset [s] (times are reported from it).
+    t_step_s: time of the step's onset [s] (times are reported from it); final_window_s: the
+    steady-state error is the command less the mean of the last ``final_window_s`` seconds.
+    A record with a non-finite sample (a vehicle lost) gives NaN metrics and an infinite
+    settling time.
     """
     t = np.asarray(t_s, dtype=float)
     yy = np.asarray(y, dtype=float)
@@ -162,6 +165,12 @@ def step_metrics(
         raise ValueError("t_s must be strictly increasing")
     if not (0.0 < band < 1.0):
         raise ValueError(f"band must be in (0, 1), got {band}")
+    if not (np.isfinite(t_step_s) and t_step_s < t[-1]):
+        raise ValueError(
+            f"t_step_s must be finite and before the last sample ({t[-1]:g} s), got {t_step_s}"
+        )
+    if not (np.isfinite(final_window_s) and final_window_s >= 0.0):
+        raise ValueError(f"final_window_s must be finite and >= 0 s, got {final_window_s}")
     y0 = float(yy[0]) if y_0 is None else float(y_0)
     step = float(y_cmd) - y0
     if step == 0.0 or not np.isfinite(step):

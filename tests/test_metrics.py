@@ -75,6 +75,10 @@ def test_step_metrics_rejects_bad_input():
         step_metrics(t, t, 1.0, 0.0, band=0.0)
     with pytest.raises(ValueError, match="increasing"):
         step_metrics(t[::-1], t, 1.0, 0.0)
+    with pytest.raises(ValueError, match="t_step_s must be finite and before the last sample"):
+        step_metrics(t, t, 1.0, 0.0, t_step_s=2.0)
+    with pytest.raises(ValueError, match="final_window_s"):
+        step_metrics(t, t, 1.0, 0.0, final_window_s=-1.0)
 
 
 def _episode(y_alpha, t, cmd=0.017453292519943295, rate=0.0):
