@@ -42,6 +42,9 @@ def _cases(fuel, wide=False):
     return of, pc, eps, pa
 
 
+# Deeply overexpanded draws (large area ratio, high ambient) have a negative ambient Isp; CEA
+# computes the same, so they are compared, and the package's warning about them is expected.
+@pytest.mark.filterwarnings("ignore:.*gives no thrust:RuntimeWarning")
 @pytest.mark.parametrize("wide", [False, True], ids=["issue-ranges", "wide-ranges"])
 @pytest.mark.parametrize("fuel", ["LH2", "CH4", "RP-1"])
 def test_matches_nasa_cea_over_many_cases(fuel, wide):
