@@ -245,3 +245,17 @@ def test_bad_config_entries_are_named(config, match, tmp_path):
         config.write_text("- 1\n- 2\n")
     with pytest.raises(ValueError, match=match):
         gym.make(ENV_ID, mach=[5, 20], config=config)
+
+
+@pytest.mark.parametrize(
+    "kwargs, match",
+    [
+        ({"task": {"type": "step", "magnitude_deg": "a"}}, "task magnitude_deg must be a number"),
+        ({"task": {"type": "random", "max_deg": "x"}}, "task max_deg must be a list of numbers"),
+        ({"render_mode": "rgb_array", "record_trace": False}, "needs record_trace=True"),
+        ({"record_trace": "x"}, "record_trace must be True or False"),
+    ],
+)
+def test_bad_task_and_trace_arguments_are_named_at_construction(kwargs, match):
+    with pytest.raises(ValueError, match=match):
+        gym.make(ENV_ID, **kwargs)

@@ -79,6 +79,8 @@ def evaluate(
         raise ValueError(f"controller must be one of {CONTROLLERS}, got {controller!r}")
     if not (5.0 <= mach <= 20.0):
         raise ValueError(f"mach must be in [5, 20], got {mach}")
+    if seed < 0:
+        raise ValueError(f"--seed must be an integer >= 0, got {seed}")
     if not (np.isfinite(noise_degps2) and noise_degps2 >= 0.0):
         raise ValueError(f"noise must be >= 0 deg/s^2, got {noise_degps2}")
     axis, deg = parse_command(command)

@@ -110,6 +110,23 @@ def _check_config(cfg: dict) -> None:
     _config_number("config['termination']['rate_dps']", tm["rate_dps"], 0.0, 1e4, True)
 
 
+def _task_number(key: str, value) -> float:
+    """A task entry as a float, or ValueError naming ``task[key]``."""
+    if isinstance(value, bool):
+        raise ValueError(f"task {key} must be a number, got {value!r}")
+    try:
+        return float(value)
+    except (TypeError, ValueError):
+        raise ValueError(f"task {key} must be a number, got {value!r}") from None
+
+
+def _task_list(key: str, spec, defaults) -> list:
+    value = spec.get(key, defaults[key])
+    if isinstance(value, (str, bytes)) or not isinstance(value, Sequence):
+        raise ValueError(f"task {key} must be a list of numbers, got {value!r}")
+    return list(value)
+
+
 def parse_mach(mach: Any) -> tuple[float, float]:
     """A design point: a Mach number in [5, 20], or a [low, high] range sampled per episode."""
     lo_ok, hi_ok = MACH_RANGE
@@ -184,8 +201,8 @@ def parse_task(task: Any, cfg: dict) -> Task:
         axis = spec.get("axis", defaults["axis"])
         if axis not in _AXIS_ALIASES:
             raise ValueError(f"task axis must be one of {sorted(_AXIS_ALIASES)}, got {axis!r}")
-        mag = float(spec.get("magnitude_deg", defaults["magnitude_deg"]))
-        t0 = float(spec.get("time_s", defaults["time_s"]))
+        mag = _task_number("magnitude_deg", spec.get("magnitude_deg", defaults["magnitude_deg"]))
+        t0 = _task_number("time_s", spec.get("time_s", defaults["time_s"]))
         if not (math.isfinite(mag) and abs(mag) <= 10.0):
             raise ValueError(f"task magnitude_deg must be in [-10, 10], got {mag!r}")
         if not (math.isfinite(t0) and t0 >= 0.0):
@@ -196,8 +213,8 @@ def parse_task(task: Any, cfg: dict) -> Task:
         unknown = set(spec) - allowed
         if unknown:
             raise ValueError(f"unknown task keys {sorted(unknown)}; allowed {sorted(allowed)}")
-        mx = tuple(float(v) for v in spec.get("max_deg", rnd["max_deg"]))
-        hold = tuple(float(v) for v in spec.get("hold_s", rnd["hold_s"]))
+        mx = tuple(_task_number("max_deg", v) for v in _task_list("max_deg", spec, rnd))
+        hold = tuple(_task_number("hold_s", v) for v in _task_list("hold_s", spec, rnd))
         if len(mx) != 3 or not all(0.0 <= v <= 10.0 for v in mx):
             raise ValueError(f"task max_deg must be 3 values in [0, 10], got {mx!r}")
         if len(hold) != 2 or not (0.04 <= hold[0] <= hold[1]):

@@ -163,6 +163,11 @@ class TVCAttitudeEnv(gym.Env):
             raise ValueError(f"render_mode must be None or 'rgb_array', got {render_mode!r}")
         if not isinstance(slosh, (bool, np.bool_)):
             raise ValueError(f"slosh must be True or False, got {slosh!r}")
+        if not isinstance(record_trace, (bool, np.bool_)):
+            raise ValueError(f"record_trace must be True or False, got {record_trace!r}")
+        if render_mode is not None and not record_trace:
+            # the renderer draws the episode trace
+            raise ValueError("render_mode='rgb_array' needs record_trace=True")
         self.render_mode = render_mode
         self.cfg = load_config(config)
         self._mach_range = parse_mach(mach)

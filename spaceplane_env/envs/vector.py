@@ -66,6 +66,8 @@ class TVCAttitudeVectorEnv(VectorEnv):
             )
         if not isinstance(slosh, (bool, np.bool_)):
             raise ValueError(f"slosh must be True or False, got {slosh!r}")
+        if not isinstance(record_trace, (bool, np.bool_)):
+            raise ValueError(f"record_trace must be True or False, got {record_trace!r}")
         n = int(num_envs)
         self.num_envs = n
         self.max_episode_steps = int(max_episode_steps)
