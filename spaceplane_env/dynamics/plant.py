@@ -577,7 +577,7 @@ class Plant:
             k = _first_bad(P)
             if k >= 0:
                 raise ValueError(
-                    f"P[{k // N_PARAM}, {k % N_PARAM}] must be finite, got {P.flat[k]!r}"
+                    f"P[{k // N_PARAM}, {k % N_PARAM}] must be finite, got {float(P.flat[k])!r}"
                 )
         with np.errstate(invalid="ignore"):
             # non-finite rows are flagged by the kernel; out-of-range propellant is an input error
@@ -623,7 +623,7 @@ class Plant:
         k = _first_bad(U)
         if k >= 0:
             raise ValueError(
-                f"U[{k // N_CONTROL}, {k % N_CONTROL}] must be finite, got {U.flat[k]!r}"
+                f"U[{k // N_CONTROL}, {k % N_CONTROL}] must be finite, got {float(U.flat[k])!r}"
             )
         P = self.params if params is None else _check_vector(params, "params", N_PARAM)
         _check_propellant(x0, P)
