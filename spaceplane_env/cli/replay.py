@@ -197,11 +197,12 @@ def load_trained(path: str, algo: str = "auto"):
     overrides)``."""
     p = Path(path)
     if p.is_dir() or (p.is_file() and (p.parent / "config.yaml").is_file()):
-        if algo != "auto":
-            raise ValueError(f"--algo: {path!r} is a training run; its config names the algorithm")
         from train.evaluate import LearnedPolicy
 
         pol = LearnedPolicy(p)
+        trained = str(pol.name).split(":")[0]
+        if algo != "auto" and algo.lower() != trained:
+            raise ValueError(f"--algo {algo!r}: the run {path!r} was trained with {trained}")
         return pol, dict(pol.env_overrides)
     model = load_sb3_model(path, algo)
     vn = p.parent / "vecnormalize.pkl"
