@@ -99,7 +99,7 @@ def main(argv=None) -> int:
 
     import numba
 
-    res: dict[str, float] = {}
+    res: dict[str, float | None] = {}
     res["cpu_count"] = float(os.cpu_count() or 0)
     res["load_average_1min_at_start"] = os.getloadavg()[0]
     res["acrobot_v1_steps_per_s"] = steps_per_s(gym.make("Acrobot-v1"), args.steps)
@@ -109,7 +109,7 @@ def main(argv=None) -> int:
             gym.make("LunarLanderContinuous-v3"), args.steps
         )
     except Exception as exc:  # Box2D not installed
-        res["lunarlandercontinuous_v3_steps_per_s"] = float("nan")
+        res["lunarlandercontinuous_v3_steps_per_s"] = None  # JSON null, not NaN
         print(f"LunarLanderContinuous-v3 not measured: {type(exc).__name__}: {exc}")
     res["tvc_steps_per_s"] = steps_per_s(gym.make(ENV_ID, mach=15.0), args.steps)
     res["tvc_no_trace_steps_per_s"] = steps_per_s(
@@ -134,7 +134,7 @@ def main(argv=None) -> int:
         print(json.dumps(res, indent=2))
     else:
         for k, v in res.items():
-            print(f"{k:45s} {v:14,.3f}")
+            print(f"{k:45s} {'not measured':>14s}" if v is None else f"{k:45s} {v:14,.3f}")
         print(f"{'numba_threading_layer':45s} {numba.threading_layer():>14s}")
     return 0
 
