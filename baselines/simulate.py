@@ -188,7 +188,15 @@ def parse_fault(text: str) -> Fault:
     """``engine-out:N``, ``stuck:N:EPS_DEG:PSI_DEG``, ``thrust:SCALE[:N]``,
     ``fluctuation:AMPLITUDE:PERIOD_S[:N]``; engines 1 (upper), 2, 3 (lower)."""
     parts = text.split(":")
-    kind = parts[0]
+    # ``spaceplane replay`` spells these out / fluct (and the fault types' own names): accept all
+    kind = {
+        "out": "engine-out",
+        "engine_out": "engine-out",
+        "stuck_nozzle": "stuck",
+        "thrust_deviation": "thrust",
+        "fluct": "fluctuation",
+        "thrust_fluctuation": "fluctuation",
+    }.get(parts[0].lower(), parts[0].lower())
 
     def engine(s: str) -> int:
         e = int(s)

@@ -387,3 +387,13 @@ def test_thrust_faults_compose_like_the_env_wrappers():
         parse_fault("thrust:1.5").apply(fresh)
     with pytest.raises(ValueError, match="one parameter row"):
         Fault("thrust", scale=0.9).apply(np.tile(p.params, (2, 1)))
+
+
+def test_fault_strings_take_the_replay_spellings_too():
+    for a, b in (
+        ("out:2", "engine-out:2"),
+        ("fluct:0.1:1:3", "fluctuation:0.1:1:3"),
+        ("stuck_nozzle:1:2:3", "stuck:1:2:3"),
+        ("thrust_deviation:0.9", "thrust:0.9"),
+    ):
+        assert parse_fault(a) == parse_fault(b)
