@@ -88,6 +88,27 @@ SUMMARY_COLUMNS = (
 )
 
 
+class ObsNormalizer:
+    """The observation normalisation of a saved ``VecNormalize`` (``vecnormalize.pkl``), applied
+    outside a VecEnv: ``clip((obs - mean) / sqrt(var + epsilon), +-clip_obs)``; the identity
+    when the statistics did not normalise observations."""
+
+    def __init__(self, vn_path: str | Path):
+        import pickle
+
+        with Path(vn_path).open("rb") as f:
+            vn = pickle.load(f)
+        self.obs_rms = vn.obs_rms if getattr(vn, "norm_obs", False) else None
+        self.clip_obs = float(getattr(vn, "clip_obs", 10.0))
+        self.epsilon = float(getattr(vn, "epsilon", 1e-8))
+
+    def __call__(self, obs):
+        if self.obs_rms is None:
+            return obs
+        z = (obs - self.obs_rms.mean) / np.sqrt(self.obs_rms.var + self.epsilon)
+        return np.clip(z, -self.clip_obs, self.clip_obs).astype(np.float32)
+
+
 class LearnedPolicy:
     """A trained SB3 model behind the same ``predict`` as the classic policies.
 
@@ -117,20 +138,10 @@ class LearnedPolicy:
             k: self.env_kwargs[k] for k in ("action_mode", "allocation") if k in self.env_kwargs
         }
         stem = "best_" if path.name == "best_model.zip" else ""
-        self.obs_rms = None
-        self.clip_obs = 10.0
         vn_path = path.parent / f"{stem}vecnormalize.pkl"
         if not vn_path.is_file():
             vn_path = path.parent / "vecnormalize.pkl"
-        if vn_path.is_file():
-            import pickle
-
-            with vn_path.open("rb") as f:
-                vn = pickle.load(f)
-            if getattr(vn, "norm_obs", False):
-                self.obs_rms = vn.obs_rms
-                self.clip_obs = float(vn.clip_obs)
-                self.epsilon = float(vn.epsilon)
+        self.normalize = ObsNormalizer(vn_path) if vn_path.is_file() else None
         self.name = label or f"{algo}:{path.parent.name}/{path.stem}"
         self.path = path
         residual = (cfg.get("hyperparams") or {}).get("residual")
@@ -160,12 +171,8 @@ class LearnedPolicy:
         return self.residual.combine(base, agent), state
 
     def _predict(self, obs, state, episode_start, deterministic):
-        if self.obs_rms is not None:
-            obs = np.clip(
-                (obs - self.obs_rms.mean) / np.sqrt(self.obs_rms.var + self.epsilon),
-                -self.clip_obs,
-                self.clip_obs,
-            ).astype(np.float32)
+        if self.normalize is not None:
+            obs = self.normalize(obs)
         return self.model.predict(obs, state, episode_start, deterministic)
 
 

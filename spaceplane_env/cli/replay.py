@@ -215,20 +215,13 @@ class _Normalized:
     """``model.predict`` on observations normalised with saved VecNormalize statistics."""
 
     def __init__(self, model, vn_path: Path):
-        import pickle
+        from train.evaluate import ObsNormalizer
 
-        with vn_path.open("rb") as f:
-            vn = pickle.load(f)
         self.model = model
-        self.obs_rms = vn.obs_rms if getattr(vn, "norm_obs", False) else None
-        self.clip = float(getattr(vn, "clip_obs", 10.0))
-        self.eps = float(getattr(vn, "epsilon", 1e-8))
+        self.normalize = ObsNormalizer(vn_path)
 
     def predict(self, observation, state=None, episode_start=None, deterministic=True):
-        obs = np.asarray(observation, dtype=np.float32)
-        if self.obs_rms is not None:
-            z = (obs - self.obs_rms.mean) / np.sqrt(self.obs_rms.var + self.eps)
-            obs = np.clip(z, -self.clip, self.clip).astype(np.float32)
+        obs = self.normalize(np.asarray(observation, dtype=np.float32))
         return self.model.predict(obs, state, episode_start, deterministic)
 
 
