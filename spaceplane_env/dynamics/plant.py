@@ -561,7 +561,7 @@ class Plant:
             raise ValueError(
                 f"X must be (n, {self.n_x}) and U (n, {N_CONTROL}), got {X.shape}, {U.shape}"
             )
-        k = _first_bad(U)
+        k = -1 if np.isfinite(U).all() else _first_bad(U)
         if k >= 0:
             # a non-finite command would be written into the gimbal states before the step
             raise ValueError(
@@ -579,13 +579,17 @@ class Plant:
                 raise ValueError(
                     f"P[{k // N_PARAM}, {k % N_PARAM}] must be finite, got {float(P.flat[k])!r}"
                 )
-        with np.errstate(invalid="ignore"):
-            # non-finite rows are flagged by the kernel; out-of-range propellant is an input error
-            fin = np.isfinite(X[:, X_USED_OX]) & np.isfinite(X[:, X_USED_FUEL])
-            if not fin.all():
-                _check_propellant(X[fin], P[fin])
-            else:
-                _check_propellant(X, P)
+        # out-of-range propellant is an input error (non-finite rows are flagged by the kernel);
+        # the common case costs four reductions, the row-by-row check runs only beyond them
+        ox, fu = X[:, X_USED_OX], X[:, X_USED_FUEL]
+        if not (
+            ox.min() >= 0.0
+            and fu.min() >= 0.0
+            and ox.max() <= P[:, P_USED_OX_MAX].min()
+            and fu.max() <= P[:, P_USED_FUEL_MAX].min()
+        ):
+            fin = np.isfinite(ox) & np.isfinite(fu)
+            _check_propellant(X[fin], P[fin])
         at, mt = self._tables(n)
         AT = at if AT is None else np.ascontiguousarray(AT, dtype=np.float64)
         MT = mt if MT is None else np.ascontiguousarray(MT, dtype=np.float64)
