@@ -8,8 +8,12 @@ what that costs per call for a compiled ``nogil`` function of a given amount of 
 (0 up to ~2.5 ms, on 2 rows: one for the caller, one for the worker), against the same
 function on one row in the calling thread alone. The difference is the driver's overhead
 (waking the worker, the GIL handovers, the dispatch of two calls): it bounds the speed-up of a
-batch whose half takes about as long as that overhead, and is the gap between
-``bench_plant.py``'s parallel and 2x its serial rate.
+batch whose half takes about as long as that overhead.
+
+The plant's batch step (``kernel.step_batch_threads``) runs on Linux x86-64 through the GIL-free
+workers of ``spaceplane_env.dynamics.native_rows`` instead; the last lines compare both drivers
+on plant batches of 2 (one vehicle per thread) and 64, against half the batch stepped serially
+in the calling thread.
 """
 
 from __future__ import annotations
@@ -63,6 +67,34 @@ def main(argv=None) -> None:
             f"work per row {t_one * 1e6:9.1f} us: 2 rows on 2 threads {t_par * 1e6:9.1f} us per "
             f"call, overhead {(t_par - t_one) * 1e6:6.1f} us (best block of 20 calls)"
         )
+    _plant_drivers(args.seconds)
+
+
+def _plant_drivers(seconds: float) -> None:
+    from spaceplane_env.dynamics import Plant, native_rows
+    from spaceplane_env.dynamics import kernel as K
+    from spaceplane_env.dynamics.layout import N_AUX
+
+    p = Plant.from_config(15.0)
+    for n in (2, 64):
+        X = np.tile(p.trim().x, (n, 1))
+        U = np.tile(p.trim().u, (n, 1))
+        AT, MT = p._tables(n)
+        a = (X, U, p.batch_params(n), AT, MT, np.zeros(n, dtype=np.int64))
+        a = (*a, np.empty_like(X), np.empty((n, N_AUX)))
+        t_half = _per_call(lambda a=a, n=n: K.step_rows_indexed(*a, 0, n // 2), seconds)
+        t_py = _per_call(lambda a=a, n=n: run_rows(K.step_rows_indexed, n, *a), seconds)
+        line = (
+            f"plant batch of {n:3d}: half serially {t_half * 1e6:7.1f} us; Python workers "
+            f"{t_py * 1e6:7.1f} us (overhead {(t_py - t_half) * 1e6:5.1f} us)"
+        )
+        if native_rows.available():
+            t_nat = _per_call(lambda a=a: native_rows.step_batch_native(*a, 2), seconds)
+            line += (
+                f"; GIL-free workers {t_nat * 1e6:7.1f} us "
+                f"(overhead {(t_nat - t_half) * 1e6:5.1f} us)"
+            )
+        print(line)
 
 
 if __name__ == "__main__":

@@ -1464,9 +1464,30 @@ def step_rows_indexed(X, U, P, AT, MT, MT_index, XO, AUX, b0, b1):
 
 def step_batch_threads(X, U, P, AT, MT, MT_index, XO, AUX):
     """As :func:`step_batch_indexed_parallel`, with the rows split between the calling thread
-    and persistent workers (:mod:`.threads`): one worker wake-up per call instead of a numba
-    thread-pool launch. Same results (the vehicles are independent)."""
-    run_rows(step_rows_indexed, X.shape[0], X, U, P, AT, MT, MT_index, XO, AUX)
+    and persistent workers, ``numba.get_num_threads()`` threads in all: on Linux x86-64 workers
+    that never take the GIL (:mod:`.native_rows`), elsewhere (or with
+    ``SPACEPLANE_NATIVE_ROWS=0``) Python worker threads (:mod:`.threads`). Same results as the
+    serial driver bit for bit (the vehicles are independent)."""
+    k = min(numba.get_num_threads(), X.shape[0])
+    if k >= 2 and _native_rows() is not None:
+        _NATIVE[0].step_batch_native(X, U, P, AT, MT, MT_index, XO, AUX, k)
+    else:
+        run_rows(step_rows_indexed, X.shape[0], X, U, P, AT, MT, MT_index, XO, AUX)
+
+
+_NATIVE = [None, False]  # the native_rows module once imported; whether the import was tried
+
+
+def _native_rows():
+    """:mod:`.native_rows` where it runs (imported on first use: it imports this module)."""
+    if not _NATIVE[1]:
+        _NATIVE[1] = True
+        if os.environ.get("SPACEPLANE_NATIVE_ROWS", "1") != "0":
+            from . import native_rows
+
+            if native_rows.available():
+                _NATIVE[0] = native_rows
+    return _NATIVE[0]
 
 
 @njit(cache=True)

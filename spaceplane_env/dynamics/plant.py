@@ -96,14 +96,28 @@ PARALLEL_MIN_BATCH_SLOSH = 16
 #: ``benchmarks/bench_plant.py --batch B --threads 2``: 32 vehicles 180k serial vs 170k in
 #: parallel, 64 183k vs 215k, 128 181k vs 297k).
 PARALLEL_MIN_BATCH_SLOSH_LOCKSTEP = 64
+#: Plant.step_batch where kernel.step_batch_threads runs on the GIL-free workers of
+#: native_rows (Linux x86-64; ~4 us per call instead of ~40 us): 2 cores, best block of 20
+#: calls (``benchmarks/bench_threads.py`` gives the per-call cost), 2026-12-14, rigid 4
+#: vehicles 447k serial vs 413k parallel, 8 474k vs 592k; slosh on 8 156k vs 112k (a thread's
+#: 4 lanes run one by one), 16 199k vs 275k, 32 205k vs 360k vehicle-steps/s.
+PARALLEL_MIN_BATCH_NATIVE = 8
+PARALLEL_MIN_BATCH_SLOSH_LOCKSTEP_NATIVE = 16
 
 
-def parallel_min_batch(n_x: int, lockstep: bool = False) -> int:
+def parallel_min_batch(n_x: int, lockstep: bool = False, native: bool = False) -> int:
     """Smallest batch that takes the parallel driver for states of ``n_x`` entries
-    (``lockstep``: the plant's slosh batches, which run in lockstep groups)."""
+    (``lockstep``: the plant's slosh batches, which run in lockstep groups; ``native``: the
+    driver's workers are native_rows' GIL-free ones)."""
     if n_x <= N_RIGID:
-        return PARALLEL_MIN_BATCH
-    return PARALLEL_MIN_BATCH_SLOSH_LOCKSTEP if lockstep else PARALLEL_MIN_BATCH_SLOSH
+        return PARALLEL_MIN_BATCH_NATIVE if native else PARALLEL_MIN_BATCH
+    if lockstep:
+        return (
+            PARALLEL_MIN_BATCH_SLOSH_LOCKSTEP_NATIVE
+            if native
+            else PARALLEL_MIN_BATCH_SLOSH_LOCKSTEP
+        )
+    return PARALLEL_MIN_BATCH_SLOSH
 
 
 @dataclass(frozen=True)
@@ -605,7 +619,8 @@ class Plant:
         if aux is None:
             aux = np.empty((n, N_AUX))
         if parallel is None:
-            parallel = n >= parallel_min_batch(X.shape[1], lockstep=True)
+            native = K._native_rows() is not None
+            parallel = n >= parallel_min_batch(X.shape[1], lockstep=True, native=native)
         fn = K.step_batch_threads if parallel else K.step_batch_indexed_serial
         fn(X, U, P, AT, MT, MT_index, out, aux)
         return out, aux

@@ -1,0 +1,422 @@
+"""Row-range parallelism for the plant's batch step with workers that never take the GIL.
+
+:mod:`.threads` wakes Python worker threads through ``threading.Event``; each call then hands
+the GIL back and forth, 38-48 us per call on the 2-core benchmark machine
+(``benchmarks/bench_threads.py``), a tenth of a rigid batch step of 256 vehicles. Here each
+worker thread enters one compiled, ``nogil`` loop (:func:`_worker_loop`) once and stays in it: it
+waits for a job on its control row (atomic loads; ``pause`` while spinning, then a Linux futex
+sleep), runs the rows of the job through the same compiled batch code as the serial driver
+(``kernel._run_chunk``) and posts completion on the same row. The calling thread publishes the
+jobs, runs the first range of rows itself and waits, all inside one compiled call
+(:func:`_run_all`), so no Python code runs between the rows of a call. Rows are independent:
+results equal the serial driver bit for bit (``tests/test_native_rows.py``).
+
+Waiting: a worker spins for at most ``SPIN_S`` after its last job (back-to-back batch steps keep
+it awake), then sleeps on a futex (50 ms timeout, then it checks again); a sleeping worker is
+woken with ``FUTEX_WAKE`` by the publisher (a Dekker handshake on the ``SLEEP`` and ``SEQ`` slots,
+both sequentially consistent, so a wake-up cannot be lost). The calling thread spins for its
+workers up to ``SPIN_S`` and then yields its core (``sched_yield``) between checks, which lets
+a descheduled worker run on a loaded machine.
+
+Errors: a job that raises inside a worker is caught there and flagged; the caller then runs
+the whole batch serially, which raises the same error with its message in the calling thread
+(the kernel is deterministic and its inputs are unchanged; only the outputs are rewritten).
+
+Only on Linux x86-64 (futex and sched_yield syscall numbers, the x86 ``pause`` hint);
+elsewhere :func:`available` is False and the plant uses :mod:`.threads`. After ``fork()`` the
+child starts its own workers on its first call; workers are stopped at interpreter exit.
+"""
+
+from __future__ import annotations
+
+import atexit
+import ctypes
+import os
+import platform
+import sys
+import threading
+import time
+
+import numpy as np
+from llvmlite import ir
+from numba import carray, njit, types
+from numba.core import cgutils
+from numba.extending import intrinsic
+
+from . import kernel as K
+from .layout import N_CONTROL
+
+__all__ = ["SPIN_S", "NativeRows", "available", "step_batch_native"]
+
+#: Seconds a worker keeps spinning after its last job before it sleeps on its futex, and that
+#: the caller spins before it starts yielding its core.
+SPIN_S = 2e-4
+
+# Control row of one worker (int64 slots; N_CTRL slots = 256 bytes, rows 64-byte aligned, so
+# two workers never share a cache line).
+C_SEQ, C_DONE, C_SLEEP, C_WORD, C_ERR, C_KIND = 0, 1, 2, 3, 4, 5
+C_X, C_U, C_P, C_AT, C_MT, C_IDX, C_XO, C_AUX = 6, 7, 8, 9, 10, 11, 12, 13
+C_NB, C_NX, C_NP, C_NA, C_NAC, C_NMTR, C_NMT, C_NAUX, C_B0, C_B1 = range(14, 24)
+C_TS = 24  # struct timespec of the futex wait: seconds, nanoseconds
+C_SPIN = 26  # spin budget [cycle-counter ticks]
+C_ARG = 27  # the test job's extra argument
+N_CTRL = 32
+JOB_PLANT = 0
+JOB_TEST = 1  # tests/test_native_rows.py: fill rows, raise on one
+SEQ_EXIT = -1
+
+SYS_FUTEX = 202  # x86-64 Linux
+SYS_SCHED_YIELD = 24
+FUTEX_WAIT_PRIVATE = 128
+FUTEX_WAKE_PRIVATE = 129
+FUTEX_TIMEOUT_NS = 50_000_000
+
+
+def available() -> bool:
+    """Whether the GIL-free workers can run here (Linux on x86-64)."""
+    return sys.platform.startswith("linux") and platform.machine() in ("x86_64", "AMD64")
+
+
+if available():
+    _syscall = ctypes.CDLL(None, use_errno=True).syscall
+    _syscall.restype = ctypes.c_long
+    # every syscall argument as a long: futex(addr, op, val, timeout, addr2, val3)
+    _syscall.argtypes = [ctypes.c_long] * 7
+else:  # pragma: no cover - other platforms take the Python-thread driver
+    _syscall = None
+
+
+@intrinsic
+def _aload(typingctx, arr, i):
+    """Sequentially consistent load of ``arr[i]`` (int64)."""
+
+    def codegen(context, builder, sig, args):
+        ary = context.make_array(sig.args[0])(context, builder, args[0])
+        idx = context.cast(builder, args[1], sig.args[1], types.intp)
+        return builder.load_atomic(builder.gep(ary.data, [idx]), "seq_cst", 8)
+
+    return types.int64(arr, i), codegen
+
+
+@intrinsic
+def _astore(typingctx, arr, i, v):
+    """Sequentially consistent store ``arr[i] = v`` (int64)."""
+
+    def codegen(context, builder, sig, args):
+        ary = context.make_array(sig.args[0])(context, builder, args[0])
+        idx = context.cast(builder, args[1], sig.args[1], types.intp)
+        val = context.cast(builder, args[2], sig.args[2], types.int64)
+        builder.store_atomic(val, builder.gep(ary.data, [idx]), "seq_cst", 8)
+        return context.get_dummy_value()
+
+    return types.void(arr, i, v), codegen
+
+
+@intrinsic
+def _pause(typingctx):
+    """The x86 spin-wait hint (numba's JIT has no inline-assembly parser: the LLVM intrinsic)."""
+
+    def codegen(context, builder, sig, args):
+        fn = cgutils.get_or_insert_function(
+            builder.module, ir.FunctionType(ir.VoidType(), []), "llvm.x86.sse2.pause"
+        )
+        builder.call(fn, [])
+        return context.get_dummy_value()
+
+    return types.void(), codegen
+
+
+@intrinsic
+def _ticks(typingctx):
+    """The CPU's cycle counter (rdtsc: constant rate)."""
+
+    def codegen(context, builder, sig, args):
+        fn = cgutils.get_or_insert_function(
+            builder.module, ir.FunctionType(ir.IntType(64), []), "llvm.readcyclecounter"
+        )
+        return builder.call(fn, [])
+
+    return types.int64(), codegen
+
+
+@intrinsic
+def _fptr(typingctx, addr):
+    """The float64 pointer at address ``addr`` (published by the caller, which keeps the
+    array alive until the job is done)."""
+
+    def codegen(context, builder, sig, args):
+        return builder.inttoptr(args[0], ir.PointerType(ir.DoubleType()))
+
+    return types.CPointer(types.float64)(addr), codegen
+
+
+@intrinsic
+def _iptr(typingctx, addr):
+    """The int64 pointer at address ``addr``."""
+
+    def codegen(context, builder, sig, args):
+        return builder.inttoptr(args[0], ir.PointerType(ir.IntType(64)))
+
+    return types.CPointer(types.int64)(addr), codegen
+
+
+@njit(cache=True, nogil=True)
+def _job(C):
+    """Run the job published in control row ``C`` (rows C[C_B0] <= b < C[C_B1])."""
+    nb = C[C_NB]
+    b0 = C[C_B0]
+    b1 = C[C_B1]
+    if C[C_KIND] == JOB_TEST:
+        out = carray(_fptr(C[C_X]), nb)
+        for k in range(b0, b1):
+            if k == C[C_ARG]:
+                raise ValueError("bad row")
+            out[k] = k
+        return
+    X = carray(_fptr(C[C_X]), (nb, C[C_NX]))
+    U = carray(_fptr(C[C_U]), (nb, N_CONTROL))
+    P = carray(_fptr(C[C_P]), (nb, C[C_NP]))
+    AT = carray(_fptr(C[C_AT]), (nb, C[C_NA], C[C_NAC]))
+    MT = carray(_fptr(C[C_MT]), (C[C_NMTR], C[C_NMT]))
+    XO = carray(_fptr(C[C_XO]), (nb, C[C_NX]))
+    AUX = carray(_fptr(C[C_AUX]), (nb, C[C_NAUX]))
+    if C[C_IDX] != 0:
+        K._run_chunk(X, U, P, AT, MT, carray(_iptr(C[C_IDX]), nb), XO, AUX, b0, b1)
+    else:
+        K._run_chunk(X, U, P, AT, MT, None, XO, AUX, b0, b1)
+
+
+@njit(cache=True, nogil=True)
+def _worker_loop(C, sysc):
+    """A worker's whole life: wait for a new sequence number in C[C_SEQ], run the job, post
+    the number in C[C_DONE]; return on SEQ_EXIT. ``sysc``: libc's ``syscall``."""
+    last = _aload(C, C_DONE)
+    word = C.ctypes.data + 8 * C_WORD
+    ts = C.ctypes.data + 8 * C_TS
+    while True:
+        t0 = _ticks()
+        s = _aload(C, C_SEQ)
+        while s == last:
+            _pause()
+            if _ticks() - t0 > C[C_SPIN]:
+                w = _aload(C, C_WORD)
+                _astore(C, C_SLEEP, 1)
+                # the publisher stores SEQ, then loads SLEEP; this thread stores SLEEP, then
+                # loads SEQ: one of the two sees the other's store
+                if _aload(C, C_SEQ) == last:
+                    sysc(SYS_FUTEX, word, FUTEX_WAIT_PRIVATE, w, ts, 0, 0)
+                _astore(C, C_SLEEP, 0)
+                t0 = _ticks()
+            s = _aload(C, C_SEQ)
+        if s == SEQ_EXIT:
+            return
+        err = 0
+        try:
+            _job(C)
+        except Exception:  # the caller reruns the batch serially to raise it with its message
+            err = 1
+        C[C_ERR] = err
+        _astore(C, C_DONE, s)
+        last = s
+
+
+@njit(cache=True, nogil=True)
+def _wake(C, sysc):
+    """Wake the worker of row ``C`` if it sleeps (after a new C[C_SEQ] is stored)."""
+    if _aload(C, C_SLEEP) != 0:
+        _astore(C, C_WORD, (_aload(C, C_WORD) + 1) & 0x3FFFFFFF)
+        sysc(SYS_FUTEX, C.ctypes.data + 8 * C_WORD, FUTEX_WAKE_PRIVATE, 1, 0, 0, 0)
+
+
+@njit(cache=True, nogil=True)
+def _wait(C, seq, sysc):
+    """Wait until the worker of row ``C`` posts ``seq``; its error flag."""
+    t0 = _ticks()
+    while _aload(C, C_DONE) != seq:
+        _pause()
+        if _ticks() - t0 > C[C_SPIN]:
+            sysc(SYS_SCHED_YIELD, 0, 0, 0, 0, 0, 0)
+    return C[C_ERR]
+
+
+@njit(cache=True, nogil=True)
+def _run_all(CC, seq, X, U, P, AT, MT, IDX, has_idx, XO, AUX, sysc):
+    """One batch step over the rows of X: worker i (row i of CC) gets range i + 1 of
+    ``CC.shape[0] + 1`` contiguous ranges, this thread range 0. Returns whether any range
+    raised (the caller reruns the batch serially)."""
+    nw = CC.shape[0]
+    k = nw + 1
+    n = X.shape[0]
+    for i in range(nw):
+        C = CC[i]
+        C[C_KIND] = JOB_PLANT
+        C[C_X] = X.ctypes.data
+        C[C_U] = U.ctypes.data
+        C[C_P] = P.ctypes.data
+        C[C_AT] = AT.ctypes.data
+        C[C_MT] = MT.ctypes.data
+        C[C_IDX] = IDX.ctypes.data if has_idx else 0
+        C[C_XO] = XO.ctypes.data
+        C[C_AUX] = AUX.ctypes.data
+        C[C_NB] = n
+        C[C_NX] = X.shape[1]
+        C[C_NP] = P.shape[1]
+        C[C_NA] = AT.shape[1]
+        C[C_NAC] = AT.shape[2]
+        C[C_NMTR] = MT.shape[0]
+        C[C_NMT] = MT.shape[1]
+        C[C_NAUX] = AUX.shape[1]
+        C[C_B0] = n * (i + 1) // k
+        C[C_B1] = n * (i + 2) // k
+        _astore(C, C_SEQ, seq)
+        _wake(C, sysc)
+    bad = False
+    try:
+        if has_idx:
+            K._run_chunk(X, U, P, AT, MT, IDX, XO, AUX, 0, n // k)
+        else:
+            K._run_chunk(X, U, P, AT, MT, None, XO, AUX, 0, n // k)
+    except Exception:
+        bad = True
+    for i in range(nw):  # always wait: the workers write into the caller's arrays
+        if _wait(CC[i], seq, sysc) != 0:
+            bad = True
+    return bad
+
+
+@njit(cache=True, nogil=True)
+def _run_test(CC, seq, out, bad_row, sysc):
+    """:func:`_run_all` for the test job (``out[k] = k``, ValueError at ``bad_row``)."""
+    nw = CC.shape[0]
+    k = nw + 1
+    n = out.shape[0]
+    for i in range(nw):
+        C = CC[i]
+        C[C_KIND] = JOB_TEST
+        C[C_X] = out.ctypes.data
+        C[C_NB] = n
+        C[C_ARG] = bad_row
+        C[C_B0] = n * (i + 1) // k
+        C[C_B1] = n * (i + 2) // k
+        _astore(C, C_SEQ, seq)
+        _wake(C, sysc)
+    bad = False
+    try:
+        for r in range(0, n // k):
+            if r == bad_row:
+                raise ValueError("bad row")
+            out[r] = r
+    except Exception:
+        bad = True
+    for i in range(nw):
+        if _wait(CC[i], seq, sysc) != 0:
+            bad = True
+    return bad
+
+
+@njit(cache=True)
+def _read_ticks():
+    return _ticks()
+
+
+@njit(cache=True, nogil=True)
+def _post_exit(C, sysc):
+    _astore(C, C_SEQ, SEQ_EXIT)
+    _wake(C, sysc)
+
+
+def _ticks_per_second() -> float:
+    t0, c0 = time.perf_counter(), _read_ticks()
+    time.sleep(0.01)
+    return (_read_ticks() - c0) / (time.perf_counter() - t0)
+
+
+class NativeRows:
+    """The calling thread plus ``k - 1`` GIL-free workers (see the module docstring); one
+    caller at a time."""
+
+    def __init__(self) -> None:
+        self._pid = None
+        self._lock = threading.Lock()
+        self._seq = 0
+        self._threads: list[threading.Thread] = []
+        self.CC = np.zeros((0, N_CTRL), np.int64)
+        self._tps = None
+
+    @property
+    def n_workers(self) -> int:
+        return len(self._threads) if self._pid == os.getpid() else 0
+
+    def _start(self, nw: int) -> None:
+        if self._pid == os.getpid():
+            self._stop()
+        self._pid = os.getpid()
+        if self._tps is None:
+            self._tps = _ticks_per_second()
+        buf = np.zeros((nw + 1) * N_CTRL, np.int64)
+        off = (-buf.ctypes.data % 64) // 8
+        CC = buf[off : off + nw * N_CTRL].reshape(nw, N_CTRL)
+        CC[:, C_TS + 1] = FUTEX_TIMEOUT_NS
+        CC[:, C_SPIN] = int(SPIN_S * self._tps)
+        self.CC = CC
+        self._seq = 0
+        self._threads = []
+        for i in range(nw):
+            # the thread's arguments keep its control row alive while it runs
+            t = threading.Thread(
+                target=_worker_loop, args=(CC[i], _syscall), daemon=True, name="spaceplane-native"
+            )
+            t.start()
+            self._threads.append(t)
+
+    def _stop(self) -> None:
+        """Post the exit job to this process's workers and join them."""
+        if self._pid != os.getpid():
+            return
+        for i in range(len(self._threads)):
+            _post_exit(self.CC[i], _syscall)
+        for t in self._threads:
+            t.join(timeout=5.0)
+        self._threads = []
+
+    def _ready(self, k: int) -> None:
+        if self._pid != os.getpid() or len(self._threads) != k - 1:
+            self._start(k - 1)
+
+    def step(self, X, U, P, AT, MT, MT_index, XO, AUX, k: int) -> None:
+        """``kernel.step_batch_indexed_serial`` over k threads (k >= 2)."""
+        has = MT_index is not None
+        idx = MT_index if has else _NO_INDEX
+        for a in (X, U, P, AT, MT, XO, AUX):
+            # the workers rebuild the arrays from their addresses as C-contiguous float64
+            if a.dtype != np.float64 or not a.flags.c_contiguous:
+                raise TypeError("plant batch arrays must be C-contiguous float64")
+        if has and (idx.dtype != np.int64 or not idx.flags.c_contiguous):
+            raise TypeError("MT_index must be a C-contiguous int64 array")
+        with self._lock:
+            self._ready(k)
+            self._seq += 1
+            bad = _run_all(self.CC, self._seq, X, U, P, AT, MT, idx, has, XO, AUX, _syscall)
+        if bad:
+            # raises the worker's (or this thread's) error with its message
+            K.step_batch_indexed_serial(X, U, P, AT, MT, MT_index, XO, AUX)
+
+    def run_test(self, out: np.ndarray, bad_row: int, k: int) -> None:
+        """The test job over k threads: ``out[r] = r``, ValueError("bad row") at ``bad_row``."""
+        with self._lock:
+            self._ready(k)
+            self._seq += 1
+            bad = _run_test(self.CC, self._seq, out, bad_row, _syscall)
+        if bad:
+            raise ValueError("bad row")
+
+
+_NO_INDEX = np.zeros(1, np.int64)
+_RUNNER = NativeRows()
+atexit.register(_RUNNER._stop)
+
+
+def step_batch_native(X, U, P, AT, MT, MT_index, XO, AUX, k: int) -> None:
+    """One batch step on ``k`` threads, the caller's included (k >= 2; the process's shared
+    :class:`NativeRows`)."""
+    _RUNNER.step(X, U, P, AT, MT, MT_index, XO, AUX, k)
