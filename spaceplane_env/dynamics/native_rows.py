@@ -161,17 +161,22 @@ def _iptr(typingctx, addr):
 
 
 @njit(cache=True, nogil=True)
+def _fill_rows(out, bad_row, b0, b1):
+    """The test job: ``out[k] = k`` for rows b0 <= k < b1, ValueError at ``bad_row``."""
+    for k in range(b0, b1):
+        if k == bad_row:
+            raise ValueError("bad row")
+        out[k] = k
+
+
+@njit(cache=True, nogil=True)
 def _job(C):
     """Run the job published in control row ``C`` (rows C[C_B0] <= b < C[C_B1])."""
     nb = C[C_NB]
     b0 = C[C_B0]
     b1 = C[C_B1]
     if C[C_KIND] == JOB_TEST:
-        out = carray(_fptr(C[C_X]), nb)
-        for k in range(b0, b1):
-            if k == C[C_ARG]:
-                raise ValueError("bad row")
-            out[k] = k
+        _fill_rows(carray(_fptr(C[C_X]), nb), C[C_ARG], b0, b1)
         return
     X = carray(_fptr(C[C_X]), (nb, C[C_NX]))
     U = carray(_fptr(C[C_U]), (nb, N_CONTROL))
@@ -240,6 +245,26 @@ def _wait(C, seq, sysc):
 
 
 @njit(cache=True, nogil=True)
+def _post(C, seq, b0, b1, sysc):
+    """Give rows b0 <= b < b1 of the job written into ``C`` to its worker as job ``seq``."""
+    C[C_B0] = b0
+    C[C_B1] = b1
+    _astore(C, C_SEQ, seq)
+    _wake(C, sysc)
+
+
+@njit(cache=True, nogil=True)
+def _wait_all(CC, seq, sysc):
+    """Wait for every worker (always: they write into the caller's arrays); whether any
+    raised."""
+    bad = False
+    for i in range(CC.shape[0]):
+        if _wait(CC[i], seq, sysc) != 0:
+            bad = True
+    return bad
+
+
+@njit(cache=True, nogil=True)
 def _run_all(CC, seq, X, U, P, AT, MT, IDX, has_idx, XO, AUX, sysc):
     """One batch step over the rows of X: worker i (row i of CC) gets range i + 1 of
     ``CC.shape[0] + 1`` contiguous ranges, this thread range 0. Returns whether any range
@@ -266,10 +291,7 @@ def _run_all(CC, seq, X, U, P, AT, MT, IDX, has_idx, XO, AUX, sysc):
         C[C_NMTR] = MT.shape[0]
         C[C_NMT] = MT.shape[1]
         C[C_NAUX] = AUX.shape[1]
-        C[C_B0] = n * (i + 1) // k
-        C[C_B1] = n * (i + 2) // k
-        _astore(C, C_SEQ, seq)
-        _wake(C, sysc)
+        _post(C, seq, n * (i + 1) // k, n * (i + 2) // k, sysc)
     bad = False
     try:
         if has_idx:
@@ -278,10 +300,7 @@ def _run_all(CC, seq, X, U, P, AT, MT, IDX, has_idx, XO, AUX, sysc):
             K._run_chunk(X, U, P, AT, MT, None, XO, AUX, 0, n // k)
     except Exception:
         bad = True
-    for i in range(nw):  # always wait: the workers write into the caller's arrays
-        if _wait(CC[i], seq, sysc) != 0:
-            bad = True
-    return bad
+    return _wait_all(CC, seq, sysc) or bad
 
 
 @njit(cache=True, nogil=True)
@@ -296,22 +315,13 @@ def _run_test(CC, seq, out, bad_row, sysc):
         C[C_X] = out.ctypes.data
         C[C_NB] = n
         C[C_ARG] = bad_row
-        C[C_B0] = n * (i + 1) // k
-        C[C_B1] = n * (i + 2) // k
-        _astore(C, C_SEQ, seq)
-        _wake(C, sysc)
+        _post(C, seq, n * (i + 1) // k, n * (i + 2) // k, sysc)
     bad = False
     try:
-        for r in range(0, n // k):
-            if r == bad_row:
-                raise ValueError("bad row")
-            out[r] = r
+        _fill_rows(out, bad_row, 0, n // k)
     except Exception:
         bad = True
-    for i in range(nw):
-        if _wait(CC[i], seq, sysc) != 0:
-            bad = True
-    return bad
+    return _wait_all(CC, seq, sysc) or bad
 
 
 @njit(cache=True)
