@@ -83,6 +83,10 @@ def test_errors_reach_the_caller_with_their_message():
     out[:] = -1.0
     r.run_test(out, -1, 3)  # still usable afterwards
     assert np.array_equal(out, np.arange(11.0))
+    threads = list(r._threads)
+    out[:] = -1.0
+    r.run_test(out, -1, 2)  # fewer threads: one of the two workers, no restart
+    assert np.array_equal(out, np.arange(11.0)) and r._threads == threads
     r._stop()
     assert r.n_workers == 0
 

@@ -389,9 +389,12 @@ class NativeRows:
             t.join(timeout=5.0)
         self._threads = []
 
-    def _ready(self, k: int) -> None:
-        if self._pid != os.getpid() or len(self._threads) != k - 1:
+    def _ready(self, k: int) -> np.ndarray:
+        """The control rows of ``k - 1`` workers; the pool only grows (a batch smaller than the
+        thread count uses fewer workers instead of restarting them)."""
+        if self._pid != os.getpid() or len(self._threads) < k - 1:
             self._start(k - 1)
+        return self.CC[: k - 1]
 
     def step(self, X, U, P, AT, MT, MT_index, XO, AUX, k: int) -> None:
         """``kernel.step_batch_indexed_serial`` over k threads (k >= 2)."""
@@ -404,9 +407,9 @@ class NativeRows:
         if has and (idx.dtype != np.int64 or not idx.flags.c_contiguous):
             raise TypeError("MT_index must be a C-contiguous int64 array")
         with self._lock:
-            self._ready(k)
+            CC = self._ready(k)
             self._seq += 1
-            bad = _run_all(self.CC, self._seq, X, U, P, AT, MT, idx, has, XO, AUX, _syscall)
+            bad = _run_all(CC, self._seq, X, U, P, AT, MT, idx, has, XO, AUX, _syscall)
         if bad:
             # raises the worker's (or this thread's) error with its message
             K.step_batch_indexed_serial(X, U, P, AT, MT, MT_index, XO, AUX)
@@ -414,9 +417,9 @@ class NativeRows:
     def run_test(self, out: np.ndarray, bad_row: int, k: int) -> None:
         """The test job over k threads: ``out[r] = r``, ValueError("bad row") at ``bad_row``."""
         with self._lock:
-            self._ready(k)
+            CC = self._ready(k)
             self._seq += 1
-            bad = _run_test(self.CC, self._seq, out, bad_row, _syscall)
+            bad = _run_test(CC, self._seq, out, bad_row, _syscall)
         if bad:
             raise ValueError("bad row")
 
