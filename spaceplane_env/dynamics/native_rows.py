@@ -22,9 +22,11 @@ Errors: a job that raises inside a worker is caught there and flagged; the calle
 the whole batch serially, which raises the same error with its message in the calling thread
 (the kernel is deterministic and its inputs are unchanged; only the outputs are rewritten).
 
-Only on Linux x86-64 (futex and sched_yield syscall numbers, the x86 ``pause`` hint);
-elsewhere :func:`available` is False and the plant uses :mod:`.threads`. After ``fork()`` the
-child starts its own workers on its first call; workers are stopped at interpreter exit.
+The pool grows to the largest thread count asked for; a call with fewer threads uses the first
+workers only. Only on Linux x86-64 (futex and sched_yield syscall numbers, the x86 ``pause``
+hint); elsewhere :func:`available` is False and the plant uses :mod:`.threads`. After
+``fork()`` the child starts its own workers on its first call; workers are stopped at
+interpreter exit.
 """
 
 from __future__ import annotations
