@@ -6,6 +6,7 @@ Prints env.step per second for ``spaceplane_env/TVCAttitude-v0`` as ``gymnasium.
 it (TimeLimit, OrderEnforcing, PassiveEnvChecker; with and without the episode trace), for
 Acrobot-v1, Pendulum-v1 and LunarLanderContinuous-v3 (when Box2D is installed), the batched
 vector env's env-steps per second at N = 1024 (best block of 40 steps, median block beside it),
+the same with slosh on at N = 256 (``--slosh-envs``), row by row and with ``slosh_lockstep``,
 and the reset time. Targets (issue 7): >= 20,000
 steps/s single (and faster than Acrobot-v1), >= 500,000 env-steps/s batched, reset < 1 ms.
 The vector env's rate is also given per CPU-second of this process (all threads), which other
@@ -52,16 +53,14 @@ def reset_time_s(env, n: int = 2000) -> float:
 _CPU: dict[str, float] = {}
 
 
-def vector_steps_per_s(n_envs: int, n_steps: int) -> tuple[float, float]:
-    """(env-steps/s of the vector env, vehicle-steps/s of its plant kernel call alone)."""
-    vec = TVCAttitudeVectorEnv(n_envs, mach=15.0)
+def _vector_blocks(vec, n_envs: int, n_steps: int) -> tuple[float, float, float]:
+    """(best, median, per CPU-second) env-steps/s of ``vec`` in blocks of 40 steps: the best
+    block is reported (a shared machine's other load and CPU steal come in bursts)."""
     vec.reset(seed=0)
     rng = np.random.default_rng(0)
     a = rng.uniform(-0.1, 0.1, size=(n_envs, 3)).astype(np.float32)
     for _ in range(20):
         vec.step(a)
-    # blocks of 40 steps: the best block is reported (a shared machine's other load and CPU
-    # steal come in bursts), the median beside it
     rates = []
     c0 = time.process_time()
     for _ in range(max(1, n_steps // 40)):
@@ -69,9 +68,14 @@ def vector_steps_per_s(n_envs: int, n_steps: int) -> tuple[float, float]:
         for _ in range(40):
             vec.step(a)
         rates.append(n_envs * 40 / (time.perf_counter() - t0))
-    env_rate = max(rates)
-    _CPU["vector_median"] = float(np.median(rates))
-    _CPU["vector"] = n_envs * 40 * len(rates) / max(time.process_time() - c0, 1e-9)
+    cpu = n_envs * 40 * len(rates) / max(time.process_time() - c0, 1e-9)
+    return max(rates), float(np.median(rates)), cpu
+
+
+def vector_steps_per_s(n_envs: int, n_steps: int) -> tuple[float, float]:
+    """(env-steps/s of the vector env, vehicle-steps/s of its plant kernel call alone)."""
+    vec = TVCAttitudeVectorEnv(n_envs, mach=15.0)
+    env_rate, _CPU["vector_median"], _CPU["vector"] = _vector_blocks(vec, n_envs, n_steps)
     fl = vec.fleet
     X, XO, AUX = fl.X.copy(), fl.XO.copy(), fl.AUX.copy()
     prates = []
@@ -89,9 +93,15 @@ def main(argv=None) -> int:
     ap.add_argument("--steps", type=int, default=20000)
     ap.add_argument("--num-envs", type=int, default=1024)
     ap.add_argument("--vector-steps", type=int, default=400)
+    ap.add_argument(
+        "--slosh-envs",
+        type=int,
+        default=256,
+        help="sub-envs of the slosh-on vector env lines (row by row and slosh_lockstep)",
+    )
     ap.add_argument("--json", action="store_true")
     args = ap.parse_args(argv)
-    for name in ("steps", "num_envs", "vector_steps"):
+    for name in ("steps", "num_envs", "vector_steps", "slosh_envs"):
         if getattr(args, name) < 1:
             ap.error(f"--{name.replace('_', '-')} must be >= 1, got {getattr(args, name)}")
 
@@ -127,6 +137,13 @@ def main(argv=None) -> int:
     res[f"vector_n{args.num_envs}_env_steps_per_s_median_block"] = _CPU["vector_median"]
     res[f"vector_n{args.num_envs}_env_steps_per_cpu_s"] = _CPU["vector"]
     res[f"plant_kernel_only_n{args.num_envs}_vehicle_steps_per_s"] = plant_rate
+    ns = args.slosh_envs
+    for lock in (False, True):
+        vec = TVCAttitudeVectorEnv(ns, mach=15.0, slosh=True, slosh_lockstep=lock)
+        best, med, _ = _vector_blocks(vec, ns, max(80, args.vector_steps // 2))
+        key = f"vector_slosh_n{ns}{'_lockstep' if lock else ''}_env_steps_per_s"
+        res[key] = best
+        res[key + "_median_block"] = med
     res["load_average_1min_at_end"] = os.getloadavg()[0]
     res["ratio_tvc_to_acrobot"] = res["tvc_steps_per_s"] / res["acrobot_v1_steps_per_s"]
     if args.json:

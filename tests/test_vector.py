@@ -251,3 +251,52 @@ def test_vector_reset_and_constructor_arguments_are_named():
         vec.reset(options="x")
     with pytest.raises(ValueError, match="slosh must be True or False"):
         TVCAttitudeVectorEnv(2, slosh="no")
+
+
+def _run_lockstep_pair(n, n_steps, seed=4):
+    """A vector env with slosh stepped row by row and one with ``slosh_lockstep``, the same
+    random actions and fault scenarios; per step, the largest relative state difference."""
+    scen = [SCENARIOS[i % len(SCENARIOS)] for i in range(n)]
+    kw = dict(mach=[[5, 20]] * n, slosh=True, max_episode_steps=15, faults=scen)
+    ea = TVCAttitudeVectorEnv(n, **kw)
+    eb = TVCAttitudeVectorEnv(n, slosh_lockstep=True, **kw)
+    assert eb.fleet.lockstep and not ea.fleet.lockstep
+    oa, _ = ea.reset(seed=seed)
+    ob, _ = eb.reset(seed=seed)
+    assert np.array_equal(oa, ob)
+    rng = np.random.default_rng(seed)
+    worst = 0.0
+    for _ in range(n_steps):
+        # drawn for 70 rows and cut, so that the first rows act alike in every batch size
+        a = rng.uniform(-0.5, 0.5, (70, ea.single_action_space.shape[0]))[:n].astype(np.float32)
+        ra, rb = ea.step(a), eb.step(a)
+        assert np.array_equal(ra[2], rb[2]) and np.array_equal(ra[3], rb[3])
+        np.testing.assert_allclose(ra[0], rb[0], rtol=1e-6, atol=1e-6)
+        np.testing.assert_allclose(ra[1], rb[1], rtol=1e-9, atol=1e-12)
+        xa, xb = ea.fleet.X, eb.fleet.X
+        worst = max(worst, float(np.max(np.abs(xa - xb) / (np.abs(xa) + 1e-9))))
+    return eb, worst
+
+
+@pytest.mark.parametrize("n", [5, 70])
+def test_slosh_lockstep_equals_the_row_by_row_step_to_round_off(n):
+    """``slosh_lockstep``: the plant of all rows in the plant's lockstep groups (70 rows: two
+    threads of 35, with sensor noise, engine-out, stuck-nozzle and fluctuation faults and
+    autoresets); states equal the single-env arithmetic to round-off, flags exactly."""
+    eb, worst = _run_lockstep_pair(n, 40)
+    assert eb.fleet.parallel == (n >= 64)
+    assert worst < 1e-9
+
+
+def test_slosh_lockstep_rows_do_not_depend_on_the_batch():
+    """A row's lockstep result depends on its own inputs only: the first 5 rows of a batch of
+    70 (two threads) equal a batch of 5 bit for bit."""
+    small, _ = _run_lockstep_pair(5, 12, seed=9)
+    big, _ = _run_lockstep_pair(70, 12, seed=9)
+    assert np.array_equal(small.fleet.X, big.fleet.X[:5])
+
+
+def test_slosh_lockstep_is_checked_and_needs_slosh():
+    with pytest.raises(ValueError, match="slosh_lockstep must be True or False"):
+        TVCAttitudeVectorEnv(2, slosh=True, slosh_lockstep="yes")
+    assert not TVCAttitudeVectorEnv(2, slosh_lockstep=True).fleet.lockstep  # rigid: no-op

@@ -13,7 +13,13 @@ import math
 import numpy as np
 from numba import njit
 
-from spaceplane_env.dynamics.kernel import _advance_row, _keep_alive, _ws_size, _ws_views
+from spaceplane_env.dynamics.kernel import (
+    _advance_row,
+    _keep_alive,
+    _run_lanes,
+    _ws_size,
+    _ws_views,
+)
 from spaceplane_env.dynamics.layout import (
     A_OMEGA_DOT,
     A_STATUS,
@@ -497,6 +503,7 @@ def step_rows(
     noise_std,
     noise_z,
     use_delay,
+    lockstep,
     b0,
     b1,
 ):
@@ -507,6 +514,13 @@ def step_rows(
     same arithmetic. The actions must have passed :func:`actions_finite`; with the external
     assignment ``u`` and ``eta`` are already written.
 
+    ``lockstep`` (the vector env's ``slosh_lockstep``): every row's action and command first,
+    then the plant step of all rows through the plant's lockstep slosh driver
+    (``kernel._run_lanes``: groups of up to 32 vehicles, the coupled slosh kernel vectorised
+    across them; a row's result does not depend on its group), then the rest row by row. The
+    plant results then equal the one-vehicle path (the single env's) to round-off, not bit for
+    bit.
+
     Sensor faults (``corrupt``): ``history`` (n, H, 2, 3) the delay ring buffer (written only
     when ``use_delay``, i.e. ``delay_steps`` (n, 2) has an entry > 0; any array otherwise),
     ``bias`` and ``noise_std`` (n, 2, 3) [rad/s, rad/s^2], ``noise_z`` (n, 2, 3) the standard
@@ -516,9 +530,14 @@ def step_rows(
     nx = x.shape[1]
     WS = np.zeros(_ws_size(nx))
     K, H, D, W = _ws_views(WS, nx)
+    if lockstep:
+        for k in range(b0, b1):
+            _pre_row(k, a_in, mode, ac, active, action, eta, u)
+        _run_lanes(x, u, p, at, mt, mt_index, xo, aux, b0, b1)
     for k in range(b0, b1):
-        _pre_row(k, a_in, mode, ac, active, action, eta, u)
-        _advance_row(x, u, p, at, mt, mt_index[k], xo, aux, k, K, H, D, W)
+        if not lockstep:
+            _pre_row(k, a_in, mode, ac, active, action, eta, u)
+            _advance_row(x, u, p, at, mt, mt_index[k], xo, aux, k, K, H, D, W)
         _post_row(
             k,
             x,

@@ -237,6 +237,9 @@ class Fleet:
         slosh: slosh states on or off.
         cfg: the resolved configuration dict.
         record_trace: keep an EpisodeTrace per vehicle.
+        slosh_lockstep: with slosh on, step the plant of all rows in the plant's lockstep
+            groups (``_kernels.step_rows``'s ``lockstep``): faster, equal to the single env
+            to round-off instead of bit for bit.
     """
 
     def __init__(
@@ -249,6 +252,7 @@ class Fleet:
         slosh: bool,
         cfg: dict,
         record_trace: bool = False,
+        slosh_lockstep: bool = False,
     ):
         if action_mode not in ACTION_MODES:
             raise ValueError(f"action_mode must be one of {ACTION_MODES}, got {action_mode!r}")
@@ -331,6 +335,12 @@ class Fleet:
         self.step_fn = step_function(n, nx)
         # large batches split the compiled step between threads (dynamics/threads.py)
         self.parallel = self.step_fn is kernel.step_batch_threads
+        self.lockstep = bool(slosh_lockstep) and nx > L.N_RIGID
+        if self.lockstep:
+            from spaceplane_env.dynamics.plant import parallel_min_batch
+
+            # a thread's rows must fill its lockstep groups (the plant's measured crossover)
+            self.parallel = n >= parallel_min_batch(nx, lockstep=True)
         self._noise_z = np.zeros((n, 2, 3))
         self._no_history = np.zeros((1, 1, 2, 3))
         self.mode = (
@@ -629,6 +639,7 @@ class Fleet:
             fi.noise_std,
             self._noise_z,
             use_delay,
+            self.lockstep,
         )
         if self.parallel:
             run_rows(K.step_rows, self.n, *args)

@@ -34,6 +34,11 @@ class TVCAttitudeVectorEnv(VectorEnv):
             (a list of fault specs, for every sub-env); or a list of ``num_envs`` scenarios.
         task, action_mode, allocation, slosh, config, record_trace: as for the single env.
         max_episode_steps: episode length in control steps (0.04 s each).
+        slosh_lockstep: with slosh on, step the sub-envs' plants in the plant's lockstep groups
+            (the coupled slosh kernel vectorised across up to 32 vehicles; ~2.5x the
+            env-steps/s at 256 sub-envs, docs/env.md). Sub-env results then equal the single
+            env's to round-off (~1e-12 relative over an episode) instead of bit for bit; they
+            still do not depend on ``num_envs``, the row order or the thread count.
 
     With ``num_envs == 2`` a list of two numbers is one Mach range; give per-sub-env design
     points as ``[[5, 5], [10, 10]]`` then. ``infos`` is empty (for speed); the fault state is in
@@ -55,6 +60,7 @@ class TVCAttitudeVectorEnv(VectorEnv):
         max_episode_steps: int = 250,
         record_trace: bool = False,
         render_mode: str | None = None,
+        slosh_lockstep: bool = False,
     ):
         if not isinstance(num_envs, (int, np.integer)) or num_envs < 1:
             raise ValueError(f"num_envs must be an integer >= 1, got {num_envs!r}")
@@ -68,6 +74,8 @@ class TVCAttitudeVectorEnv(VectorEnv):
             raise ValueError(f"slosh must be True or False, got {slosh!r}")
         if not isinstance(record_trace, (bool, np.bool_)):
             raise ValueError(f"record_trace must be True or False, got {record_trace!r}")
+        if not isinstance(slosh_lockstep, (bool, np.bool_)):
+            raise ValueError(f"slosh_lockstep must be True or False, got {slosh_lockstep!r}")
         n = int(num_envs)
         self.num_envs = n
         self.max_episode_steps = int(max_episode_steps)
@@ -84,7 +92,15 @@ class TVCAttitudeVectorEnv(VectorEnv):
             machs = [parse_mach(mach)] * n
         task_ = parse_task(task, cfg)
         self.fleet = Fleet(
-            n, machs, task_, action_mode, allocation, bool(slosh), cfg, record_trace=record_trace
+            n,
+            machs,
+            task_,
+            action_mode,
+            allocation,
+            bool(slosh),
+            cfg,
+            record_trace=record_trace,
+            slosh_lockstep=bool(slosh_lockstep),
         )
         lim = self.fleet.gimbal_limit_rad
         self._suite: FaultSuite | None = None
