@@ -13,7 +13,7 @@ import time
 import numpy as np
 import pytest
 
-from spaceplane_env.dynamics import Plant
+from spaceplane_env.dynamics import Plant, _sync
 from spaceplane_env.dynamics import kernel as K
 from spaceplane_env.dynamics import native_rows as NR
 from spaceplane_env.dynamics.layout import N_AUX
@@ -108,18 +108,18 @@ def test_sleeping_workers_are_woken():
     r.run_test(out, -1, 2)
     t_all = 0.0
     for _ in range(10):
-        time.sleep(20 * NR.SPIN_S)  # past the spin budget: the worker sleeps on its futex
+        time.sleep(20 * _sync.SPIN_S)  # past the spin budget: the worker sleeps on its futex
         deadline = time.perf_counter() + 2.0
-        while r.CC[0, NR.C_SLEEP] != 1 and time.perf_counter() < deadline:
-            time.sleep(NR.SPIN_S)
-        assert r.CC[0, NR.C_SLEEP] == 1
+        while r.CC[0, _sync.C_SLEEP] != 1 and time.perf_counter() < deadline:
+            time.sleep(_sync.SPIN_S)
+        assert r.CC[0, _sync.C_SLEEP] == 1
         out[:] = 0.0
         t0 = time.perf_counter()
         r.run_test(out, -1, 2)
         t_all += time.perf_counter() - t0
         assert np.array_equal(out, np.arange(8.0))
     # a lost wake-up would wait for the futex timeout (50 ms) every time: 0.5 s in all
-    assert t_all < 10 * NR.FUTEX_TIMEOUT_NS * 1e-9 / 2
+    assert t_all < 10 * _sync.FUTEX_TIMEOUT_NS * 1e-9 / 2
     r._stop()
 
 

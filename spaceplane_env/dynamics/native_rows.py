@@ -11,134 +11,48 @@ jobs, runs the first range of rows itself and waits, all inside one compiled cal
 (:func:`_run_all`), so no Python code runs between the rows of a call. Rows are independent:
 results equal the serial driver bit for bit (``tests/test_native_rows.py``).
 
-Waiting: a worker spins for at most ``SPIN_S`` after its last job (back-to-back batch steps keep
-it awake), then sleeps on a futex (50 ms timeout, then it checks again); a sleeping worker is
-woken with ``FUTEX_WAKE`` by the publisher (a Dekker handshake on the ``SLEEP`` and ``SEQ`` slots,
-both sequentially consistent, so a wake-up cannot be lost). The calling thread spins for its
-workers up to ``SPIN_S`` and then yields its core (``sched_yield``) between checks, which lets
-a descheduled worker run on a loaded machine.
+Waiting (:mod:`._sync`): a worker spins for at most 0.2 ms after its last job (back-to-back
+batch steps keep it awake), then sleeps on a Linux futex that the publisher wakes; the calling
+thread spins 0.2 ms, then yields its core between checks, which lets a descheduled worker run
+on a loaded machine.
 
 Errors: a job that raises inside a worker is caught there and flagged; the caller then runs
 the whole batch serially, which raises the same error with its message in the calling thread
 (the kernel is deterministic and its inputs are unchanged; only the outputs are rewritten).
 
 The pool grows to the largest thread count asked for; a call with fewer threads uses the first
-workers only. Only on Linux x86-64 (futex and sched_yield syscall numbers, the x86 ``pause``
-hint); elsewhere :func:`available` is False and the plant uses :mod:`.threads`. After
-``fork()`` the child starts its own workers on its first call; workers are stopped at
-interpreter exit.
+workers only. Only where :func:`._sync.available` (Linux x86-64, ``SPACEPLANE_NATIVE_ROWS``
+not 0); elsewhere the plant uses :mod:`.threads`. After ``fork()`` the child starts its own
+workers on its first call; workers are stopped at interpreter exit.
 """
 
 from __future__ import annotations
 
 import atexit
-import ctypes
 import os
-import platform
-import sys
 import threading
-import time
 
 import numpy as np
 from llvmlite import ir
 from numba import carray, njit, types
-from numba.core import cgutils
 from numba.extending import intrinsic
 
+from . import _sync as S
 from . import kernel as K
+from ._sync import C_DONE, C_ERR, C_JOB0, C_JOB1, N_CTRL, SEQ_EXIT, available
 from .layout import N_CONTROL
 
-__all__ = ["SPIN_S", "NativeRows", "available", "step_batch_native"]
+__all__ = ["NativeRows", "available", "step_batch_native"]
 
-#: Seconds a worker keeps spinning after its last job before it sleeps on its futex, and that
-#: the caller spins before it starts yielding its core.
-SPIN_S = 2e-4
-
-# Control row of one worker (int64 slots; N_CTRL slots = 256 bytes, rows 64-byte aligned, so
-# two workers never share a cache line).
-C_SEQ, C_DONE, C_SLEEP, C_WORD, C_ERR, C_KIND = 0, 1, 2, 3, 4, 5
-C_X, C_U, C_P, C_AT, C_MT, C_IDX, C_XO, C_AUX = 6, 7, 8, 9, 10, 11, 12, 13
-C_NB, C_NX, C_NP, C_NA, C_NAC, C_NMTR, C_NMT, C_NAUX, C_B0, C_B1 = range(14, 24)
-C_TS = 24  # struct timespec of the futex wait: seconds, nanoseconds
-C_SPIN = 26  # spin budget [cycle-counter ticks]
-C_ARG = 27  # the test job's extra argument
-N_CTRL = 32
+# The job's slots of a control row (the signalling slots are _sync's).
+C_KIND = C_JOB0
+C_X, C_U, C_P, C_AT, C_MT, C_IDX, C_XO, C_AUX = range(C_JOB0 + 1, C_JOB0 + 9)
+C_NB, C_NX, C_NP, C_NA, C_NAC, C_NMTR, C_NMT, C_NAUX = range(C_JOB0 + 9, C_JOB0 + 17)
+C_B0, C_B1 = C_JOB0 + 17, C_JOB0 + 18
+C_ARG = C_JOB1  # the test job's extra argument
+assert C_B1 < S.C_TS and C_ARG < N_CTRL
 JOB_PLANT = 0
 JOB_TEST = 1  # tests/test_native_rows.py: fill rows, raise on one
-SEQ_EXIT = -1
-
-SYS_FUTEX = 202  # x86-64 Linux
-SYS_SCHED_YIELD = 24
-FUTEX_WAIT_PRIVATE = 128
-FUTEX_WAKE_PRIVATE = 129
-FUTEX_TIMEOUT_NS = 50_000_000
-
-
-def available() -> bool:
-    """Whether the GIL-free workers can run here (Linux on x86-64)."""
-    return sys.platform.startswith("linux") and platform.machine() in ("x86_64", "AMD64")
-
-
-if available():
-    _syscall = ctypes.CDLL(None, use_errno=True).syscall
-    _syscall.restype = ctypes.c_long
-    # every syscall argument as a long: futex(addr, op, val, timeout, addr2, val3)
-    _syscall.argtypes = [ctypes.c_long] * 7
-else:  # pragma: no cover - other platforms take the Python-thread driver
-    _syscall = None
-
-
-@intrinsic
-def _aload(typingctx, arr, i):
-    """Sequentially consistent load of ``arr[i]`` (int64)."""
-
-    def codegen(context, builder, sig, args):
-        ary = context.make_array(sig.args[0])(context, builder, args[0])
-        idx = context.cast(builder, args[1], sig.args[1], types.intp)
-        return builder.load_atomic(builder.gep(ary.data, [idx]), "seq_cst", 8)
-
-    return types.int64(arr, i), codegen
-
-
-@intrinsic
-def _astore(typingctx, arr, i, v):
-    """Sequentially consistent store ``arr[i] = v`` (int64)."""
-
-    def codegen(context, builder, sig, args):
-        ary = context.make_array(sig.args[0])(context, builder, args[0])
-        idx = context.cast(builder, args[1], sig.args[1], types.intp)
-        val = context.cast(builder, args[2], sig.args[2], types.int64)
-        builder.store_atomic(val, builder.gep(ary.data, [idx]), "seq_cst", 8)
-        return context.get_dummy_value()
-
-    return types.void(arr, i, v), codegen
-
-
-@intrinsic
-def _pause(typingctx):
-    """The x86 spin-wait hint (numba's JIT has no inline-assembly parser: the LLVM intrinsic)."""
-
-    def codegen(context, builder, sig, args):
-        fn = cgutils.get_or_insert_function(
-            builder.module, ir.FunctionType(ir.VoidType(), []), "llvm.x86.sse2.pause"
-        )
-        builder.call(fn, [])
-        return context.get_dummy_value()
-
-    return types.void(), codegen
-
-
-@intrinsic
-def _ticks(typingctx):
-    """The CPU's cycle counter (rdtsc: constant rate)."""
-
-    def codegen(context, builder, sig, args):
-        fn = cgutils.get_or_insert_function(
-            builder.module, ir.FunctionType(ir.IntType(64), []), "llvm.readcyclecounter"
-        )
-        return builder.call(fn, [])
-
-    return types.int64(), codegen
 
 
 @intrinsic
@@ -195,26 +109,11 @@ def _job(C):
 
 @njit(cache=True, nogil=True)
 def _worker_loop(C, sysc):
-    """A worker's whole life: wait for a new sequence number in C[C_SEQ], run the job, post
-    the number in C[C_DONE]; return on SEQ_EXIT. ``sysc``: libc's ``syscall``."""
-    last = _aload(C, C_DONE)
-    word = C.ctypes.data + 8 * C_WORD
-    ts = C.ctypes.data + 8 * C_TS
+    """A worker's whole life: wait for a new job number in C[C_SEQ], run the job, post the
+    number in C[C_DONE]; return on SEQ_EXIT. ``sysc``: libc's ``syscall``."""
+    last = S.aload(C, C_DONE)
     while True:
-        t0 = _ticks()
-        s = _aload(C, C_SEQ)
-        while s == last:
-            _pause()
-            if _ticks() - t0 > C[C_SPIN]:
-                w = _aload(C, C_WORD)
-                _astore(C, C_SLEEP, 1)
-                # the publisher stores SEQ, then loads SLEEP; this thread stores SLEEP, then
-                # loads SEQ: one of the two sees the other's store
-                if _aload(C, C_SEQ) == last:
-                    sysc(SYS_FUTEX, word, FUTEX_WAIT_PRIVATE, w, ts, 0, 0)
-                _astore(C, C_SLEEP, 0)
-                t0 = _ticks()
-            s = _aload(C, C_SEQ)
+        s = S.wait_new(C, last, sysc)
         if s == SEQ_EXIT:
             return
         err = 0
@@ -223,27 +122,8 @@ def _worker_loop(C, sysc):
         except Exception:  # the caller reruns the batch serially to raise it with its message
             err = 1
         C[C_ERR] = err
-        _astore(C, C_DONE, s)
+        S.post_done(C, s)
         last = s
-
-
-@njit(cache=True, nogil=True)
-def _wake(C, sysc):
-    """Wake the worker of row ``C`` if it sleeps (after a new C[C_SEQ] is stored)."""
-    if _aload(C, C_SLEEP) != 0:
-        _astore(C, C_WORD, (_aload(C, C_WORD) + 1) & 0x3FFFFFFF)
-        sysc(SYS_FUTEX, C.ctypes.data + 8 * C_WORD, FUTEX_WAKE_PRIVATE, 1, 0, 0, 0)
-
-
-@njit(cache=True, nogil=True)
-def _wait(C, seq, sysc):
-    """Wait until the worker of row ``C`` posts ``seq``; its error flag."""
-    t0 = _ticks()
-    while _aload(C, C_DONE) != seq:
-        _pause()
-        if _ticks() - t0 > C[C_SPIN]:
-            sysc(SYS_SCHED_YIELD, 0, 0, 0, 0, 0, 0)
-    return C[C_ERR]
 
 
 @njit(cache=True, nogil=True)
@@ -251,19 +131,7 @@ def _post(C, seq, b0, b1, sysc):
     """Give rows b0 <= b < b1 of the job written into ``C`` to its worker as job ``seq``."""
     C[C_B0] = b0
     C[C_B1] = b1
-    _astore(C, C_SEQ, seq)
-    _wake(C, sysc)
-
-
-@njit(cache=True, nogil=True)
-def _wait_all(CC, seq, sysc):
-    """Wait for every worker (always: they write into the caller's arrays); whether any
-    raised."""
-    bad = False
-    for i in range(CC.shape[0]):
-        if _wait(CC[i], seq, sysc) != 0:
-            bad = True
-    return bad
+    S.post(C, seq, sysc)
 
 
 @njit(cache=True, nogil=True)
@@ -302,7 +170,7 @@ def _run_all(CC, seq, X, U, P, AT, MT, IDX, has_idx, XO, AUX, sysc):
             K._run_chunk(X, U, P, AT, MT, None, XO, AUX, 0, n // k)
     except Exception:
         bad = True
-    return _wait_all(CC, seq, sysc) or bad
+    return S.wait_all(CC, seq, sysc) or bad
 
 
 @njit(cache=True, nogil=True)
@@ -323,24 +191,7 @@ def _run_test(CC, seq, out, bad_row, sysc):
         _fill_rows(out, bad_row, 0, n // k)
     except Exception:
         bad = True
-    return _wait_all(CC, seq, sysc) or bad
-
-
-@njit(cache=True)
-def _read_ticks():
-    return _ticks()
-
-
-@njit(cache=True, nogil=True)
-def _post_exit(C, sysc):
-    _astore(C, C_SEQ, SEQ_EXIT)
-    _wake(C, sysc)
-
-
-def _ticks_per_second() -> float:
-    t0, c0 = time.perf_counter(), _read_ticks()
-    time.sleep(0.01)
-    return (_read_ticks() - c0) / (time.perf_counter() - t0)
+    return S.wait_all(CC, seq, sysc) or bad
 
 
 class NativeRows:
@@ -353,7 +204,6 @@ class NativeRows:
         self._seq = 0
         self._threads: list[threading.Thread] = []
         self.CC = np.zeros((0, N_CTRL), np.int64)
-        self._tps = None
 
     @property
     def n_workers(self) -> int:
@@ -363,20 +213,14 @@ class NativeRows:
         if self._pid == os.getpid():
             self._stop()
         self._pid = os.getpid()
-        if self._tps is None:
-            self._tps = _ticks_per_second()
-        buf = np.zeros((nw + 1) * N_CTRL, np.int64)
-        off = (-buf.ctypes.data % 64) // 8
-        CC = buf[off : off + nw * N_CTRL].reshape(nw, N_CTRL)
-        CC[:, C_TS + 1] = FUTEX_TIMEOUT_NS
-        CC[:, C_SPIN] = int(SPIN_S * self._tps)
+        CC = S.control_rows(nw)
         self.CC = CC
         self._seq = 0
         self._threads = []
         for i in range(nw):
             # the thread's arguments keep its control row alive while it runs
             t = threading.Thread(
-                target=_worker_loop, args=(CC[i], _syscall), daemon=True, name="spaceplane-native"
+                target=_worker_loop, args=(CC[i], S.syscall), daemon=True, name="spaceplane-native"
             )
             t.start()
             self._threads.append(t)
@@ -386,7 +230,7 @@ class NativeRows:
         if self._pid != os.getpid():
             return
         for i in range(len(self._threads)):
-            _post_exit(self.CC[i], _syscall)
+            S.post(self.CC[i], SEQ_EXIT, S.syscall)
         for t in self._threads:
             t.join(timeout=5.0)
         self._threads = []
@@ -411,7 +255,7 @@ class NativeRows:
         with self._lock:
             CC = self._ready(k)
             self._seq += 1
-            bad = _run_all(CC, self._seq, X, U, P, AT, MT, idx, has, XO, AUX, _syscall)
+            bad = _run_all(CC, self._seq, X, U, P, AT, MT, idx, has, XO, AUX, S.syscall)
         if bad:
             # raises the worker's (or this thread's) error with its message
             K.step_batch_indexed_serial(X, U, P, AT, MT, MT_index, XO, AUX)
@@ -421,7 +265,7 @@ class NativeRows:
         with self._lock:
             CC = self._ready(k)
             self._seq += 1
-            bad = _run_test(CC, self._seq, out, bad_row, _syscall)
+            bad = _run_test(CC, self._seq, out, bad_row, S.syscall)
         if bad:
             raise ValueError("bad row")
 
