@@ -300,3 +300,28 @@ def test_slosh_lockstep_is_checked_and_needs_slosh():
     with pytest.raises(ValueError, match="slosh_lockstep must be True or False"):
         TVCAttitudeVectorEnv(2, slosh=True, slosh_lockstep="yes")
     assert not TVCAttitudeVectorEnv(2, slosh_lockstep=True).fleet.lockstep  # rigid: no-op
+
+
+def test_traces_longer_than_the_first_buffer_grow_and_keep_their_rows():
+    """Episodes past the trace buffer's first 256 rows (it doubles): the single env's trace
+    keeps every earlier row and equals the vector env's, whose rows restart at autoresets."""
+    n_steps = 600
+    single = gym.make(ENV_ID, mach=15.0, max_episode_steps=n_steps + 10)
+    vec = TVCAttitudeVectorEnv(2, mach=15.0, max_episode_steps=n_steps + 10, record_trace=True)
+    from baselines.policies import IndiPolicy
+
+    policy = IndiPolicy.from_env(single)  # flies the whole episode (zero actions diverge)
+    obs, _ = single.reset(seed=3)
+    vec.reset(seed=3)
+    early = None
+    for k in range(n_steps):
+        a, _ = policy.predict(obs, deterministic=True)
+        obs, _, term, _, _ = single.step(a)
+        vec.step(np.tile(np.asarray(a, dtype=np.float32), (2, 1)))
+        assert not term
+        if k == 200:
+            early = single.unwrapped.fleet.trace_columns(0).copy()
+    tr = single.unwrapped.fleet.trace_columns(0)
+    assert tr.shape[0] == n_steps + 1 and single.unwrapped.fleet.tbuf.shape[1] >= n_steps + 1
+    assert np.array_equal(tr[: early.shape[0]], early)
+    assert np.array_equal(tr, vec.fleet.trace_columns(0))

@@ -300,6 +300,9 @@ class Fleet:
         self.cmd_times = np.full((n, MAX_SEGMENTS), np.inf)
         self.cmd_vals = np.zeros((n, MAX_SEGMENTS, 3))
         self.steps = np.zeros(n, dtype=np.int64)
+        # an upper bound of steps.max() (a step adds at most 1, resets only lower it): the
+        # trace buffer's size check reads it instead of reducing steps every step
+        self._steps_bound = 0
         self.rates_meas = np.zeros((n, 3))
         self.acc_meas = np.zeros((n, 3))
         self.obs = np.zeros((n, K.N_OBS_BASE + self.n_action), dtype=np.float32)
@@ -572,10 +575,13 @@ class Fleet:
             self.apply_due(active)
         if self._pnom_dirty.any() or self.fi.dirty.any():
             self._sync_params()
-        if self.record_trace and int(self.steps.max()) + 1 >= self.tbuf.shape[1]:
-            grown = np.zeros((self.n, 2 * self.tbuf.shape[1], self.tbuf.shape[2]))
-            grown[:, : self.tbuf.shape[1]] = self.tbuf
-            self.tbuf = grown
+        if self.record_trace and self._steps_bound + 1 >= self.tbuf.shape[1]:
+            self._steps_bound = int(self.steps.max())
+            if self._steps_bound + 1 >= self.tbuf.shape[1]:
+                grown = np.zeros((self.n, 2 * self.tbuf.shape[1], self.tbuf.shape[2]))
+                grown[:, : self.tbuf.shape[1]] = self.tbuf
+                self.tbuf = grown
+        self._steps_bound += 1
         if self.mode == K.MODE_EXTERNAL:
             K.clip_actions(a, act, self.action)
             for k in np.flatnonzero(act):

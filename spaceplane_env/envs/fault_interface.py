@@ -90,7 +90,7 @@ class FaultInterface:
     @property
     def pending_any(self) -> bool:
         """Whether any vehicle has a fault waiting for its onset."""
-        return bool(np.isfinite(self.next_onset_s).any())
+        return bool(self.next_onset_s.min() < math.inf)  # never NaN: inf or an onset time
 
     def record(self, spec: FaultSpec, time_s: float, index: int = 0) -> None:
         """Note an applied fault for ``info['faults']`` and the episode trace's events."""
