@@ -324,6 +324,7 @@ class Fleet:
         self.fi.on_apply = self._on_fault
         # rows whose nominal parameters changed since the last _sync_params
         self._pnom_dirty = np.ones(n, dtype=bool)
+        self._pnom_any = True
         self.history = None  # sensor-delay ring buffer, allocated on first use
         # Trace rows are written by the compiled step into tbuf; EpisodeTrace objects are built
         # from it only when asked for (self.trace(k)), so recording costs almost nothing.
@@ -429,6 +430,7 @@ class Fleet:
             self._roll_tvc[k] = RollTvcAllocator(rows.geometry)
         self._vehicle_set[k] = True
         self._pnom_dirty[k] = True
+        self._pnom_any = True
 
     # ------------------------------------------------------------------ reset
     def reset_row(self, k: int, rng: np.random.Generator) -> None:
@@ -535,8 +537,9 @@ class Fleet:
         nominal row or faults changed."""
         fi = self.fi
         rows = np.flatnonzero(fi.dirty | self._pnom_dirty)
-        fi.dirty[:] = False
+        fi.clear_dirty()
         self._pnom_dirty[:] = False
+        self._pnom_any = False
         if rows.size == 0:
             return
         K.sync_params(
@@ -573,7 +576,7 @@ class Fleet:
             raise _nan_error()
         if self.fi.pending_any:
             self.apply_due(active)
-        if self._pnom_dirty.any() or self.fi.dirty.any():
+        if self._pnom_any or self.fi.any_dirty:
             self._sync_params()
         if self.record_trace and self._steps_bound + 1 >= self.tbuf.shape[1]:
             self._steps_bound = int(self.steps.max())

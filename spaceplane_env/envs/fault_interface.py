@@ -50,9 +50,10 @@ class FaultInterface:
         self.active: list[list[dict]] = [[] for _ in range(n)]
         # True once any sensor fault is set on any vehicle (the env's fast path checks it).
         self.sensor_corrupt = False
-        # Vehicles whose plant parameters must be re-derived (set on every change; the env
-        # clears them when it has).
+        # Vehicles whose plant parameters must be re-derived (set on every change, through
+        # _mark; the env clears them when it has), and whether any is (the env's per-step test).
         self.dirty = np.zeros(n, dtype=bool)
+        self.any_dirty = False
         self.pending: list[list[FaultSpec]] = [[] for _ in range(n)]
         # earliest onset among each vehicle's pending faults [s] (inf: none), so the env finds
         # the vehicles with a fault due without visiting every vehicle's list
@@ -85,7 +86,17 @@ class FaultInterface:
             self.sensor_corrupt = bool(
                 self.noise_std.any() or self.bias.any() or self.delay_steps.any()
             )
+        self._mark(idx)
+
+    def _mark(self, idx) -> None:
+        """Vehicles ``idx`` (an index, slice or mask) need their plant parameters re-derived."""
         self.dirty[idx] = True
+        self.any_dirty = True
+
+    def clear_dirty(self) -> None:
+        """The env has re-derived every marked vehicle's parameters."""
+        self.dirty[:] = False
+        self.any_dirty = False
 
     @property
     def pending_any(self) -> bool:
@@ -150,7 +161,7 @@ class FaultInterface:
             raise ValueError(f"scale must be in [0, 2], got {scale!r}")
         i = self._check_index(index)
         self.thrust_scale[i, e] = scale
-        self.dirty[i] = True
+        self._mark(i)
 
     def set_stuck(self, engine: int, eps_deg: float, psi_deg: float, index: int = 0) -> None:
         """Freeze engine ``engine`` at gimbal elevation ``eps_deg`` and azimuth ``psi_deg``."""
@@ -162,7 +173,7 @@ class FaultInterface:
         i = self._check_index(index)
         self.stuck[i, e] = True
         self.stuck_rad[i, e] = (math.radians(eps_deg), math.radians(psi_deg))
-        self.dirty[i] = True
+        self._mark(i)
 
     def set_fluctuation(
         self, engine: int, amplitude: float, period_s: float, phase_deg: float = 0.0, index: int = 0
@@ -177,7 +188,7 @@ class FaultInterface:
         self.fluct_amplitude[i, e] = amplitude
         self.fluct_period_s[i, e] = period_s
         self.fluct_phase_rad[i, e] = math.radians(phase_deg)
-        self.dirty[i] = True
+        self._mark(i)
 
     def set_actuator_dynamics(self, rate_limit_dps: float, lag_s: float, index: int = 0) -> None:
         """Gimbal rate limit [deg/s] (inf = none) and first-order lag [s] (0 = none)."""
@@ -188,7 +199,7 @@ class FaultInterface:
         i = self._check_index(index)
         self.rate_limit_rps[i] = min(self.rate_limit_rps[i], math.radians(rate_limit_dps))
         self.lag_s[i] = max(self.lag_s[i], lag_s)
-        self.dirty[i] = True
+        self._mark(i)
 
     # -- sensor faults -------------------------------------------------------------------------
     @staticmethod
@@ -207,7 +218,7 @@ class FaultInterface:
         # Independent noise sources add in variance.
         self.noise_std[i, s] = np.sqrt(self.noise_std[i, s] ** 2 + std**2)
         self.sensor_corrupt = True
-        self.dirty[i] = True
+        self._mark(i)
 
     def set_sensor_bias(self, signal: str, bias_deg, index: int = 0) -> None:
         """Constant bias per axis in deg/s (rates) or deg/s^2 (acceleration)."""
@@ -218,7 +229,7 @@ class FaultInterface:
         i = self._check_index(index)
         self.bias[i, s] += b
         self.sensor_corrupt = True
-        self.dirty[i] = True
+        self._mark(i)
 
     def set_sensor_delay(self, signal: str, delay_s: float, index: int = 0) -> None:
         """Transport delay, rounded to whole control steps (0.04 s)."""
@@ -229,4 +240,4 @@ class FaultInterface:
         i = self._check_index(index)
         self.delay_steps[i, s] = max(self.delay_steps[i, s], steps)
         self.sensor_corrupt = True
-        self.dirty[i] = True
+        self._mark(i)
