@@ -127,10 +127,16 @@ def _worker_loop(C, sysc):
 
 
 @njit(cache=True, nogil=True)
-def _post(C, seq, b0, b1, sysc):
-    """Give rows b0 <= b < b1 of the job written into ``C`` to its worker as job ``seq``."""
-    C[C_B0] = b0
-    C[C_B1] = b1
+def _post(CC, i, kind, n, seq, sysc):
+    """Give worker ``i`` its range (i + 1 of ``CC.shape[0] + 1`` contiguous ranges of ``n``
+    rows; range 0 is the caller's) of the job of ``kind`` written into ``CC[i]``, as job
+    ``seq``."""
+    C = CC[i]
+    k = CC.shape[0] + 1
+    C[C_KIND] = kind
+    C[C_NB] = n
+    C[C_B0] = n * (i + 1) // k
+    C[C_B1] = n * (i + 2) // k
     S.post(C, seq, sysc)
 
 
@@ -139,12 +145,9 @@ def _run_all(CC, seq, X, U, P, AT, MT, IDX, has_idx, XO, AUX, sysc):
     """One batch step over the rows of X: worker i (row i of CC) gets range i + 1 of
     ``CC.shape[0] + 1`` contiguous ranges, this thread range 0. Returns whether any range
     raised (the caller reruns the batch serially)."""
-    nw = CC.shape[0]
-    k = nw + 1
     n = X.shape[0]
-    for i in range(nw):
+    for i in range(CC.shape[0]):
         C = CC[i]
-        C[C_KIND] = JOB_PLANT
         C[C_X] = X.ctypes.data
         C[C_U] = U.ctypes.data
         C[C_P] = P.ctypes.data
@@ -153,7 +156,6 @@ def _run_all(CC, seq, X, U, P, AT, MT, IDX, has_idx, XO, AUX, sysc):
         C[C_IDX] = IDX.ctypes.data if has_idx else 0
         C[C_XO] = XO.ctypes.data
         C[C_AUX] = AUX.ctypes.data
-        C[C_NB] = n
         C[C_NX] = X.shape[1]
         C[C_NP] = P.shape[1]
         C[C_NA] = AT.shape[1]
@@ -161,13 +163,14 @@ def _run_all(CC, seq, X, U, P, AT, MT, IDX, has_idx, XO, AUX, sysc):
         C[C_NMTR] = MT.shape[0]
         C[C_NMT] = MT.shape[1]
         C[C_NAUX] = AUX.shape[1]
-        _post(C, seq, n * (i + 1) // k, n * (i + 2) // k, sysc)
+        _post(CC, i, JOB_PLANT, n, seq, sysc)
+    b1 = n // (CC.shape[0] + 1)
     bad = False
     try:
         if has_idx:
-            K._run_chunk(X, U, P, AT, MT, IDX, XO, AUX, 0, n // k)
+            K._run_chunk(X, U, P, AT, MT, IDX, XO, AUX, 0, b1)
         else:
-            K._run_chunk(X, U, P, AT, MT, None, XO, AUX, 0, n // k)
+            K._run_chunk(X, U, P, AT, MT, None, XO, AUX, 0, b1)
     except Exception:
         bad = True
     return S.wait_all(CC, seq, sysc) or bad
@@ -176,19 +179,14 @@ def _run_all(CC, seq, X, U, P, AT, MT, IDX, has_idx, XO, AUX, sysc):
 @njit(cache=True, nogil=True)
 def _run_test(CC, seq, out, bad_row, sysc):
     """:func:`_run_all` for the test job (``out[k] = k``, ValueError at ``bad_row``)."""
-    nw = CC.shape[0]
-    k = nw + 1
     n = out.shape[0]
-    for i in range(nw):
-        C = CC[i]
-        C[C_KIND] = JOB_TEST
-        C[C_X] = out.ctypes.data
-        C[C_NB] = n
-        C[C_ARG] = bad_row
-        _post(C, seq, n * (i + 1) // k, n * (i + 2) // k, sysc)
+    for i in range(CC.shape[0]):
+        CC[i, C_X] = out.ctypes.data
+        CC[i, C_ARG] = bad_row
+        _post(CC, i, JOB_TEST, n, seq, sysc)
     bad = False
     try:
-        _fill_rows(out, bad_row, 0, n // k)
+        _fill_rows(out, bad_row, 0, n // (CC.shape[0] + 1))
     except Exception:
         bad = True
     return S.wait_all(CC, seq, sysc) or bad
