@@ -253,11 +253,11 @@ def test_vector_reset_and_constructor_arguments_are_named():
         TVCAttitudeVectorEnv(2, slosh="no")
 
 
-def _run_lockstep_pair(n, n_steps, seed=4):
+def _run_lockstep_pair(n, n_steps, seed=4, **extra):
     """A vector env with slosh stepped row by row and one with ``slosh_lockstep``, the same
     random actions and fault scenarios; per step, the largest relative state difference."""
     scen = [SCENARIOS[i % len(SCENARIOS)] for i in range(n)]
-    kw = dict(mach=[[5, 20]] * n, slosh=True, max_episode_steps=15, faults=scen)
+    kw = dict(mach=[[5, 20]] * n, slosh=True, max_episode_steps=15, faults=scen, **extra)
     ea = TVCAttitudeVectorEnv(n, **kw)
     eb = TVCAttitudeVectorEnv(n, slosh_lockstep=True, **kw)
     assert eb.fleet.lockstep and not ea.fleet.lockstep
@@ -278,12 +278,16 @@ def _run_lockstep_pair(n, n_steps, seed=4):
     return eb, worst
 
 
-@pytest.mark.parametrize("n", [5, 70])
-def test_slosh_lockstep_equals_the_row_by_row_step_to_round_off(n):
+@pytest.mark.parametrize(
+    "n, extra",
+    [(5, {}), (70, {}), (9, {"allocation": "roll-tvc"}), (9, {"action_mode": "gimbal"})],
+)
+def test_slosh_lockstep_equals_the_row_by_row_step_to_round_off(n, extra):
     """``slosh_lockstep``: the plant of all rows in the plant's lockstep groups (70 rows: two
     threads of 35, with sensor noise, engine-out, stuck-nozzle and fluctuation faults and
-    autoresets); states equal the single-env arithmetic to round-off, flags exactly."""
-    eb, worst = _run_lockstep_pair(n, 40)
+    autoresets; the external roll-tvc assignment; gimbal actions); states equal the single-env
+    arithmetic to round-off, flags exactly."""
+    eb, worst = _run_lockstep_pair(n, 40, **extra)
     assert eb.fleet.parallel == (n >= 64)
     assert worst < 1e-9
 
