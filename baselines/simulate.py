@@ -33,8 +33,6 @@ from baselines.model import NominalModel
 from spaceplane_env.dynamics.layout import (
     A_OMEGA_DOT,
     A_STATUS,
-    E_EPS_MAX,
-    E_PSI_MAX,
     E_SCALE,
     STATUS_OK,
     X_ALPHA,
@@ -42,6 +40,7 @@ from spaceplane_env.dynamics.layout import (
     engine_slot,
 )
 from spaceplane_env.dynamics.params import set_stuck, set_thrust_fluctuation, set_thrust_scale
+from spaceplane_env.faults import compose_thrust_scale
 from spaceplane_env.metrics import SuccessEnvelope, episode_metrics
 
 __all__ = [
@@ -155,29 +154,11 @@ class Fault:
             if self.kind == "engine-out":
                 set_thrust_scale(params, e, 0.0)
             elif self.kind == "stuck":
-                for name, v, k in (
-                    ("eps", self.eps_rad, E_EPS_MAX),
-                    ("psi", self.psi_rad, E_PSI_MAX),
-                ):
-                    lim = float(params[engine_slot(e, k)])
-                    if not (np.isfinite(v) and abs(v) <= lim + 1e-12):
-                        raise ValueError(
-                            f"stuck {name} of engine {e} must lie within the gimbal limit "
-                            f"+-{np.rad2deg(lim):.6g} deg, got {np.rad2deg(v):.6g} deg"
-                        )
-                set_stuck(params, e, self.eps_rad, self.psi_rad)
+                set_stuck(params, e, self.eps_rad, self.psi_rad)  # checks the gimbal limits
             elif self.kind == "thrust":
-                # deviations compose as in the env's fault wrappers: they multiply (an engine
-                # that is out stays out), and the product must stay in the plant's [0, 2]
-                if not (np.isfinite(self.scale) and 0.0 <= self.scale <= 2.0):
-                    raise ValueError(f"thrust scale must be in [0, 2], got {self.scale!r}")
-                combined = float(params[engine_slot(e, E_SCALE)]) * self.scale
-                if combined > 2.0:
-                    raise ValueError(
-                        f"thrust faults on engine {e} multiply to a scale of {combined:.6g}; "
-                        f"the combined scale must lie in [0, 2]"
-                    )
-                set_thrust_scale(params, e, combined)
+                # deviations compose as in the env's fault wrappers
+                current = float(params[engine_slot(e, E_SCALE)])
+                set_thrust_scale(params, e, compose_thrust_scale(current, self.scale, e))
             elif self.kind == "fluctuation":
                 set_thrust_fluctuation(params, e, self.amplitude, self.period_s)
             else:

@@ -142,14 +142,14 @@ class Atmosphere:
 
 
 def _check_altitude(h_m, name: str = "h_m") -> np.ndarray:
+    """``h_m`` as a float array, or ValueError naming ``name`` and the model range."""
     h = np.asarray(h_m, dtype=np.float64)
-    if not np.all(np.isfinite(h)):
-        raise ValueError(f"{name} must be finite, in [{H_MIN_M:.0f}, {H_MAX_M:.0f}] m")
-    if np.any(h < H_MIN_M) or np.any(h > H_MAX_M):
-        bad = h[(h < H_MIN_M) | (h > H_MAX_M)].ravel()[0]
+    ok = np.isfinite(h) & (h >= H_MIN_M) & (h <= H_MAX_M)
+    if not np.all(ok):
+        bad = float(h[~ok].ravel()[0])
         raise ValueError(
-            f"{name} = {bad:.6g} m is outside the model range [{H_MIN_M:.0f}, {H_MAX_M:.0f}] m "
-            "(geometric altitude)"
+            f"{name} must be in [{H_MIN_M:.0f}, {H_MAX_M:.0f}] m (geometric altitude, the "
+            f"model range), got {bad!r}"
         )
     return h
 
@@ -157,10 +157,7 @@ def _check_altitude(h_m, name: str = "h_m") -> np.ndarray:
 def geopotential_altitude(z_m) -> np.ndarray:
     """Geopotential altitude [m'] for geometric altitude ``z_m`` [m] (US76 eq. 18), for
     0 <= z_m <= 100 km (ValueError naming ``z_m`` otherwise, as :func:`us76`)."""
-    z = np.asarray(z_m, dtype=np.float64)
-    if not np.all(np.isfinite(z)) or np.any(z < 0.0) or np.any(z > H_MAX_M):
-        bad = z[~(np.isfinite(z) & (z >= 0.0) & (z <= H_MAX_M))].ravel()
-        raise ValueError(f"z_m must be in [0, {H_MAX_M:.0f}] m, got {float(bad[0])!r}")
+    z = _check_altitude(z_m, "z_m")
     return R_EARTH_US76_M * z / (R_EARTH_US76_M + z)
 
 

@@ -200,6 +200,22 @@ def parse_scenario(faults: Sequence[Mapping[str, Any]] | None, gimbal_limit_deg:
     return tuple(parse_fault(f, gimbal_limit_deg) for f in faults)
 
 
+def compose_thrust_scale(current: float, factor: float, engine: int, context: str = "") -> float:
+    """Engine ``engine``'s thrust scale after a deviation ``factor`` (in [0, 2]) on top of its
+    ``current`` scale: deviations multiply (an engine that is out stays out). ValueError when
+    the product leaves the plant's [0, 2] (``context`` is added to the message)."""
+    f = float(factor)
+    if not (math.isfinite(f) and 0.0 <= f <= 2.0):
+        raise ValueError(f"thrust scale must be in [0, 2], got {factor!r}")
+    combined = float(current) * f
+    if combined > 2.0:
+        raise ValueError(
+            f"the thrust deviations of engine {engine} multiply to a scale of {combined:.6g}"
+            f"{context}; the combined scale must lie in [0, 2]"
+        )
+    return combined
+
+
 def check_thrust_scales(scales, specs: Sequence[FaultSpec]) -> None:
     """Raise ValueError if applying ``specs`` in onset order to the engines' present thrust
     ``scales`` (3,) would take an engine's combined scale outside [0, 2].
@@ -214,13 +230,8 @@ def check_thrust_scales(scales, specs: Sequence[FaultSpec]) -> None:
             cur[int(spec.get("engine")) - 1] = 0.0
         elif spec.type == "thrust_deviation":
             for e, s in enumerate(spec.get("scale")):
-                cur[e] *= s
-                if cur[e] > 2.0:
-                    raise ValueError(
-                        f"thrust_deviation: the thrust deviations of engine {e + 1} multiply to "
-                        f"a scale of {cur[e]:.6g} (from onset {spec.onset_s:g} s); the combined "
-                        f"scale must lie in [0, 2]"
-                    )
+                where = f" (thrust_deviation from onset {spec.onset_s:g} s)"
+                cur[e] = compose_thrust_scale(cur[e], s, e + 1, where)
 
 
 def apply_fault(fi, spec: FaultSpec, index: int = 0, time_s: float = 0.0) -> None:

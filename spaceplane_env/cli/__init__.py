@@ -13,6 +13,8 @@ import importlib
 import pkgutil
 import sys
 
+from ._errors import report_errors
+
 
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
@@ -39,28 +41,7 @@ def main(argv: list[str] | None = None) -> int:
         # name the sub-command whose options these are not (the top-level parser would)
         sub = next(a for a in parser._actions if a.dest == "subcommand")
         sub.choices[args.subcommand].error(f"unrecognized arguments: {' '.join(extra)}")
-    try:
-        return int(args.func(args) or 0)
-    except (ValueError, OSError) as exc:
-        # Bad input (a value out of range, a file that is missing or cannot be written) is
-        # reported as one line naming it, not a traceback.
-        print(f"spaceplane {args.subcommand}: error: {exc}", file=sys.stderr)
-        return 2
-    except Exception as exc:
-        import gymnasium
-        import yaml
-
-        if isinstance(exc, gymnasium.error.Error):
-            print(f"spaceplane {args.subcommand}: error: {exc}", file=sys.stderr)
-            return 2
-        if isinstance(exc, yaml.YAMLError):
-            msg = " ".join(str(exc).split())
-            print(
-                f"spaceplane {args.subcommand}: error: not valid YAML: {msg}",
-                file=sys.stderr,
-            )
-            return 2
-        raise
+    return report_errors(lambda: args.func(args), f"spaceplane {args.subcommand}")
 
 
 if __name__ == "__main__":  # pragma: no cover

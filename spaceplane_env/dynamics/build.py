@@ -122,12 +122,12 @@ def build_from_config(cls, mach, config=None, *, slosh=None, mass_update=None, *
     from spaceplane_env.mission import design_point
 
     m = _check_mach(mach)
-    check_overrides(overrides)
     if isinstance(config, VehicleConfig):
         cfg = config
         if overrides:
             from dataclasses import replace
 
+            check_overrides(overrides)  # from_yaml checks its own
             cfg = replace(cfg, **overrides)
     else:
         cfg = VehicleConfig.from_yaml(config, **overrides)

@@ -33,6 +33,7 @@ is not needed at a fixed step, so 6 RHS evaluations per substep), ``P[P_NSUB]`` 
 over the substep.
 """
 
+import functools
 import math
 import os
 
@@ -1469,25 +1470,20 @@ def step_batch_threads(X, U, P, AT, MT, MT_index, XO, AUX):
     ``SPACEPLANE_NATIVE_ROWS=0``) Python worker threads (:mod:`.threads`). Same results as the
     serial driver bit for bit (the vehicles are independent)."""
     k = min(numba.get_num_threads(), X.shape[0])
-    if k >= 2 and _native_rows() is not None:
-        _NATIVE[0].step_batch_native(X, U, P, AT, MT, MT_index, XO, AUX, k)
+    native = _native_rows()
+    if k >= 2 and native is not None:
+        native.step_batch_native(X, U, P, AT, MT, MT_index, XO, AUX, k)
     else:
         run_rows(step_rows_indexed, X.shape[0], X, U, P, AT, MT, MT_index, XO, AUX)
 
 
-_NATIVE = [None, False]  # the native_rows module once imported; whether the import was tried
-
-
+@functools.cache
 def _native_rows():
-    """:mod:`.native_rows` where it runs (imported on first use: it imports this module)."""
-    if not _NATIVE[1]:
-        _NATIVE[1] = True
-        if os.environ.get("SPACEPLANE_NATIVE_ROWS", "1") != "0":
-            from . import native_rows
+    """:mod:`.native_rows` where it runs (``_sync.available()``), else None; imported on first
+    use (it imports this module)."""
+    from . import native_rows
 
-            if native_rows.available():
-                _NATIVE[0] = native_rows
-    return _NATIVE[0]
+    return native_rows if native_rows.available() else None
 
 
 @njit(cache=True)

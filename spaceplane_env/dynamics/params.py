@@ -81,11 +81,13 @@ def set_thrust_fluctuation(
 def set_stuck(P, engine: int, eps_rad: float, psi_rad: float) -> None:
     """Engine ``engine``'s gimbal stuck at (eps, psi) [rad] relative to its gimbal zero."""
     P = _rows(P)
-    for name, v, k in (("eps_rad", eps_rad, E_EPS_MAX), ("psi_rad", psi_rad, E_PSI_MAX)):
+    for name, v, k in (("eps", eps_rad, E_EPS_MAX), ("psi", psi_rad, E_PSI_MAX)):
         lim = np.asarray(P[..., engine_slot(engine, k)])
         if not math.isfinite(float(v)) or np.any(abs(float(v)) > lim + 1e-12):
+            lim_deg, v_deg = math.degrees(float(np.min(lim))), math.degrees(float(v))
             raise ValueError(
-                f"stuck {name} must lie within the gimbal limit +-{np.max(lim):.6g} rad, got {v!r}"
+                f"stuck {name} of engine {engine} must lie within the gimbal limit "
+                f"+-{lim_deg:.6g} deg, got {v_deg:.6g} deg"
             )
     P[..., engine_slot(engine, E_STUCK)] = 1.0
     P[..., engine_slot(engine, E_STUCK_EPS)] = float(eps_rad)

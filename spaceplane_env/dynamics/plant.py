@@ -331,9 +331,21 @@ _CONTROL_NAMES = ("eps_1", "psi_1", "eps_2", "psi_2", "eps_3", "psi_3", "m_rcs_x
 
 
 def _first_bad(a) -> int:
-    """Index of the first non-finite entry of ``a`` (-1: all finite)."""
-    bad = np.flatnonzero(~np.isfinite(np.ravel(a)))
-    return int(bad[0]) if bad.size else -1
+    """Index of the first non-finite entry of ``a`` (-1: all finite; that common case is one
+    pass over ``a``)."""
+    if np.isfinite(a).all():
+        return -1
+    return int(np.flatnonzero(~np.isfinite(np.ravel(a)))[0])
+
+
+def _check_finite_rows(A, name: str, names=()) -> None:
+    """ValueError naming the first non-finite entry ``name[row, col]`` of the 2-D ``A`` (and the
+    column's name from ``names``)."""
+    k = _first_bad(A)
+    if k >= 0:
+        r, c = divmod(k, A.shape[1])
+        label = f" ({names[c]})" if c < len(names) else ""
+        raise ValueError(f"{name}[{r}, {c}]{label} must be finite, got {float(A.flat[k])!r}")
 
 
 def _check_vector(a, name: str, n: int, names=()) -> np.ndarray:
@@ -575,24 +587,15 @@ class Plant:
             raise ValueError(
                 f"X must be (n, {self.n_x}) and U (n, {N_CONTROL}), got {X.shape}, {U.shape}"
             )
-        k = -1 if np.isfinite(U).all() else _first_bad(U)
-        if k >= 0:
-            # a non-finite command would be written into the gimbal states before the step
-            raise ValueError(
-                f"U[{k // N_CONTROL}, {k % N_CONTROL}] ({_CONTROL_NAMES[k % N_CONTROL]}) must be "
-                f"finite, got {float(U.flat[k])!r}"
-            )
+        # a non-finite command would be written into the gimbal states before the step
+        _check_finite_rows(U, "U", _CONTROL_NAMES)
         if P is None:
             P = self._tiled_params(n)
         else:
             P = np.ascontiguousarray(P, dtype=np.float64)
             if P.shape != (n, N_PARAM):
                 raise ValueError(f"P must be (n, {N_PARAM}), got {P.shape}")
-            k = _first_bad(P)
-            if k >= 0:
-                raise ValueError(
-                    f"P[{k // N_PARAM}, {k % N_PARAM}] must be finite, got {float(P.flat[k])!r}"
-                )
+            _check_finite_rows(P, "P")
         # out-of-range propellant is an input error (non-finite rows are flagged by the kernel);
         # the common case costs four reductions, the row-by-row check runs only beyond them
         ox, fu = X[:, X_USED_OX], X[:, X_USED_FUEL]
@@ -639,11 +642,7 @@ class Plant:
         U = np.ascontiguousarray(U, dtype=np.float64)
         if U.ndim != 2 or U.shape[1] != N_CONTROL:
             raise ValueError(f"U must have shape (n_steps, {N_CONTROL}), got {U.shape}")
-        k = _first_bad(U)
-        if k >= 0:
-            raise ValueError(
-                f"U[{k // N_CONTROL}, {k % N_CONTROL}] must be finite, got {float(U.flat[k])!r}"
-            )
+        _check_finite_rows(U, "U")
         P = self.params if params is None else _check_vector(params, "params", N_PARAM)
         _check_propellant(x0, P)
         XS = np.empty((U.shape[0] + 1, self.n_x))

@@ -153,14 +153,15 @@ def _build_vehicle(mach: float, slosh: bool, plant_config) -> VehicleRows:
     )
 
 
-def step_function(n: int, n_x: int = L.N_RIGID):
+def step_function(n: int, n_x: int = L.N_RIGID, lockstep: bool = False):
     """The batch driver of the plant kernel for ``n`` vehicles with ``n_x`` states: serial for
-    small batches, parallel from the plant's ``parallel_min_batch(n_x)`` on. Both call the
-    plant's per-vehicle :func:`~spaceplane_env.dynamics.kernel.advance`."""
+    small batches, parallel from the plant's ``parallel_min_batch(n_x, lockstep)`` on
+    (``lockstep``: slosh rows stepped in lockstep groups, whose threads must fill them). Both
+    call the plant's per-vehicle :func:`~spaceplane_env.dynamics.kernel.advance`."""
     from spaceplane_env.dynamics import kernel
     from spaceplane_env.dynamics.plant import parallel_min_batch
 
     # the plant's own drivers that share the mass tables by index
-    if n >= parallel_min_batch(n_x):
+    if n >= parallel_min_batch(n_x, lockstep=lockstep):
         return kernel.step_batch_threads
     return kernel.step_batch_indexed_serial

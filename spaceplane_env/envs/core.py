@@ -258,6 +258,13 @@ class Fleet:
             raise ValueError(f"action_mode must be one of {ACTION_MODES}, got {action_mode!r}")
         if allocation not in ALLOCATIONS:
             raise ValueError(f"allocation must be one of {ALLOCATIONS}, got {allocation!r}")
+        for name, flag in (
+            ("slosh", slosh),
+            ("record_trace", record_trace),
+            ("slosh_lockstep", slosh_lockstep),
+        ):
+            if not isinstance(flag, (bool, np.bool_)):
+                raise ValueError(f"{name} must be True or False, got {flag!r}")
         self.n = int(n)
         self.mach_ranges = [tuple(m) for m in mach]
         self.task = task
@@ -336,15 +343,10 @@ class Fleet:
         self._all = np.ones(n, dtype=bool)
         self._roll_tvc: list = [None] * n
         # the plant's batch driver for this batch size (the env step itself runs K.step_rows)
-        self.step_fn = step_function(n, nx)
+        self.lockstep = bool(slosh_lockstep) and nx > L.N_RIGID
+        self.step_fn = step_function(n, nx, self.lockstep)
         # large batches split the compiled step between threads (dynamics/threads.py)
         self.parallel = self.step_fn is kernel.step_batch_threads
-        self.lockstep = bool(slosh_lockstep) and nx > L.N_RIGID
-        if self.lockstep:
-            from spaceplane_env.dynamics.plant import parallel_min_batch
-
-            # a thread's rows must fill its lockstep groups (the plant's measured crossover)
-            self.parallel = n >= parallel_min_batch(nx, lockstep=True)
         self._noise_z = np.zeros((n, 2, 3))
         self._no_history = np.zeros((1, 1, 2, 3))
         self.mode = (
@@ -557,12 +559,26 @@ class Fleet:
         )
 
     # ------------------------------------------------------------------ step
-    def step(self, actions: np.ndarray, active: np.ndarray | None = None) -> None:
+    def check_actions(self, a: np.ndarray, active: np.ndarray | None = None) -> None:
+        """ValueError unless every ``active`` row of ``a`` (n, n_action) is finite, naming the
+        first bad row of a batch (one compiled pass in the common case)."""
+        act = self._all if active is None else active
+        if K.actions_finite(a, act):
+            return
+        if self.n == 1:
+            raise _nan_error("action")
+        bad = ~np.isfinite(a).all(axis=1) & act
+        raise _nan_error(f"actions of row {int(np.flatnonzero(bad)[0])}")
+
+    def step(
+        self, actions: np.ndarray, active: np.ndarray | None = None, checked: bool = False
+    ) -> None:
         """Advance every vehicle by one control step with ``actions`` (n, n_action).
 
         ``active`` (n,) bool: rows that are False (just reset by the vector env's autoreset)
         keep their state and observation; their action is ignored and no randomness is drawn
-        for them. Actions outside [-1, 1] are clipped; a non-finite action raises ValueError.
+        for them. Actions outside [-1, 1] are clipped; a non-finite action raises ValueError
+        (``checked``: the caller ran :meth:`check_actions` on these actions already).
 
         The single env and the vector env run this same sequence of compiled calls, so a
         vector env of N equals N single envs bit for bit.
@@ -572,8 +588,8 @@ class Fleet:
             raise ValueError(f"actions must have shape ({self.n}, {self.n_action}), got {a.shape}")
         act = self._all if active is None else active
         # checked first: a rejected step changes nothing
-        if not K.actions_finite(a, act):
-            raise _nan_error()
+        if not checked:
+            self.check_actions(a, act)
         if self.fi.pending_any:
             self.apply_due(active)
         if self._pnom_any or self.fi.any_dirty:
@@ -772,8 +788,8 @@ class Fleet:
         return [self.trace(k) for k in range(self.n)]
 
 
-def _nan_error() -> ValueError:
+def _nan_error(what: str) -> ValueError:
     return ValueError(
-        "action must be finite (NaN or inf given); actions outside [-1, 1] are clipped, "
+        f"{what} must be finite (NaN or inf given); actions outside [-1, 1] are clipped, "
         "non-finite ones are rejected"
     )

@@ -161,10 +161,6 @@ class TVCAttitudeEnv(gym.Env):
         self.horizon_steps = int(horizon_steps)
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(f"render_mode must be None or 'rgb_array', got {render_mode!r}")
-        if not isinstance(slosh, (bool, np.bool_)):
-            raise ValueError(f"slosh must be True or False, got {slosh!r}")
-        if not isinstance(record_trace, (bool, np.bool_)):
-            raise ValueError(f"record_trace must be True or False, got {record_trace!r}")
         if render_mode is not None and not record_trace:
             # the renderer draws the episode trace
             raise ValueError("render_mode='rgb_array' needs record_trace=True")
@@ -178,7 +174,7 @@ class TVCAttitudeEnv(gym.Env):
             self.task,
             action_mode,
             allocation,
-            bool(slosh),
+            slosh,  # the Fleet checks the flags
             self.cfg,
             record_trace=record_trace,
         )

@@ -71,12 +71,6 @@ class TVCAttitudeVectorEnv(VectorEnv):
             raise ValueError(
                 f"max_episode_steps must be an integer >= 1, got {max_episode_steps!r}"
             )
-        if not isinstance(slosh, (bool, np.bool_)):
-            raise ValueError(f"slosh must be True or False, got {slosh!r}")
-        if not isinstance(record_trace, (bool, np.bool_)):
-            raise ValueError(f"record_trace must be True or False, got {record_trace!r}")
-        if not isinstance(slosh_lockstep, (bool, np.bool_)):
-            raise ValueError(f"slosh_lockstep must be True or False, got {slosh_lockstep!r}")
         n = int(num_envs)
         self.num_envs = n
         self.max_episode_steps = int(max_episode_steps)
@@ -98,10 +92,10 @@ class TVCAttitudeVectorEnv(VectorEnv):
             task_,
             action_mode,
             allocation,
-            bool(slosh),
+            slosh,  # the Fleet checks the flags
             cfg,
             record_trace=record_trace,
-            slosh_lockstep=bool(slosh_lockstep),
+            slosh_lockstep=slosh_lockstep,
         )
         lim = self.fleet.gimbal_limit_rad
         self._suite: FaultSuite | None = None
@@ -206,17 +200,11 @@ class TVCAttitudeVectorEnv(VectorEnv):
         if a.shape != shape and a.size != fl.n * fl.n_action:
             raise ValueError(f"actions must have shape {shape}, got {a.shape}")
         a2 = a.reshape(shape)
-        bad = ~np.isfinite(a2).all(axis=1) & ~ar
-        if bad.any():
-            raise ValueError(
-                f"actions of row {int(np.flatnonzero(bad)[0])} must be finite (NaN or inf "
-                "given); actions outside [-1, 1] are clipped, non-finite ones are rejected"
-            )
-        active = None
-        if ar.any():
+        active = ~ar if ar.any() else None
+        fl.check_actions(a2, active)
+        if active is not None:
             self._reset_rows(np.flatnonzero(ar))
-            active = ~ar
-        fl.step(a2, active)
+        fl.step(a2, active, checked=True)
         terminated = fl.lost.copy()
         # As Gymnasium's TimeLimit: truncated at the horizon even on the step that terminates.
         truncated = fl.steps >= self.max_episode_steps
