@@ -69,6 +69,7 @@ from .layout import (
     E_STUCK_EPS,
     E_THRUST,
     ENG_STRIDE,
+    N_AERO_COEF,
     N_ENGINES,
     N_RIGID,
     P_AERO_ON,
@@ -1012,17 +1013,16 @@ def _lane_store(K, kr, lane, LA):
 # kernel writes in place), the kernel's other inputs and outputs LA and the lanes' substep
 # lengths HL. The slosh states live in this layout for the whole step,
 # so their stage sums and DOPRI update run vectorized across the vehicles.
-_LS_LM, _LS_LS, _LS_XS, _LS_KS, _LS_LA, _LS_HL, _LS_T = 0, 1, 2, 3, 4, 5, 6
+_LS_LM, _LS_LS, _LS_XS, _LS_KS, _LS_LA, _LS_HL, _LS_T, _LS_LB = 0, 1, 2, 3, 4, 5, 6, 7
 # The element-wise lane loops below run without "reassoc" (slosh._FAST_LANES): with it, the
 # compiler hoists products such as h * a_21 out of whichever loop is inner, so a vehicle's bits
 # would depend on the loop order, i.e. on how many lanes its group has.
 
 
 @njit(cache=True, fastmath=_FAST_LANES, inline="always")
-def _lanes_stage_state(st, nm, l0, l1, LS, XS, KS, HL):
+def _lanes_stage_state(st, r, l0, l1, LS, XS, KS, HL):
     """LS = XS + h sum_j a_stj KS_j for stage st >= 1 in lanes l0 <= l < l1 (the DOPRI
-    tableau): the stage sums of the slosh states, one vector operation per row."""
-    r = 4 * nm
+    tableau) over the ``r`` state rows, one vector operation per row."""
     for i in range(r):
         if st == 1:
             for l in range(l0, l1):
@@ -1050,10 +1050,9 @@ def _lanes_stage_state(st, nm, l0, l1, LS, XS, KS, HL):
 
 
 @njit(cache=True, fastmath=_FAST_LANES, inline="always")
-def _lanes_dopri_update(nm, l0, l1, LS, XS, KS, HL):
-    """LS = the 5th-order DOPRI solution of the slosh states at the substep's end (lanes
+def _lanes_dopri_update(r, l0, l1, LS, XS, KS, HL):
+    """LS = the 5th-order DOPRI solution of the ``r`` state rows at the substep's end (lanes
     l0 <= l < l1)."""
-    r = 4 * nm
     for i in range(r):
         for l in range(l0, l1):
             acc = B1 * KS[_ix(i, l)] + B3 * KS[_ix(2 * r + i, l)] + B4 * KS[_ix(3 * r + i, l)]
@@ -1073,21 +1072,21 @@ def _lanes_copy(dst, d0, src, s0, rows, l0, l1):
 # caller they would take its flags); groups smaller than LANES_VECTOR_MIN lane by lane, where
 # the one-lane loops disappear (see slosh.slosh_rhs_lanes).
 @njit(cache=True, fastmath=_FAST_LANES)
-def _lanes_stage(st, nm, nl, LS, XS, KS, HL):
+def _lanes_stage(st, r, nl, LS, XS, KS, HL):
     if nl >= LANES_VECTOR_MIN:
-        _lanes_stage_state(st, nm, 0, nl, LS, XS, KS, HL)
+        _lanes_stage_state(st, r, 0, nl, LS, XS, KS, HL)
     else:
         for l in range(nl):
-            _lanes_stage_state(st, nm, l, l + 1, LS, XS, KS, HL)
+            _lanes_stage_state(st, r, l, l + 1, LS, XS, KS, HL)
 
 
 @njit(cache=True, fastmath=_FAST_LANES)
-def _lanes_update(nm, nl, LS, XS, KS, HL):
+def _lanes_update(r, nl, LS, XS, KS, HL):
     if nl >= LANES_VECTOR_MIN:
-        _lanes_dopri_update(nm, 0, nl, LS, XS, KS, HL)
+        _lanes_dopri_update(r, 0, nl, LS, XS, KS, HL)
     else:
         for l in range(nl):
-            _lanes_dopri_update(nm, l, l + 1, LS, XS, KS, HL)
+            _lanes_dopri_update(r, l, l + 1, LS, XS, KS, HL)
 
 
 @njit(cache=True, fastmath=_FAST_LANES)
@@ -1099,33 +1098,400 @@ def _lanes_copy_rows(dst, d0, src, s0, rows, nl):
             _lanes_copy(dst, d0, src, s0, rows, l, l + 1)
 
 
-@njit(cache=True)
-def _lane_finite(LS, rows, lane):
-    """Whether rows [0, rows) of lane ``lane`` are finite (no fast-math: see _state_status)."""
-    for i in range(rows):
-        if not math.isfinite(LS[_ix(i, lane)]):
-            return False
-    return True
+# Rows of the lanes' rigid-body block LB (flat, LANES columns like the slosh lane arrays): what
+# rhs reads from P, u and H, copied once per step or substep, and the values the vectorized
+# stage passes hand each other. The aero table's interval around each lane's alpha is cached
+# here too (alpha moves little within a step): the values and slopes at both knots of every
+# coefficient, so the Hermite runs vectorized; the scalar pass re-reads the table only when
+# alpha leaves the interval.
+(
+    LB_MFULL, LB_QS, LB_QSB, LB_QSC, LB_MRPX, LB_MRPY, LB_MRPZ, LB_RCS, LB_MDX, LB_MDY, LB_MDZ,
+    LB_OF, LB_A0, LB_SA0, LB_CA0, LB_B0, LB_SB0, LB_CB0,
+    LB_FTX, LB_FTY, LB_FTZ, LB_M0X, LB_M0Y, LB_M0Z, LB_MDOT, LB_COMX, LB_COMY, LB_COMZ,
+    LB_FARA, LB_SA, LB_CA, LB_FARB, LB_SB, LB_CB,
+    LB_FAX, LB_FAY, LB_FAZ, LB_MAX, LB_MAY, LB_MAZ, LB_MASS, LB_BMAX,
+    LB_TLO, LB_THI, LB_AMIN, LB_AMAX,
+) = range(46)  # fmt: skip
+LB_TAB = 46  # 4 per coefficient: value and slope at the interval's lower, then upper knot
+N_LB = LB_TAB + 4 * N_AERO_COEF
+
+
+@njit(cache=True, fastmath=_FAST_LANES, inline="always")
+def _taylor_near(a, a0, s0, c0):
+    """The series branch of :func:`_sincos_near` (the caller selects libm's values where
+    |a - a0| >= TRIG_MAX_D)."""
+    d = a - a0
+    d2 = d * d
+    sd = d * (1.0 - d2 / 6.0 * (1.0 - d2 / 20.0 * (1.0 - d2 / 42.0 * (1.0 - d2 / 72.0))))
+    cd = 1.0 - d2 / 2.0 * (1.0 - d2 / 12.0 * (1.0 - d2 / 30.0 * (1.0 - d2 / 56.0)))
+    return s0 * cd + c0 * sd, c0 * cd - s0 * sd
+
+
+@njit(cache=True, fastmath=_FAST_LANES, inline="always")
+def _lb_hermite(LB, j, l, h00, h10, h01, h11):
+    """Coefficient j of the aero table on lane l's cached interval (aero.kernel._h)."""
+    t = LB_TAB + 4 * j
+    return (
+        h00 * LB[_ix(t, l)]
+        + h10 * LB[_ix(t + 1, l)]
+        + h01 * LB[_ix(t + 2, l)]
+        + h11 * LB[_ix(t + 3, l)]
+    )
+
+
+@njit(cache=True, fastmath=_FAST_LANES, error_model="numpy", inline="always")
+def _lanes_forces_body(l0, l1, LS, LB, LA):
+    """First part of :func:`rhs` for lanes l0 <= l < l1 at the stage state LS: sine and cosine
+    of alpha and beta, the aero coefficients (kernel_coefficients on the cached interval), the
+    aero force and moment about the reference point, the mass, the total force (into LA for
+    the slosh kernel) and the largest |beta| of the substep's stages."""
+    for l in range(l0, l1):
+        alpha = LS[_ix(X_ALPHA, l)]
+        beta = LS[_ix(X_BETA, l)]
+        sa, ca = _taylor_near(alpha, LB[_ix(LB_A0, l)], LB[_ix(LB_SA0, l)], LB[_ix(LB_CA0, l)])
+        sb, cb = _taylor_near(beta, LB[_ix(LB_B0, l)], LB[_ix(LB_SB0, l)], LB[_ix(LB_CB0, l)])
+        s_far = LB[_ix(LB_SA, l)]
+        c_far = LB[_ix(LB_CA, l)]
+        if LB[_ix(LB_FARA, l)] != 0.0:
+            sa = s_far
+            ca = c_far
+        s_far = LB[_ix(LB_SB, l)]
+        c_far = LB[_ix(LB_CB, l)]
+        if LB[_ix(LB_FARB, l)] != 0.0:
+            sb = s_far
+            cb = c_far
+        LB[_ix(LB_SA, l)] = sa
+        LB[_ix(LB_CA, l)] = ca
+        LB[_ix(LB_SB, l)] = sb
+        LB[_ix(LB_CB, l)] = cb
+        a = alpha
+        a_min = LB[_ix(LB_AMIN, l)]
+        a_max = LB[_ix(LB_AMAX, l)]
+        if a < a_min:
+            a = a_min
+        elif a > a_max:
+            a = a_max
+        t_lo = LB[_ix(LB_TLO, l)]
+        h = LB[_ix(LB_THI, l)] - t_lo
+        s = (a - t_lo) / h
+        s2 = s * s
+        s3 = s2 * s
+        h00 = 2.0 * s3 - 3.0 * s2 + 1.0
+        h10 = (s3 - 2.0 * s2 + s) * h
+        h01 = -2.0 * s3 + 3.0 * s2
+        h11 = (s3 - s2) * h
+        c_d = _lb_hermite(LB, 0, l, h00, h10, h01, h11)
+        c_l = _lb_hermite(LB, 1, l, h00, h10, h01, h11)
+        c_pitch = _lb_hermite(LB, 2, l, h00, h10, h01, h11)
+        c_s = _lb_hermite(LB, 6, l, h00, h10, h01, h11)
+        c_s += _lb_hermite(LB, 3, l, h00, h10, h01, h11) * beta
+        c_roll = _lb_hermite(LB, 7, l, h00, h10, h01, h11)
+        c_roll += _lb_hermite(LB, 4, l, h00, h10, h01, h11) * beta
+        c_yaw = _lb_hermite(LB, 8, l, h00, h10, h01, h11)
+        c_yaw += _lb_hermite(LB, 5, l, h00, h10, h01, h11) * beta
+        qs = LB[_ix(LB_QS, l)]
+        f1 = -qs * c_d
+        f2 = -qs * c_s
+        f3 = -qs * c_l
+        fax = cb * ca * f1 - sb * ca * f2 - sa * f3
+        fay = sb * f1 + cb * f2
+        faz = cb * sa * f1 - sb * sa * f2 + ca * f3
+        LB[_ix(LB_FAX, l)] = fax
+        LB[_ix(LB_FAY, l)] = fay
+        LB[_ix(LB_FAZ, l)] = faz
+        LB[_ix(LB_MAX, l)] = LB[_ix(LB_QSB, l)] * c_roll
+        LB[_ix(LB_MAY, l)] = LB[_ix(LB_QSC, l)] * c_pitch
+        LB[_ix(LB_MAZ, l)] = LB[_ix(LB_QSB, l)] * c_yaw
+        LB[_ix(LB_MASS, l)] = LB[_ix(LB_MFULL, l)] - LS[_ix(X_USED_OX, l)] - LS[_ix(X_USED_FUEL, l)]
+        LA[_ix(LR_FX, l)] = fax + LB[_ix(LB_FTX, l)]
+        LA[_ix(LR_FY, l)] = fay + LB[_ix(LB_FTY, l)]
+        LA[_ix(LR_FZ, l)] = faz + LB[_ix(LB_FTZ, l)]
+        b_abs = abs(beta)
+        b_max = LB[_ix(LB_BMAX, l)]
+        LB[_ix(LB_BMAX, l)] = b_abs if b_abs > b_max else b_max
+
+
+@njit(cache=True, fastmath=_FAST_LANES, error_model="numpy", inline="always")
+def _lanes_moments_body(l0, l1, o, LS, LB, LA, KS):
+    """Second part of :func:`rhs` for lanes l0 <= l < l1 (after any mass update): thrust and
+    aero moments about the COM and the roll thrusters (into LA for the slosh kernel), the
+    kinematics and the propellant flow into stage rows ``o`` of KS."""
+    for l in range(l0, l1):
+        cx = LB[_ix(LB_COMX, l)]
+        cy = LB[_ix(LB_COMY, l)]
+        cz = LB[_ix(LB_COMZ, l)]
+        ftx = LB[_ix(LB_FTX, l)]
+        fty = LB[_ix(LB_FTY, l)]
+        ftz = LB[_ix(LB_FTZ, l)]
+        mtx = LB[_ix(LB_M0X, l)] - (cy * ftz - cz * fty)
+        mty = LB[_ix(LB_M0Y, l)] - (cz * ftx - cx * ftz)
+        mtz = LB[_ix(LB_M0Z, l)] - (cx * fty - cy * ftx)
+        fax = LB[_ix(LB_FAX, l)]
+        fay = LB[_ix(LB_FAY, l)]
+        faz = LB[_ix(LB_FAZ, l)]
+        rax = LB[_ix(LB_MRPX, l)] - cx
+        ray = LB[_ix(LB_MRPY, l)] - cy
+        raz = LB[_ix(LB_MRPZ, l)] - cz
+        max_ = LB[_ix(LB_MAX, l)] + (ray * faz - raz * fay)
+        may = LB[_ix(LB_MAY, l)] + (raz * fax - rax * faz)
+        maz = LB[_ix(LB_MAZ, l)] + (rax * fay - ray * fax)
+        LA[_ix(LR_MX, l)] = max_ + mtx + LB[_ix(LB_RCS, l)] + LB[_ix(LB_MDX, l)]
+        LA[_ix(LR_MY, l)] = may + mty + LB[_ix(LB_MDY, l)]
+        LA[_ix(LR_MZ, l)] = maz + mtz + LB[_ix(LB_MDZ, l)]
+        p = LS[_ix(X_P, l)]
+        q = LS[_ix(X_Q, l)]
+        r = LS[_ix(X_R, l)]
+        LA[_ix(LR_WX, l)] = p
+        LA[_ix(LR_WY, l)] = q
+        LA[_ix(LR_WZ, l)] = r
+        sa = LB[_ix(LB_SA, l)]
+        ca = LB[_ix(LB_CA, l)]
+        sb = LB[_ix(LB_SB, l)]
+        cb = LB[_ix(LB_CB, l)]
+        cpr = ca * p + sa * r
+        KS[_ix(o + X_ALPHA, l)] = q - sb / cb * cpr
+        KS[_ix(o + X_BETA, l)] = sa * p - ca * r
+        KS[_ix(o + X_SIGMA, l)] = -cpr / cb
+        of = LB[_ix(LB_OF, l)]
+        mdot = LB[_ix(LB_MDOT, l)]
+        KS[_ix(o + X_USED_OX, l)] = mdot * of / (1.0 + of)
+        KS[_ix(o + X_USED_FUEL, l)] = mdot / (1.0 + of)
+
+
+@njit(cache=True, fastmath=_FAST_LANES, error_model="numpy", inline="always")
+def _lanes_slosh_out_body(l0, l1, o, nm, LS, LA, KS):
+    """The slosh kernel's angular acceleration and dq/dt = qdot into stage rows ``o`` of KS."""
+    for l in range(l0, l1):
+        KS[_ix(o + X_P, l)] = LA[_ix(LR_OX, l)]
+        KS[_ix(o + X_Q, l)] = LA[_ix(LR_OY, l)]
+        KS[_ix(o + X_R, l)] = LA[_ix(LR_OZ, l)]
+    for i in range(2 * nm):
+        for l in range(l0, l1):
+            KS[_ix(o + N_RIGID + i, l)] = LS[_ix(N_RIGID + 2 * nm + i, l)]
+
+
+# Drivers of the vectorized rhs parts (compiled apart with _FAST_LANES, as the loops above).
+@njit(cache=True, fastmath=_FAST_LANES, error_model="numpy")
+def _lanes_forces(nl, LS, LB, LA):
+    if nl >= LANES_VECTOR_MIN:
+        _lanes_forces_body(0, nl, LS, LB, LA)
+    else:
+        for l in range(nl):
+            _lanes_forces_body(l, l + 1, LS, LB, LA)
+
+
+@njit(cache=True, fastmath=_FAST_LANES, error_model="numpy")
+def _lanes_moments(nl, o, LS, LB, LA, KS):
+    if nl >= LANES_VECTOR_MIN:
+        _lanes_moments_body(0, nl, o, LS, LB, LA, KS)
+    else:
+        for l in range(nl):
+            _lanes_moments_body(l, l + 1, o, LS, LB, LA, KS)
+
+
+@njit(cache=True, fastmath=_FAST_LANES, error_model="numpy")
+def _lanes_slosh_out(nl, o, nm, LS, LA, KS):
+    if nl >= LANES_VECTOR_MIN:
+        _lanes_slosh_out_body(0, nl, o, nm, LS, LA, KS)
+    else:
+        for l in range(nl):
+            _lanes_slosh_out_body(l, l + 1, o, nm, LS, LA, KS)
 
 
 @njit(cache=True)
-def _rigid_status(x, P):
-    """:func:`_state_status` of the rigid-body entries only."""
+def _lb_thrust(H, LB, l):
+    """The held thrust force, its moment about the body origin and the mass flow of lane l."""
+    LB[_ix(LB_FTX, l)] = H[H_FT]
+    LB[_ix(LB_FTY, l)] = H[H_FT + 1]
+    LB[_ix(LB_FTZ, l)] = H[H_FT + 2]
+    LB[_ix(LB_M0X, l)] = H[H_MT0]
+    LB[_ix(LB_M0Y, l)] = H[H_MT0 + 1]
+    LB[_ix(LB_M0Z, l)] = H[H_MT0 + 2]
+    LB[_ix(LB_MDOT, l)] = H[H_MDOT]
+
+
+@njit(cache=True)
+def _lb_interval(T, na, a, LB, l):
+    """The aero table's interval holding alpha ``a`` (already clamped; kernel_coefficients'
+    bisection) into lane l's cache."""
+    lo = 0
+    hi = na - 1
+    while hi - lo > 1:
+        mid = (lo + hi) >> 1
+        if T[mid, 0] <= a:
+            lo = mid
+        else:
+            hi = mid
+    LB[_ix(LB_TLO, l)] = T[lo, 0]
+    LB[_ix(LB_THI, l)] = T[hi, 0]
+    for j in range(N_AERO_COEF):
+        col = 1 + 2 * j
+        t = LB_TAB + 4 * j
+        LB[_ix(t, l)] = T[lo, col]
+        LB[_ix(t + 1, l)] = T[lo, col + 1]
+        LB[_ix(t + 2, l)] = T[hi, col]
+        LB[_ix(t + 3, l)] = T[hi, col + 1]
+
+
+@njit(cache=True)
+def _lb_init(p, u, H, T, LB, l):
+    """Lane l's per-step constants from its parameter row ``p``, command ``u``, held ``H``
+    (trig base) and aero table ``T``; LB is zero."""
+    qs = p[P_QBAR] * p[P_SREF]
+    LB[_ix(LB_MFULL, l)] = p[P_MASS_FULL]
+    for k in range(3):
+        LB[_ix(LB_MRPX + k, l)] = p[P_MRP + k]
+        LB[_ix(LB_MDX + k, l)] = p[P_MDIST + k]
+    m_rcs = u[U_RCS_X]
+    lim = p[P_RCS_MAX]
+    if m_rcs > lim:
+        m_rcs = lim
+    elif m_rcs < -lim:
+        m_rcs = -lim
+    LB[_ix(LB_RCS, l)] = m_rcs
+    LB[_ix(LB_OF, l)] = p[P_OF]
+    for k in range(6):
+        LB[_ix(LB_A0 + k, l)] = H[H_TRIG + k]
+    LB[_ix(LB_BMAX, l)] = 0.0
+    if p[P_AERO_ON] != 0.0:
+        LB[_ix(LB_QS, l)] = qs
+        LB[_ix(LB_QSB, l)] = qs * p[P_BREF]
+        LB[_ix(LB_QSC, l)] = qs * p[P_CREF]
+        na = int(p[P_N_ALPHA])
+        LB[_ix(LB_AMIN, l)] = T[0, 0]
+        LB[_ix(LB_AMAX, l)] = T[na - 1, 0]
+        # no interval yet: the first stage's check fails and bisects
+        LB[_ix(LB_TLO, l)] = np.nan
+        LB[_ix(LB_THI, l)] = np.nan
+    else:
+        # aero off: zero coefficients on a finite dummy interval (the table may be empty)
+        LB[_ix(LB_QS, l)] = 0.0
+        LB[_ix(LB_QSB, l)] = 0.0
+        LB[_ix(LB_QSC, l)] = 0.0
+        LB[_ix(LB_AMIN, l)] = -1.0
+        LB[_ix(LB_AMAX, l)] = 1.0
+        LB[_ix(LB_TLO, l)] = -1.0
+        LB[_ix(LB_THI, l)] = 1.0
+        for i in range(4 * N_AERO_COEF):
+            LB[_ix(LB_TAB + i, l)] = 0.0
+
+
+@njit(cache=True)
+def _lanes_pre(P, AT, rows, nl, act, LS, LB, WS, wsz, n):
+    """The scalar part of a stage's rhs, lane by lane: libm's sine and cosine where the stage
+    angle is too far from the step's base for the series, the aero table interval where alpha
+    left the cached one, and a fluctuating thrust at the stage time."""
+    for l in range(nl):
+        if act[l] == 0:
+            continue
+        b = rows[l]
+        alpha = LS[_ix(X_ALPHA, l)]
+        beta = LS[_ix(X_BETA, l)]
+        if abs(alpha - LB[_ix(LB_A0, l)]) < TRIG_MAX_D:
+            LB[_ix(LB_FARA, l)] = 0.0
+        else:
+            LB[_ix(LB_FARA, l)] = 1.0
+            LB[_ix(LB_SA, l)] = math.sin(alpha)
+            LB[_ix(LB_CA, l)] = math.cos(alpha)
+        if abs(beta - LB[_ix(LB_B0, l)]) < TRIG_MAX_D:
+            LB[_ix(LB_FARB, l)] = 0.0
+        else:
+            LB[_ix(LB_FARB, l)] = 1.0
+            LB[_ix(LB_SB, l)] = math.sin(beta)
+            LB[_ix(LB_CB, l)] = math.cos(beta)
+        if P[b, P_AERO_ON] != 0.0:
+            a = alpha
+            if a < LB[_ix(LB_AMIN, l)]:
+                a = LB[_ix(LB_AMIN, l)]
+            elif a > LB[_ix(LB_AMAX, l)]:
+                a = LB[_ix(LB_AMAX, l)]
+            if not (LB[_ix(LB_TLO, l)] <= a < LB[_ix(LB_THI, l)]):
+                _lb_interval(_row2(AT, b), int(P[b, P_N_ALPHA]), a, LB, l)
+        K, H, D, W = _lane_views(WS, l, wsz, n)
+        if H[H_FLUCT] != 0.0:
+            xt = K[6]
+            xt[X_TIME] = LS[_ix(X_TIME, l)]
+            xt[X_USED_OX] = LS[_ix(X_USED_OX, l)]
+            xt[X_USED_FUEL] = LS[_ix(X_USED_FUEL, l)]
+            engine_forces(xt, _row1(P, b), H)
+            _lb_thrust(H, LB, l)
+
+
+@njit(cache=True)
+def _lanes_mass(P, MT, rows, mrow, nl, act, upd, LS, LB, LA, WS, wsz, n, nm):
+    """Mass properties of the lanes with ``upd`` from the stage's specific force (rhs's mass
+    update), their COM into LB and the rigid part into LA."""
+    for l in range(nl):
+        if act[l] == 0 or upd[l] == 0:
+            continue
+        K, H, D, W = _lane_views(WS, l, wsz, n)
+        xt = K[6]
+        xt[X_ALPHA] = LS[_ix(X_ALPHA, l)]
+        xt[X_USED_OX] = LS[_ix(X_USED_OX, l)]
+        xt[X_USED_FUEL] = LS[_ix(X_USED_FUEL, l)]
+        mass = LB[_ix(LB_MASS, l)]
+        fx = LA[_ix(LR_FX, l)] / mass
+        fy = LA[_ix(LR_FY, l)] / mass
+        fz = LA[_ix(LR_FZ, l)] / mass
+        update_mass_properties(xt, _row1(P, rows[l]), _row1(MT, mrow[l]), fx, fy, fz, H)
+        _slosh_rigid_part(mass, H, W, nm)
+        LB[_ix(LB_COMX, l)] = H[H_COM]
+        LB[_ix(LB_COMY, l)] = H[H_COM + 1]
+        LB[_ix(LB_COMZ, l)] = H[H_COM + 2]
+        _lane_rigid_part(H, W, nm, l, LA)
+
+
+@njit(cache=True, inline="always")
+def _lane_rigid_part(H, W, nm, lane, LA):
+    """The rigid part (slosh masses removed) of the last mass update, from H and W, into
+    lane ``lane`` of LA."""
+    o = 14 * nm
+    LA[_ix(LR_MR, lane)] = H[H_RIGID_MASS]
+    LA[_ix(LR_RCX, lane)] = W[o]
+    LA[_ix(LR_RCY, lane)] = W[o + 1]
+    LA[_ix(LR_RCZ, lane)] = W[o + 2]
+    LA[_ix(LR_J00, lane)] = W[o + 3]
+    LA[_ix(LR_J01, lane)] = W[o + 4]
+    LA[_ix(LR_J02, lane)] = W[o + 5]
+    LA[_ix(LR_J11, lane)] = W[o + 7]
+    LA[_ix(LR_J12, lane)] = W[o + 8]
+    LA[_ix(LR_J22, lane)] = W[o + 11]
+
+
+@njit(cache=True)
+def _lanes_check(LA, act, nl):
+    """The singular-mass-matrix flags of the slosh kernel, raised for active lanes."""
+    for l in range(nl):
+        if act[l] == 0:
+            continue
+        if LA[_ix(LR_BADC, l)] != 0.0:
+            raise ValueError("slosh mass matrix is singular (check rigid_mass and mode_mass)")
+        if LA[_ix(LR_BADA, l)] != 0.0:
+            raise ValueError("slosh mass matrix is singular (check masses and inertia)")
+
+
+@njit(cache=True)
+def _lane_status(LS, n, l, limit):
+    """:func:`_state_status` of lane l's end-of-substep state in LS (rigid entries and the beta
+    limit first, then the slosh entries); no fast-math (see _state_status)."""
     for i in range(N_RIGID):
-        if not math.isfinite(x[i]):
+        if not math.isfinite(LS[_ix(i, l)]):
             return STATUS_NONFINITE
-    if abs(x[X_BETA]) > P[P_BETA_LIMIT]:
+    if abs(LS[_ix(X_BETA, l)]) > limit:
         return STATUS_BETA_SINGULAR
+    for i in range(N_RIGID, n):
+        if not math.isfinite(LS[_ix(i, l)]):
+            return STATUS_NONFINITE
     return STATUS_OK
 
 
 @njit(cache=True, fastmath=_FAST, inline="always")
-def _lanes_rhs(X, U, P, AT, MT, XO, rows, mrow, nl, act, upd, WS, wsz, kr, final, ls):
-    """One RHS evaluation of lanes 0 <= l < nl: ``K[kr]`` of each lane with ``act[l]`` at its
-    stage state (rigid entries in ``K[6]``, slosh states in LS; ``final``: at its end-of-step
-    state ``XO[rows[l]]``, diagnostics into D) and the slosh derivatives into stage ``kr`` of
-    KS; ``upd[l]`` asks for a mass update. ``ls``: the lane arrays (``_LS_*``)."""
-    LM, LS, KS, LA = ls[_LS_LM], ls[_LS_LS], ls[_LS_KS], ls[_LS_LA]
+def _lanes_rhs_final(X, U, P, AT, MT, XO, rows, mrow, nl, act, upd, WS, wsz, ls):
+    """The end-of-step RHS evaluation of lanes 0 <= l < nl at ``XO[rows[l]]`` (whose slosh
+    states LS holds): :func:`rhs` lane by lane with the diagnostics into D, the coupled kernel
+    for all lanes; only ``K[0]``'s angular acceleration, D and H are read after it. ``ls``:
+    the lane arrays (``_LS_*``)."""
+    LM, LS, LA = ls[_LS_LM], ls[_LS_LS], ls[_LS_LA]
     n = X.shape[1]
     nm = slosh_n_modes(n)
     r = 4 * nm
@@ -1134,44 +1500,58 @@ def _lanes_rhs(X, U, P, AT, MT, XO, rows, mrow, nl, act, upd, WS, wsz, kr, final
             continue
         K, H, D, W = _lane_views(WS, l, wsz, n)
         b = rows[l]
-        x = _row1(XO, b) if final else K[6]
-        if final:
-            for i in range(r):
-                LS[_ix(i, l)] = x[X_SLOSH + i]
+        x = _row1(XO, b)
         _lane_load(
             x, _row1(U, b), _row1(P, b), _row2(AT, b), _row1(MT, mrow[l]), H, upd[l] != 0,
-            K, kr, D, final, W, nm, l, LA,
+            K, 0, D, True, W, nm, l, LA,
         )  # fmt: skip
-    # lanes without act keep their last (finite or frozen) inputs: their results are not used
-    ko = kr * r * LANES
-    QS = carray(_at_ptr(KS, ko + 2 * nm * LANES), 2 * nm * LANES)
-    slosh_rhs_lanes(nm, nl, LM, LS, QS, LA, ls[_LS_T])
-    # dq/dt = qdot
-    _lanes_copy_rows(KS, kr * r, LS, 2 * nm, 2 * nm, nl)
+    S = carray(_at_ptr(LS, N_RIGID * LANES), r * LANES)
+    Q = carray(_at_ptr(ls[_LS_KS], (N_RIGID + 2 * nm) * LANES), 2 * nm * LANES)
+    slosh_rhs_lanes(nm, nl, LM, S, Q, LA, ls[_LS_T])
     for l in range(nl):
         if act[l] == 0:
             continue
         K, H, D, W = _lane_views(WS, l, wsz, n)
-        _lane_store(K, kr, l, LA)
+        _lane_store(K, 0, l, LA)
 
 
 @njit(cache=True, fastmath=_FAST)
-def _advance_lanes(X, U, P, AT, MT, XO, AUX, rows, mrow, nl, WS, wsz, ls, ints, bmax):
+def _advance_lanes(X, U, P, AT, MT, XO, AUX, rows, mrow, nl, WS, wsz, ls, ints):
     """:func:`advance` of the vehicles ``rows[:nl]`` (mass-table rows ``mrow``) in lockstep:
-    the same statements, stage by stage, with the coupled slosh kernel evaluated for all lanes
-    at once and the slosh states integrated in the lane layout. ``ints`` (4, LANES) int64
-    scratch (status, substeps, active, mass update), ``bmax`` (LANES,) scratch."""
-    LM, LS, XS, KS, LA, HL = (
-        ls[_LS_LM], ls[_LS_LS], ls[_LS_XS], ls[_LS_KS], ls[_LS_LA], ls[_LS_HL],
+    the whole state (rigid and slosh) lives in the lane layout through the step, so the DOPRI
+    stage sums and update, most of the right-hand side (:func:`_lanes_forces`,
+    :func:`_lanes_moments`) and the coupled slosh kernel run vectorized across the vehicles;
+    what branches per vehicle (actuators, engine forces, mass properties, the aero table's
+    interval, libm's trigonometry far from the step's base) runs lane by lane in between.
+    ``ints`` (4, LANES) int64 scratch (status, substeps, active, mass update)."""
+    LM, LS, XS, KS, LA, HL, LB = (
+        ls[_LS_LM], ls[_LS_LS], ls[_LS_XS], ls[_LS_KS], ls[_LS_LA], ls[_LS_HL], ls[_LS_LB],
     )  # fmt: skip
     n = X.shape[1]
     nm = slosh_n_modes(n)
-    r = 4 * nm
     status = ints[0]
     nsub = ints[1]
     act = ints[2]
     upd = ints[3]
     ns_max = 0
+    S = carray(_at_ptr(LS, N_RIGID * LANES), 4 * nm * LANES)
+    # Copies into the lane layout run row by row across the lanes (contiguous stores): lane
+    # by lane, the compiler vectorizes them with scatters, which cost more than the stage
+    # arithmetic. The gimbal angles are held over a substep and time runs at 1: their
+    # derivatives are the same in every stage.
+    LA[:] = 0.0
+    LB[:] = 0.0
+    for st in range(6):
+        for i in range(X_GIMBAL, X_TIME + 1):
+            v = 1.0 if i == X_TIME else 0.0
+            for l in range(LANES):
+                KS[_ix(st * n + i, l)] = v
+    for i in range(n):
+        for l in range(nl):
+            v = X[rows[l], i]
+            XS[_ix(i, l)] = v
+            LS[_ix(i, l)] = v
+    wo = 7 * n + N_HELD + N_DIAG  # W's offset in a lane's workspace (_lane_views)
     for l in range(nl):
         K, H, D, W = _lane_views(WS, l, wsz, n)
         b = rows[l]
@@ -1180,15 +1560,8 @@ def _advance_lanes(X, U, P, AT, MT, XO, AUX, rows, mrow, nl, WS, wsz, ls, ints, 
         p = _row1(P, b)
         for i in range(n):
             xo[i] = x[i]
-        for i in range(r):
-            XS[_ix(i, l)] = x[X_SLOSH + i]
-            LS[_ix(i, l)] = x[X_SLOSH + i]
         slosh_load(_row1(MT, mrow[l]), W, nm)
-        for i in range(14 * nm):
-            LM[_ix(i, l)] = W[i]
         # a lane that never runs a stage still enters the lane kernel: finite inputs
-        for i in range(N_LANE_ROWS):
-            LA[_ix(i, l)] = 0.0
         LA[_ix(LR_MR, l)] = 1.0
         LA[_ix(LR_J00, l)] = 1.0
         LA[_ix(LR_J11, l)] = 1.0
@@ -1197,9 +1570,13 @@ def _advance_lanes(X, U, P, AT, MT, XO, AUX, rows, mrow, nl, WS, wsz, ls, ints, 
         status[l] = _state_status(xo, p)
         H[H_INCL] = 0.0
         _trig_base(xo, H)
+        _lb_init(p, _row1(U, b), H, _row2(AT, b), LB, l)
         nsub[l] = int(p[P_NSUB])
         if status[l] == STATUS_OK and nsub[l] > ns_max:
             ns_max = nsub[l]
+    for i in range(14 * nm):
+        for l in range(nl):
+            LM[_ix(i, l)] = WS[l * wsz + wo + i]
     for s in range(ns_max):
         for l in range(nl):
             act[l] = 1 if (status[l] == STATUS_OK and s < nsub[l]) else 0
@@ -1209,14 +1586,12 @@ def _advance_lanes(X, U, P, AT, MT, XO, AUX, rows, mrow, nl, WS, wsz, ls, ints, 
             b = rows[l]
             xo = _row1(XO, b)
             p = _row1(P, b)
-            u = _row1(U, b)
             xt = K[6]
-            bmax[l] = 0.0
             changed = s == 0
             if not changed:
                 for i in range(6):
                     xt[i] = xo[X_GIMBAL + i]
-            actuator_update(xo, u, p)
+            actuator_update(xo, _row1(U, b), p)
             if not changed:
                 for i in range(6):
                     if xt[i] != xo[X_GIMBAL + i]:
@@ -1228,74 +1603,67 @@ def _advance_lanes(X, U, P, AT, MT, XO, AUX, rows, mrow, nl, WS, wsz, ls, ints, 
                 engine_forces(xo, p, H)
             elif xo[X_USED_FUEL] >= p[P_USED_FUEL_MAX]:
                 engine_forces(xo, p, H)
+            _lb_thrust(H, LB, l)
+            LB[_ix(LB_BMAX, l)] = 0.0
+        for i in range(X_GIMBAL, X_TIME):
+            for l in range(nl):
+                if act[l] != 0:
+                    v = XO[rows[l], i]
+                    XS[_ix(i, l)] = v
+                    LS[_ix(i, l)] = v
         for st in range(6):
             for l in range(nl):
                 if act[l] == 0:
                     continue
-                K, H, D, W = _lane_views(WS, l, wsz, n)
-                xo = _row1(XO, rows[l])
-                p = _row1(P, rows[l])
-                xt = K[6]
-                h = HL[l]
-                if st == 0:
-                    for i in range(N_RIGID):
-                        xt[i] = xo[i]
-                else:
-                    for i in range(X_GIMBAL):
-                        acc = 0.0
-                        for j in range(st):
-                            acc += _A[st, j] * K[j, i]
-                        xt[i] = xo[i] + h * acc
-                    for i in range(X_TIME, N_RIGID):
-                        acc = 0.0
-                        for j in range(st):
-                            acc += _A[st, j] * K[j, i]
-                        xt[i] = xo[i] + h * acc
-                    bmax[l] = max(bmax[l], abs(xt[X_BETA]))
-                upd[l] = 1 if (st == 0 and (p[P_MASS_UPDATE] <= 1.0 or s == 0)) else 0
+                mode = P[rows[l], P_MASS_UPDATE]
+                upd[l] = 1 if (mode == 0.0 or (st == 0 and (mode <= 1.0 or s == 0))) else 0
             if st > 0:
-                _lanes_stage(st, nm, nl, LS, XS, KS, HL)
-            _lanes_rhs(X, U, P, AT, MT, XO, rows, mrow, nl, act, upd, WS, wsz, st, False, ls)
-        _lanes_update(nm, nl, LS, XS, KS, HL)
+                _lanes_stage(st, n, nl, LS, XS, KS, HL)
+            _lanes_pre(P, AT, rows, nl, act, LS, LB, WS, wsz, n)
+            _lanes_forces(nl, LS, LB, LA)
+            _lanes_mass(P, MT, rows, mrow, nl, act, upd, LS, LB, LA, WS, wsz, n, nm)
+            o = st * n
+            _lanes_moments(nl, o, LS, LB, LA, KS)
+            Q = carray(_at_ptr(KS, (o + N_RIGID + 2 * nm) * LANES), 2 * nm * LANES)
+            slosh_rhs_lanes(nm, nl, LM, S, Q, LA, ls[_LS_T])
+            _lanes_check(LA, act, nl)
+            _lanes_slosh_out(nl, o, nm, LS, LA, KS)
+        _lanes_update(n, nl, LS, XS, KS, HL)
         for l in range(nl):
             if act[l] == 0:
                 continue
-            K, H, D, W = _lane_views(WS, l, wsz, n)
-            xo = _row1(XO, rows[l])
-            p = _row1(P, rows[l])
-            xt = K[6]
-            h = HL[l]
-            for i in range(X_GIMBAL):
-                xt[i] = _dopri_update(xo, K, h, i)
-            for i in range(X_TIME, N_RIGID):
-                xt[i] = _dopri_update(xo, K, h, i)
-            sn = _rigid_status(xt, p)
-            if sn == STATUS_OK and not _lane_finite(LS, r, l):
-                sn = STATUS_NONFINITE
-            if sn == STATUS_OK and bmax[l] > p[P_BETA_LIMIT]:
+            b = rows[l]
+            lim = P[b, P_BETA_LIMIT]
+            sn = _lane_status(LS, n, l, lim)
+            if sn == STATUS_OK and LB[_ix(LB_BMAX, l)] > lim:
+                # an intermediate stage crossed the singular region: the step is meaningless
                 sn = STATUS_BETA_SINGULAR
             if sn != STATUS_OK:
                 status[l] = sn
                 continue
+            xo = _row1(XO, b)
             for i in range(N_RIGID):
-                xo[i] = xt[i]
-            for i in range(r):
-                XS[_ix(i, l)] = LS[_ix(i, l)]
-        # the next substep's first stage reads the substep's starting state
-        _lanes_copy_rows(LS, 0, XS, 0, r, nl)
+                xo[i] = LS[_ix(i, l)]
+        # lanes that did not run or failed keep their state: back into LS (rare), then LS is
+        # the next substep's start for every lane
+        for l in range(nl):
+            if act[l] == 0 or status[l] != STATUS_OK:
+                for i in range(n):
+                    LS[_ix(i, l)] = XS[_ix(i, l)]
+        _lanes_copy_rows(XS, 0, LS, 0, n, LANES)
     # end-of-step diagnostics, as in advance
     for l in range(nl):
         K, H, D, W = _lane_views(WS, l, wsz, n)
         xo = _row1(XO, rows[l])
         p = _row1(P, rows[l])
-        for i in range(r):
-            xo[X_SLOSH + i] = XS[_ix(i, l)]
+        for i in range(4 * nm):
+            xo[X_SLOSH + i] = XS[_ix(N_RIGID + i, l)]
         if status[l] != STATUS_OK or nsub[l] == 0:
             engine_directions(xo, p, H)
         engine_forces(xo, p, H)
         act[l] = 1
         upd[l] = 1 if (p[P_MASS_UPDATE] <= 1.0 or status[l] != STATUS_OK) else 0
-    _lanes_rhs(X, U, P, AT, MT, XO, rows, mrow, nl, act, upd, WS, wsz, 0, True, ls)
+    _lanes_rhs_final(X, U, P, AT, MT, XO, rows, mrow, nl, act, upd, WS, wsz, ls)
     for l in range(nl):
         K, H, D, W = _lane_views(WS, l, wsz, n)
         aux = _row1(AUX, rows[l])
@@ -1320,14 +1688,16 @@ def _run_lanes(X, U, P, AT, MT, MT_index, XO, AUX, b0, b1):
     nl_max = max(min(LANES, b1 - b0), 1)
     # one allocation for the lane arrays and the lanes' workspaces (a small batch steps in a
     # few microseconds; a dozen allocations per call showed in its time)
-    r = 4 * nm * LANES
-    # sizes of the lane arrays in _LS_* order, then bmax
-    sizes = (14 * nm * LANES, r, r, 6 * r, N_LANE_ROWS * LANES, LANES, LANES)
+    r = n * LANES
+    # sizes of the lane arrays in _LS_* order but T, then LB
+    sizes = (14 * nm * LANES, r, r, 6 * r, N_LANE_ROWS * LANES, LANES, N_LB * LANES)
     n_t = lane_scratch_size(nm)
     n_lane = n_t
     for k in sizes:
         n_lane += k
-    BUF = np.empty(n_lane + nl_max * wsz)
+    # zeroed: rows a lane never writes (frozen lanes) must not hold denormal or NaN garbage
+    # that the vector loops would then compute on
+    BUF = np.zeros(n_lane + nl_max * wsz)
     o = 0
     LM = carray(_at_ptr(BUF, o), sizes[0])
     o += sizes[0]
@@ -1341,13 +1711,12 @@ def _run_lanes(X, U, P, AT, MT, MT_index, XO, AUX, b0, b1):
     o += sizes[4]
     HL = carray(_at_ptr(BUF, o), sizes[5])
     o += sizes[5]
-    bmax = carray(_at_ptr(BUF, o), sizes[6])
+    LB = carray(_at_ptr(BUF, o), sizes[6])
     o += sizes[6]
     T = carray(_at_ptr(BUF, o), n_t)
     o += n_t
     WS = carray(_at_ptr(BUF, o), nl_max * wsz)
-    WS[:] = 0.0
-    ls = (LM, LS, XS, KS, LA, HL, T)
+    ls = (LM, LS, XS, KS, LA, HL, T, LB)
     IBUF = np.empty(6 * LANES, np.int64)
     rows = carray(_at_ptr(IBUF, 0), LANES)
     mrow = carray(_at_ptr(IBUF, LANES), LANES)
@@ -1379,7 +1748,7 @@ def _run_lanes(X, U, P, AT, MT, MT_index, XO, AUX, b0, b1):
                 )  # fmt: skip
             b += 1
         if nl > 0:
-            _advance_lanes(Xv, Uv, Pv, ATv, MTv, XOv, AUXv, rows, mrow, nl, WS, wsz, ls, ints, bmax)
+            _advance_lanes(Xv, Uv, Pv, ATv, MTv, XOv, AUXv, rows, mrow, nl, WS, wsz, ls, ints)
     _keep_alive(IBUF)
     return _keep_alive(BUF)
 
