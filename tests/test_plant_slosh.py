@@ -74,3 +74,30 @@ def test_slosh_trimmed_run_stays_bounded(splant):
     rigid = Plant.from_config(15.0)
     XR, _ = rigid.rollout(rigid.initial_state(), np.tile(tr.u, (250, 1)))
     assert np.max(np.abs(XS[:, :3] - XR[:, :3])) < 1e-2
+
+
+def test_kernel_rigid_part_equals_slosh_rigid_part_bit_for_bit(splant):
+    """The plant's flat, allocation-free rigid part (once per mass update) is the slosh
+    package's rigid_part statement for statement: the same bits for random mass properties."""
+    n = K.slosh_n_modes(splant.n_x)
+    rng = np.random.default_rng(3)
+    o = 14 * n
+    for _ in range(20):
+        W = K.slosh_buffer(splant.n_x)
+        K.slosh_load(splant.mass_table, W, n)
+        H = np.zeros(K.N_HELD)
+        com = rng.normal(0.0, 1.0, 3)
+        J = rng.normal(0.0, 1e5, (3, 3))
+        J = J @ J.T + 1e7 * np.eye(3)
+        H[K.H_COM : K.H_COM + 3] = com
+        H[K.H_J : K.H_J + 9] = J.ravel()
+        mass = 8e4 + rng.uniform(0.0, 1e4)
+        K._slosh_rigid_part(mass, H, W, n)
+        rc, rj = np.empty(3), np.empty((3, 3))
+        mm, mp = W[:n].copy(), W[n : 4 * n].reshape(n, 3).copy()
+        mr = rigid_part(mass, com, J, mm, mp, rc, rj)
+        assert mr == H[K.H_RIGID_MASS]
+        assert np.array_equal(W[o : o + 3], rc) and np.array_equal(W[o + 3 : o + 12], rj.ravel())
+    H[K.H_COM : K.H_COM + 3] = 0.0
+    with pytest.raises(ValueError, match="slosh masses must be smaller"):
+        K._slosh_rigid_part(float(np.sum(W[:n])), H, W, n)

@@ -526,17 +526,43 @@ def slosh_workspace(MT, n_x):
     return slosh_views(W, n)
 
 
+@njit(cache=True, inline="always")
+def _add_point_inertia_flat(J, o, m, r0, r1, r2):
+    """slosh._add_point_inertia on ``J[o : o + 9]`` (row-major) with the lever (r0, r1, r2)."""
+    r = (r0, r1, r2)
+    rr = r0 * r0 + r1 * r1 + r2 * r2
+    for a in range(3):
+        for b in range(3):
+            J[o + 3 * a + b] += m * ((rr if a == b else 0.0) - r[a] * r[b])
+
+
 @njit(cache=True)
 def _slosh_rigid_part(mass, H, W, n):
-    """Rigid part (vehicle without the slosh masses at their attachment points) into W, H."""
-    S = slosh_views(W, n)
-    com = S[7]
-    jt = S[8]
+    """Rigid part (vehicle without the slosh masses at their attachment points) into W, H:
+    :func:`~spaceplane_env.dynamics.slosh.rigid_part`'s arithmetic, statement for statement,
+    on the flat buffer (no views, no allocation: once per mass update of every vehicle)."""
+    o = 14 * n
+    m_r = mass
+    for k in range(n):
+        m_r -= W[k]
+    if m_r <= 0.0:
+        raise ValueError("rigid_part: slosh masses must be smaller than total_mass")
     for a in range(3):
-        com[a] = H[H_COM + a]
-        for b in range(3):
-            jt[a, b] = H[H_J + 3 * a + b]
-    H[H_RIGID_MASS] = rigid_part(mass, com, jt, S[0], S[1], S[5], S[6])
+        s = mass * H[H_COM + a]
+        for k in range(n):
+            s -= W[k] * W[n + 3 * k + a]
+        W[o + a] = s / m_r
+    for i in range(9):
+        W[o + 3 + i] = H[H_J + i]
+    for k in range(n):
+        p = n + 3 * k
+        _add_point_inertia_flat(
+            W, o + 3, -W[k], W[p] - H[H_COM], W[p + 1] - H[H_COM + 1], W[p + 2] - H[H_COM + 2]
+        )
+    _add_point_inertia_flat(
+        W, o + 3, -m_r, W[o] - H[H_COM], W[o + 1] - H[H_COM + 1], W[o + 2] - H[H_COM + 2]
+    )
+    H[H_RIGID_MASS] = m_r
 
 
 @njit(cache=True)
