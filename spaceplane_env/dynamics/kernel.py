@@ -144,7 +144,6 @@ from .slosh import (
     N_LANE_ROWS,
     _ix,
     lane_scratch_size,
-    rigid_part,
     slosh_rhs_flat,
     slosh_rhs_lanes,
 )
@@ -536,11 +535,13 @@ def _add_point_inertia_flat(J, o, m, r0, r1, r2):
             J[o + 3 * a + b] += m * ((rr if a == b else 0.0) - r[a] * r[b])
 
 
-@njit(cache=True)
+@njit(cache=True, fastmath=False)
 def _slosh_rigid_part(mass, H, W, n):
     """Rigid part (vehicle without the slosh masses at their attachment points) into W, H:
     :func:`~spaceplane_env.dynamics.slosh.rigid_part`'s arithmetic, statement for statement,
-    on the flat buffer (no views, no allocation: once per mass update of every vehicle)."""
+    on the flat buffer (no views, no allocation: once per mass update of every vehicle).
+    ``fastmath=False`` explicitly: a callee without it inherits its first caller's fast-math
+    flags (numba), and its bits would then depend on which caller compiled it first."""
     o = 14 * n
     m_r = mass
     for k in range(n):
@@ -1048,8 +1049,11 @@ _LS_LM, _LS_LS, _LS_XS, _LS_KS, _LS_LA, _LS_HL, _LS_T, _LS_LB = 0, 1, 2, 3, 4, 5
 @njit(cache=True, fastmath=_FAST_LANES, inline="always")
 def _lanes_stage_state(st, r, l0, l1, LS, XS, KS, HL):
     """LS = XS + h sum_j a_stj KS_j for stage st >= 1 in lanes l0 <= l < l1 (the DOPRI
-    tableau) over the ``r`` state rows, one vector operation per row."""
+    tableau) over the ``r`` state rows, one vector operation per row. The gimbal rows are held
+    over the substep (zero derivative, LS = XS already): skipped."""
     for i in range(r):
+        if X_GIMBAL <= i < X_TIME:
+            continue
         if st == 1:
             for l in range(l0, l1):
                 LS[_ix(i, l)] = XS[_ix(i, l)] + HL[l] * (A21 * KS[_ix(i, l)])
@@ -1078,8 +1082,10 @@ def _lanes_stage_state(st, r, l0, l1, LS, XS, KS, HL):
 @njit(cache=True, fastmath=_FAST_LANES, inline="always")
 def _lanes_dopri_update(r, l0, l1, LS, XS, KS, HL):
     """LS = the 5th-order DOPRI solution of the ``r`` state rows at the substep's end (lanes
-    l0 <= l < l1)."""
+    l0 <= l < l1; the held gimbal rows skipped, as in _lanes_stage_state)."""
     for i in range(r):
+        if X_GIMBAL <= i < X_TIME:
+            continue
         for l in range(l0, l1):
             acc = B1 * KS[_ix(i, l)] + B3 * KS[_ix(2 * r + i, l)] + B4 * KS[_ix(3 * r + i, l)]
             acc += B5 * KS[_ix(4 * r + i, l)] + B6 * KS[_ix(5 * r + i, l)]
