@@ -215,3 +215,102 @@ def test_frozen_vehicle_in_a_lane_group_leaves_the_others_unchanged(sp):
     assert np.array_equal(out[keep], ref[keep]) and np.array_equal(aux[keep], aref[keep])
     assert aux[4, A_STATUS] != 0
     assert np.array_equal(out[4], Xb[4], equal_nan=True)  # frozen, not overwritten
+
+
+def _run_lanes_shared(n, M, S, A, n_lanes):
+    Mf, Sf, Af = M.ravel().copy(), S.ravel().copy(), A.ravel().copy()
+    Qf = np.zeros(2 * n * SL.LANES)
+    SL.slosh_rhs_lanes_shared(n, n_lanes, Mf, Sf, Qf, Af)
+    A2 = Af.reshape(SL.N_LANE_ROWS, SL.LANES)
+    return A2[SL.LR_OX : SL.LR_OZ + 1, :n_lanes].copy(), Qf.reshape(2 * n, SL.LANES)[:, :n_lanes]
+
+
+def test_shared_plane_kernel_equals_the_general_one_to_round_off():
+    """Every mode of the test vehicles moves in the same two directions (one settled-liquid
+    plane): the shared-plane kernel's 18 sums give what the general kernel's 33 give."""
+    n, M, S, A, _ = _lane_problem(7)
+    for lane in range(SL.LANES):
+        assert SL.modes_share_plane(n, M[4 * n : 10 * n, lane].copy())
+    ref_w, ref_q = _run_lanes(n, M, S, A, SL.LANES)
+    w, q = _run_lanes_shared(n, M, S, A, SL.LANES)
+    err_w = np.max(np.abs(w - ref_w)) / np.max(np.abs(ref_w))
+    err_q = np.max(np.abs(q - ref_q)) / np.max(np.abs(ref_q))
+    # measured (05:20 UTC): 1.3e-15 and 2.4e-16 relative to the largest entry
+    assert err_w < 1e-13 and err_q < 1e-13, (err_w, err_q)
+
+
+def test_shared_plane_kernel_independent_of_column_and_lane_count():
+    n, M, S, A, _ = _lane_problem(8)
+    ref_w, ref_q = _run_lanes_shared(n, M, S, A, SL.LANES)
+    for nl in (1, 3, 8, 13, 31):
+        w, q = _run_lanes_shared(n, M, S, A, nl)
+        assert np.array_equal(w, ref_w[:, :nl]) and np.array_equal(q, ref_q[:, :nl]), nl
+    perm = np.random.default_rng(9).permutation(SL.LANES)
+    w, q = _run_lanes_shared(n, M[:, perm], S[:, perm], A[:, perm], SL.LANES)
+    assert np.array_equal(w, ref_w[:, perm]) and np.array_equal(q, ref_q[:, perm])
+
+
+def test_modes_share_plane_needs_every_direction_bit_for_bit():
+    n, M, _, _, _ = _lane_problem(10, n_lanes=1)
+    d = M[4 * n : 10 * n, 0].copy()
+    assert SL.modes_share_plane(n, d)
+    d[6 * 5 + 4] = np.nextafter(d[6 * 5 + 4], 2.0)  # mode 5's e2_y, one ulp
+    assert not SL.modes_share_plane(n, d)
+    assert SL.modes_share_plane(1, d[:6])
+
+
+def _tilted_mass_table(plant, angle):
+    """The plant's mass-table row with modes 3-5 (the second tank) turned by ``angle`` [rad]
+    about body x: their directions no longer match the others (the general kernel's case)."""
+    MT = plant._MT1.copy()
+    nm = K.slosh_n_modes(plant.n_x)
+    o = 2 + int(MT[0, 0]) + int(MT[0, 1]) + 1 + 4 * nm
+    c, s = np.cos(angle), np.sin(angle)
+    R = np.array([[1.0, 0.0, 0.0], [0.0, c, -s], [0.0, s, c]])
+    for k in (3, 4, 5):
+        d = MT[0, o + 6 * k : o + 6 * k + 6].reshape(2, 3)
+        MT[0, o + 6 * k : o + 6 * k + 6] = (d @ R.T).ravel()
+    return MT
+
+
+def test_batches_mixing_shared_and_tilted_slosh_planes(sp):
+    """Vehicles whose modes share a plane take the shared-plane kernel, the others the general
+    one, each in its own lockstep groups: every row's result is independent of the batch (bit
+    for bit) and equals the one-vehicle path to round-off."""
+    MT = np.concatenate([sp._MT1, _tilted_mass_table(sp, 0.3)])
+    nm = K.slosh_n_modes(sp.n_x)
+    assert K._mt_shares_plane(MT, 0, nm) and not K._mt_shares_plane(MT, 1, nm)
+    n = 45
+    X, U = _batch(sp, n, 11)
+    IDX = (np.arange(n) % 3 == 0).astype(np.int64)  # every third vehicle tilted
+    P = sp.batch_params(n)
+    AT = sp._tables(n)[0]
+
+    def run(rows, k=4):
+        Xr = X[rows].copy()
+        XO, AUX = np.empty_like(Xr), np.empty((len(rows), N_AUX))
+        for _ in range(k):
+            K.step_batch_indexed_serial(Xr, U[rows], P[rows], AT[rows], MT, IDX[rows], XO, AUX)
+            Xr = XO.copy()
+        return Xr, AUX
+
+    ref, aref = run(np.arange(n))
+    assert np.all(aref[:, A_STATUS] == 0)
+    perm = np.random.default_rng(12).permutation(n)
+    Xp, Ap = run(perm)
+    assert np.array_equal(Xp, ref[perm]) and np.array_equal(Ap, aref[perm])
+    for rows in ([0, 1], [3, 6, 9, 1], list(range(20, 45))):
+        xb, ab = run(np.array(rows))
+        assert np.array_equal(xb, ref[rows]) and np.array_equal(ab, aref[rows])
+    nx = sp.n_x
+    Kw, H, D, W = np.zeros((7, nx)), np.zeros(K.N_HELD), np.zeros(K.N_DIAG), K.slosh_buffer(nx)
+    aux = np.empty(N_AUX)
+    for b in (0, 1, 2, 3):
+        x = X[b].copy()
+        for _ in range(4):
+            xo = np.empty(nx)
+            K._advance_one(x, U[b], P[b], AT[b], MT[IDX[b]], xo, aux, Kw, H, D, W)
+            x = xo
+        scale = np.maximum(np.abs(x), 1e-3)
+        # measured (05:20 UTC): 3e-14 at most
+        assert np.max(np.abs(x - ref[b]) / scale) < 1e-9

@@ -144,8 +144,10 @@ from .slosh import (
     N_LANE_ROWS,
     _ix,
     lane_scratch_size,
+    modes_share_plane,
     slosh_rhs_flat,
     slosh_rhs_lanes,
+    slosh_rhs_lanes_shared,
 )
 from .threads import run_rows
 
@@ -1043,7 +1045,9 @@ def _lane_store(K, kr, lane, LA):
 _LS_LM, _LS_LS, _LS_XS, _LS_KS, _LS_LA, _LS_HL, _LS_T, _LS_LB = 0, 1, 2, 3, 4, 5, 6, 7
 # The element-wise lane loops below run without "reassoc" (slosh._FAST_LANES): with it, the
 # compiler hoists products such as h * a_21 out of whichever loop is inner, so a vehicle's bits
-# would depend on the loop order, i.e. on how many lanes its group has.
+# would depend on the loop order, i.e. on how many lanes its group has; and without "contract"
+# (fused multiply-adds differ between a loop's vector body and its scalar remainder). numba's
+# cache of this module does not see a change of those flags in slosh.py: clear it.
 
 
 @njit(cache=True, fastmath=_FAST_LANES, inline="always")
@@ -1518,7 +1522,7 @@ def _lane_status(LS, n, l, limit):
 
 
 @njit(cache=True, fastmath=_FAST, inline="always")
-def _lanes_rhs_final(X, U, P, AT, MT, XO, rows, mrow, nl, act, upd, WS, wsz, ls):
+def _lanes_rhs_final(X, U, P, AT, MT, XO, rows, mrow, nl, act, upd, WS, wsz, ls, shared):
     """The end-of-step RHS evaluation of lanes 0 <= l < nl at ``XO[rows[l]]`` (whose slosh
     states LS holds): :func:`rhs` lane by lane with the diagnostics into D, the coupled kernel
     for all lanes; only ``K[0]``'s angular acceleration, D and H are read after it. ``ls``:
@@ -1539,7 +1543,10 @@ def _lanes_rhs_final(X, U, P, AT, MT, XO, rows, mrow, nl, act, upd, WS, wsz, ls)
         )  # fmt: skip
     S = carray(_at_ptr(LS, N_RIGID * LANES), r * LANES)
     Q = carray(_at_ptr(ls[_LS_KS], (N_RIGID + 2 * nm) * LANES), 2 * nm * LANES)
-    slosh_rhs_lanes(nm, nl, LM, S, Q, LA, ls[_LS_T])
+    if shared:
+        slosh_rhs_lanes_shared(nm, nl, LM, S, Q, LA)
+    else:
+        slosh_rhs_lanes(nm, nl, LM, S, Q, LA, ls[_LS_T])
     for l in range(nl):
         if act[l] == 0:
             continue
@@ -1548,14 +1555,15 @@ def _lanes_rhs_final(X, U, P, AT, MT, XO, rows, mrow, nl, act, upd, WS, wsz, ls)
 
 
 @njit(cache=True, fastmath=_FAST)
-def _advance_lanes(X, U, P, AT, MT, XO, AUX, rows, mrow, nl, WS, wsz, ls, ints):
+def _advance_lanes(X, U, P, AT, MT, XO, AUX, rows, mrow, nl, WS, wsz, ls, ints, shared):
     """:func:`advance` of the vehicles ``rows[:nl]`` (mass-table rows ``mrow``) in lockstep:
     the whole state (rigid and slosh) lives in the lane layout through the step, so the DOPRI
     stage sums and update, most of the right-hand side (:func:`_lanes_forces`,
     :func:`_lanes_moments`) and the coupled slosh kernel run vectorized across the vehicles;
     what branches per vehicle (actuators, engine forces, mass properties, the aero table's
     interval, libm's trigonometry far from the step's base) runs lane by lane in between.
-    ``ints`` (4, LANES) int64 scratch (status, substeps, active, mass update)."""
+    ``ints`` (4, LANES) int64 scratch (status, substeps, active, mass update); ``shared``: every
+    lane's slosh modes share one plane (the coupled kernel's shared-plane variant)."""
     LM, LS, XS, KS, LA, HL, LB = (
         ls[_LS_LM], ls[_LS_LS], ls[_LS_XS], ls[_LS_KS], ls[_LS_LA], ls[_LS_HL], ls[_LS_LB],
     )  # fmt: skip
@@ -1657,7 +1665,10 @@ def _advance_lanes(X, U, P, AT, MT, XO, AUX, rows, mrow, nl, WS, wsz, ls, ints):
             o = st * n
             _lanes_moments(nl, o, LS, LB, LA, KS)
             Q = carray(_at_ptr(KS, (o + N_RIGID + 2 * nm) * LANES), 2 * nm * LANES)
-            slosh_rhs_lanes(nm, nl, LM, S, Q, LA, ls[_LS_T])
+            if shared:
+                slosh_rhs_lanes_shared(nm, nl, LM, S, Q, LA)
+            else:
+                slosh_rhs_lanes(nm, nl, LM, S, Q, LA, ls[_LS_T])
             _lanes_check(LA, act, nl)
             _lanes_slosh_out(nl, o, nm, LS, LA, KS)
         _lanes_update(n, nl, LS, XS, KS, HL)
@@ -1695,7 +1706,7 @@ def _advance_lanes(X, U, P, AT, MT, XO, AUX, rows, mrow, nl, WS, wsz, ls, ints):
         engine_forces(xo, p, H)
         act[l] = 1
         upd[l] = 1 if (p[P_MASS_UPDATE] <= 1.0 or status[l] != STATUS_OK) else 0
-    _lanes_rhs_final(X, U, P, AT, MT, XO, rows, mrow, nl, act, upd, WS, wsz, ls)
+    _lanes_rhs_final(X, U, P, AT, MT, XO, rows, mrow, nl, act, upd, WS, wsz, ls, shared)
     for l in range(nl):
         K, H, D, W = _lane_views(WS, l, wsz, n)
         aux = _row1(AUX, rows[l])
@@ -1708,6 +1719,14 @@ def _advance_lanes(X, U, P, AT, MT, XO, AUX, rows, mrow, nl, WS, wsz, ls, ints):
         aux[A_MASS] = D[D_MASS]
         aux[A_INCL] = H[H_INCL]
         aux[A_AERO_OOR] = D[D_OOR]
+
+
+@njit(cache=True)
+def _mt_shares_plane(MT, m, nm):
+    """Whether the slosh modes of mass-table row ``m`` all share one plane
+    (:func:`~spaceplane_env.dynamics.slosh.modes_share_plane` on its direction block)."""
+    o = 2 + int(MT[m, 0]) + int(MT[m, 1]) + 1 + 4 * nm
+    return modes_share_plane(nm, MT[m, o : o + 6 * nm])
 
 
 @njit(cache=True)
@@ -1749,10 +1768,14 @@ def _run_lanes(X, U, P, AT, MT, MT_index, XO, AUX, b0, b1):
     o += n_t
     WS = carray(_at_ptr(BUF, o), nl_max * wsz)
     ls = (LM, LS, XS, KS, LA, HL, T, LB)
-    IBUF = np.empty(6 * LANES, np.int64)
-    rows = carray(_at_ptr(IBUF, 0), LANES)
-    mrow = carray(_at_ptr(IBUF, LANES), LANES)
-    ints = carray(_at_ptr(IBUF, 2 * LANES), (4, LANES))
+    IBUF = np.empty(8 * LANES, np.int64)
+    # two queues: vehicles whose slosh modes share one plane run the shared-plane kernel, the
+    # others the general one (a vehicle's arithmetic depends on itself only, not on the group)
+    rows_s = carray(_at_ptr(IBUF, 0), LANES)
+    mrow_s = carray(_at_ptr(IBUF, LANES), LANES)
+    rows_g = carray(_at_ptr(IBUF, 2 * LANES), LANES)
+    mrow_g = carray(_at_ptr(IBUF, 3 * LANES), LANES)
+    ints = carray(_at_ptr(IBUF, 4 * LANES), (4, LANES))
     # owner-less views of the batch arrays too: the lockstep loops pass them down at every
     # stage, and numba counts references on every array that has an owner
     Xv = carray(_row_ptr(X, 0), X.shape)
@@ -1762,25 +1785,41 @@ def _run_lanes(X, U, P, AT, MT, MT_index, XO, AUX, b0, b1):
     MTv = carray(_row_ptr(MT, 0), MT.shape)
     XOv = carray(_row_ptr(XO, 0), XO.shape)
     AUXv = carray(_row_ptr(AUX, 0), AUX.shape)
-    b = b0
-    while b < b1:
-        nl = 0
-        while b < b1 and nl < LANES:
-            m = b if MT_index is None else MT_index[b]
-            if P[b, P_SLOSH_ON] != 0.0:
-                rows[nl] = b
-                mrow[nl] = m
-                nl += 1
-            else:
-                # the next free lane's workspace (nl < nl_max here)
-                K, H, D, W = _lane_views(WS, nl, wsz, n)
-                _advance_one(
-                    _row1(X, b), _row1(U, b), _row1(P, b), _row2(AT, b), _row1(MT, m),
-                    _row1(XO, b), _row1(AUX, b), K, H, D, W,
-                )  # fmt: skip
-            b += 1
-        if nl > 0:
-            _advance_lanes(Xv, Uv, Pv, ATv, MTv, XOv, AUXv, rows, mrow, nl, WS, wsz, ls, ints)
+    ns = 0
+    ng = 0
+    for b in range(b0, b1):
+        m = b if MT_index is None else MT_index[b]
+        if P[b, P_SLOSH_ON] == 0.0:
+            # one at a time in the first lane's workspace (free between groups)
+            K, H, D, W = _lane_views(WS, 0, wsz, n)
+            _advance_one(
+                _row1(X, b), _row1(U, b), _row1(P, b), _row2(AT, b), _row1(MT, m),
+                _row1(XO, b), _row1(AUX, b), K, H, D, W,
+            )  # fmt: skip
+        elif _mt_shares_plane(MT, m, nm):
+            rows_s[ns] = b
+            mrow_s[ns] = m
+            ns += 1
+            if ns == LANES:
+                _advance_lanes(
+                    Xv, Uv, Pv, ATv, MTv, XOv, AUXv, rows_s, mrow_s, ns, WS, wsz, ls, ints, True
+                )
+                ns = 0
+        else:
+            rows_g[ng] = b
+            mrow_g[ng] = m
+            ng += 1
+            if ng == LANES:
+                _advance_lanes(
+                    Xv, Uv, Pv, ATv, MTv, XOv, AUXv, rows_g, mrow_g, ng, WS, wsz, ls, ints, False
+                )
+                ng = 0
+    if ns > 0:
+        _advance_lanes(Xv, Uv, Pv, ATv, MTv, XOv, AUXv, rows_s, mrow_s, ns, WS, wsz, ls, ints, True)
+    if ng > 0:
+        _advance_lanes(
+            Xv, Uv, Pv, ATv, MTv, XOv, AUXv, rows_g, mrow_g, ng, WS, wsz, ls, ints, False
+        )
     _keep_alive(IBUF)
     return _keep_alive(BUF)
 
