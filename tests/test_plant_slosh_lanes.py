@@ -220,6 +220,7 @@ def test_frozen_vehicle_in_a_lane_group_leaves_the_others_unchanged(sp):
 def _run_lanes_shared(n, M, S, A, n_lanes):
     Mf, Sf, Af = M.ravel().copy(), S.ravel().copy(), A.ravel().copy()
     Qf = np.zeros(2 * n * SL.LANES)
+    SL.lane_shared_sums(n, n_lanes, Mf, Af)
     SL.slosh_rhs_lanes_shared(n, n_lanes, Mf, Sf, Qf, Af)
     A2 = Af.reshape(SL.N_LANE_ROWS, SL.LANES)
     return A2[SL.LR_OX : SL.LR_OZ + 1, :n_lanes].copy(), Qf.reshape(2 * n, SL.LANES)[:, :n_lanes]

@@ -144,6 +144,7 @@ from .slosh import (
     N_LANE_ROWS,
     _ix,
     lane_scratch_size,
+    lane_shared_sums,
     modes_share_plane,
     slosh_rhs_flat,
     slosh_rhs_lanes,
@@ -1617,6 +1618,8 @@ def _advance_lanes(X, U, P, AT, MT, XO, AUX, rows, mrow, nl, WS, wsz, ls, ints, 
     for i in range(14 * nm):
         for l in range(nl):
             LM[_ix(i, l)] = WS[l * wsz + wo + i]
+    if shared:
+        lane_shared_sums(nm, nl, LM, LA)
     for s in range(ns_max):
         for l in range(nl):
             act[l] = 1 if (status[l] == STATUS_OK and s < nsub[l]) else 0

@@ -608,9 +608,9 @@ LANES = 32
     LR_OX, LR_OY, LR_OZ, LR_PX, LR_PY, LR_PZ, LR_BADC, LR_BADA,
     LR_WX, LR_WY, LR_WZ, LR_MX, LR_MY, LR_MZ, LR_FX, LR_FY, LR_FZ, LR_MR,
     LR_RCX, LR_RCY, LR_RCZ, LR_J00, LR_J01, LR_J02, LR_J11, LR_J12, LR_J22,
-    LR_UX, LR_UY, LR_UZ,
-) = range(82)  # fmt: skip
-N_LANE_ROWS = 82
+    LR_UX, LR_UY, LR_UZ, LR_MSUM, LR_SA0X, LR_SA0Y, LR_SA0Z, LR_Q1S, LR_Q2S, LR_V1S, LR_V2S,
+) = range(90)  # fmt: skip
+N_LANE_ROWS = 90
 
 
 @njit(cache=True, inline="always")
@@ -655,13 +655,34 @@ def slosh_rhs_lanes_shared(n_modes, n_lanes, M, S, Q, A):
     """:func:`slosh_rhs_lanes` for vehicles whose modes all share one slosh plane (the same
     directions e1, e2 in every mode of a lane, bit for bit: :func:`modes_share_plane`),
     through :func:`_lanes_body_shared`; the same arrays (``LR_UX`` .. ``LR_UZ`` hold the plane's
-    normal). A vehicle's result does not depend on its column or on ``n_lanes``; a few lanes
-    run the same statements one lane at a time."""
+    normal) and :func:`lane_shared_sums` must have filled the modes' sums. A vehicle's result
+    does not depend on its column or on ``n_lanes``; a few lanes run the same statements one
+    lane at a time."""
     if n_lanes >= LANES_VECTOR_MIN:
         _lanes_body_shared(n_modes, 0, n_lanes, M, S, Q, A)
     else:
         for l in range(n_lanes):
             _lanes_body_shared(n_modes, l, l + 1, M, S, Q, A)
+
+
+@njit(cache=True, fastmath=_FAST_LANES)
+def lane_shared_sums(n_modes, n_lanes, M, A):
+    """The sums of :func:`slosh_rhs_lanes_shared` that depend on the modes only, into rows
+    ``LR_MSUM`` (sum m [kg]) and ``LR_SA0X`` .. ``LR_SA0Z`` (sum m s, s the attachment points
+    [kg m]) of A, lanes 0 <= l < n_lanes: once per set of modes (the plant: once per step)."""
+    for l in range(n_lanes):
+        A[_ix(LR_MSUM, l)] = 0.0
+        A[_ix(LR_SA0X, l)] = 0.0
+        A[_ix(LR_SA0Y, l)] = 0.0
+        A[_ix(LR_SA0Z, l)] = 0.0
+    for n in range(n_modes):
+        p = n_modes + 3 * n
+        for l in range(n_lanes):
+            m = M[_ix(n, l)]
+            A[_ix(LR_MSUM, l)] += m
+            A[_ix(LR_SA0X, l)] += m * M[_ix(p, l)]
+            A[_ix(LR_SA0Y, l)] += m * M[_ix(p + 1, l)]
+            A[_ix(LR_SA0Z, l)] += m * M[_ix(p + 2, l)]
 
 
 @njit(cache=True)
@@ -1024,44 +1045,50 @@ def _lanes_body_shared(n_modes, l0, l1, M, S, Q, A):
     """:func:`_lanes_body` for vehicles whose modes all move in one plane: every mode has the
     same two directions e1, e2 (bit for bit), so one normal u = e1 x e2. Then w = r x u gives
     sum m w = S x u, so B = [S]x - (S x u) u^T and C = m_r I + (sum m) u u^T follow from the
-    sums S and the mode mass: 18 of the 33 per-mode sums remain (and no normal per mode). The
-    same arithmetic otherwise; equal to _lanes_body to round-off."""
+    sums S and the mode mass: 18 of the 33 per-mode sums remain (and no normal per mode); the
+    first pass sums m q and m qdot per direction (E sum m q = e1 sum m q_1 + e2 sum m q_2) and
+    takes the mode mass and sum m s from ``LR_MSUM`` .. ``LR_SA0Z`` (:func:`lane_shared_sums`,
+    once per set of modes). The same arithmetic otherwise; equal to _lanes_body to round-off."""
     # numba wraps negative indices with a select per access, which keeps the loop vectorizer
     # out; unsigned indices (_ix) have none. error_model="numpy": a division by zero gives inf
     # instead of a branch to a raise.
     n_modes = max(n_modes, 0)
     for l in range(l0, l1):
-        A[_ix(LR_TOT, l)] = A[_ix(LR_MR, l)]
-        A[_ix(LR_SAX, l)] = 0.0
-        A[_ix(LR_SAY, l)] = 0.0
-        A[_ix(LR_SAZ, l)] = 0.0
-        A[_ix(LR_DQX, l)] = 0.0
-        A[_ix(LR_DQY, l)] = 0.0
-        A[_ix(LR_DQZ, l)] = 0.0
-        A[_ix(LR_DVX, l)] = 0.0
-        A[_ix(LR_DVY, l)] = 0.0
-        A[_ix(LR_DVZ, l)] = 0.0
+        A[_ix(LR_Q1S, l)] = 0.0
+        A[_ix(LR_Q2S, l)] = 0.0
+        A[_ix(LR_V1S, l)] = 0.0
+        A[_ix(LR_V2S, l)] = 0.0
     for n in range(n_modes):
-        p = n_modes + 3 * n
-        d = 4 * n_modes + 6 * n
         j = 2 * n
         jd = 2 * n_modes + 2 * n
         for l in range(l0, l1):
             m = M[_ix(n, l)]
-            A[_ix(LR_TOT, l)] += m
-            q1 = m * S[_ix(j, l)]
-            q2 = m * S[_ix(j + 1, l)]
-            v1 = m * S[_ix(jd, l)]
-            v2 = m * S[_ix(jd + 1, l)]
-            A[_ix(LR_SAX, l)] += m * M[_ix(p, l)]
-            A[_ix(LR_SAY, l)] += m * M[_ix(p + 1, l)]
-            A[_ix(LR_SAZ, l)] += m * M[_ix(p + 2, l)]
-            A[_ix(LR_DQX, l)] += q1 * M[_ix(d, l)] + q2 * M[_ix(d + 3, l)]
-            A[_ix(LR_DQY, l)] += q1 * M[_ix(d + 1, l)] + q2 * M[_ix(d + 4, l)]
-            A[_ix(LR_DQZ, l)] += q1 * M[_ix(d + 2, l)] + q2 * M[_ix(d + 5, l)]
-            A[_ix(LR_DVX, l)] += v1 * M[_ix(d, l)] + v2 * M[_ix(d + 3, l)]
-            A[_ix(LR_DVY, l)] += v1 * M[_ix(d + 1, l)] + v2 * M[_ix(d + 4, l)]
-            A[_ix(LR_DVZ, l)] += v1 * M[_ix(d + 2, l)] + v2 * M[_ix(d + 5, l)]
+            A[_ix(LR_Q1S, l)] += m * S[_ix(j, l)]
+            A[_ix(LR_Q2S, l)] += m * S[_ix(j + 1, l)]
+            A[_ix(LR_V1S, l)] += m * S[_ix(jd, l)]
+            A[_ix(LR_V2S, l)] += m * S[_ix(jd + 1, l)]
+    d = 4 * n_modes
+    for l in range(l0, l1):
+        e1x = M[_ix(d, l)]
+        e1y = M[_ix(d + 1, l)]
+        e1z = M[_ix(d + 2, l)]
+        e2x = M[_ix(d + 3, l)]
+        e2y = M[_ix(d + 4, l)]
+        e2z = M[_ix(d + 5, l)]
+        q1 = A[_ix(LR_Q1S, l)]
+        q2 = A[_ix(LR_Q2S, l)]
+        v1 = A[_ix(LR_V1S, l)]
+        v2 = A[_ix(LR_V2S, l)]
+        A[_ix(LR_DQX, l)] = q1 * e1x + q2 * e2x
+        A[_ix(LR_DQY, l)] = q1 * e1y + q2 * e2y
+        A[_ix(LR_DQZ, l)] = q1 * e1z + q2 * e2z
+        A[_ix(LR_DVX, l)] = v1 * e1x + v2 * e2x
+        A[_ix(LR_DVY, l)] = v1 * e1y + v2 * e2y
+        A[_ix(LR_DVZ, l)] = v1 * e1z + v2 * e2z
+        A[_ix(LR_TOT, l)] = A[_ix(LR_MR, l)] + A[_ix(LR_MSUM, l)]
+        A[_ix(LR_SAX, l)] = A[_ix(LR_SA0X, l)]
+        A[_ix(LR_SAY, l)] = A[_ix(LR_SA0Y, l)]
+        A[_ix(LR_SAZ, l)] = A[_ix(LR_SA0Z, l)]
     for l in range(l0, l1):
         inv_m = 1.0 / A[_ix(LR_TOT, l)]
         mr = A[_ix(LR_MR, l)]
@@ -1233,7 +1260,7 @@ def _lanes_body_shared(n_modes, l0, l1, M, S, Q, A):
         r2x = A[_ix(LR_R2X, l)]
         r2y = A[_ix(LR_R2Y, l)]
         r2z = A[_ix(LR_R2Z, l)]
-        ms = A[_ix(LR_TOT, l)] - mr  # the mode mass
+        ms = A[_ix(LR_MSUM, l)]
         mux = ms * ux
         muy = ms * uy
         muz = ms * uz
