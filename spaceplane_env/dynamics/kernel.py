@@ -1771,14 +1771,18 @@ def _run_lanes(X, U, P, AT, MT, MT_index, XO, AUX, b0, b1):
     o += n_t
     WS = carray(_at_ptr(BUF, o), nl_max * wsz)
     ls = (LM, LS, XS, KS, LA, HL, T, LB)
-    IBUF = np.empty(8 * LANES, np.int64)
-    # two queues: vehicles whose slosh modes share one plane run the shared-plane kernel, the
-    # others the general one (a vehicle's arithmetic depends on itself only, not on the group)
-    rows_s = carray(_at_ptr(IBUF, 0), LANES)
-    mrow_s = carray(_at_ptr(IBUF, LANES), LANES)
-    rows_g = carray(_at_ptr(IBUF, 2 * LANES), LANES)
-    mrow_g = carray(_at_ptr(IBUF, 3 * LANES), LANES)
+    IBUF = np.empty(8 * LANES + 2, np.int64)
+    # two queues: vehicles whose slosh modes share one plane (queue 0) run the shared-plane
+    # kernel, the others (queue 1) the general one; a vehicle's arithmetic depends on itself
+    # only, not on its group. The calls pass run-time values for both queues: numba compiles a
+    # callee once per argument types, and constant arguments are typed as literals (a compile
+    # of the whole lockstep step for each).
+    rows_q = carray(_at_ptr(IBUF, 0), (2, LANES))
+    mrow_q = carray(_at_ptr(IBUF, 2 * LANES), (2, LANES))
     ints = carray(_at_ptr(IBUF, 4 * LANES), (4, LANES))
+    cnt = carray(_at_ptr(IBUF, 8 * LANES), 2)
+    cnt[0] = 0
+    cnt[1] = 0
     # owner-less views of the batch arrays too: the lockstep loops pass them down at every
     # stage, and numba counts references on every array that has an owner
     Xv = carray(_row_ptr(X, 0), X.shape)
@@ -1788,8 +1792,6 @@ def _run_lanes(X, U, P, AT, MT, MT_index, XO, AUX, b0, b1):
     MTv = carray(_row_ptr(MT, 0), MT.shape)
     XOv = carray(_row_ptr(XO, 0), XO.shape)
     AUXv = carray(_row_ptr(AUX, 0), AUX.shape)
-    ns = 0
-    ng = 0
     for b in range(b0, b1):
         m = b if MT_index is None else MT_index[b]
         if P[b, P_SLOSH_ON] == 0.0:
@@ -1799,30 +1801,23 @@ def _run_lanes(X, U, P, AT, MT, MT_index, XO, AUX, b0, b1):
                 _row1(X, b), _row1(U, b), _row1(P, b), _row2(AT, b), _row1(MT, m),
                 _row1(XO, b), _row1(AUX, b), K, H, D, W,
             )  # fmt: skip
-        elif _mt_shares_plane(MT, m, nm):
-            rows_s[ns] = b
-            mrow_s[ns] = m
-            ns += 1
-            if ns == LANES:
-                _advance_lanes(
-                    Xv, Uv, Pv, ATv, MTv, XOv, AUXv, rows_s, mrow_s, ns, WS, wsz, ls, ints, True
-                )
-                ns = 0
-        else:
-            rows_g[ng] = b
-            mrow_g[ng] = m
-            ng += 1
-            if ng == LANES:
-                _advance_lanes(
-                    Xv, Uv, Pv, ATv, MTv, XOv, AUXv, rows_g, mrow_g, ng, WS, wsz, ls, ints, False
-                )
-                ng = 0
-    if ns > 0:
-        _advance_lanes(Xv, Uv, Pv, ATv, MTv, XOv, AUXv, rows_s, mrow_s, ns, WS, wsz, ls, ints, True)
-    if ng > 0:
-        _advance_lanes(
-            Xv, Uv, Pv, ATv, MTv, XOv, AUXv, rows_g, mrow_g, ng, WS, wsz, ls, ints, False
-        )
+            continue
+        q = 0 if _mt_shares_plane(MT, m, nm) else 1
+        rows_q[q, cnt[q]] = b
+        mrow_q[q, cnt[q]] = m
+        cnt[q] += 1
+        if cnt[q] == LANES:
+            _advance_lanes(
+                Xv, Uv, Pv, ATv, MTv, XOv, AUXv, rows_q[q], mrow_q[q], cnt[q], WS, wsz, ls,
+                ints, q == 0,
+            )  # fmt: skip
+            cnt[q] = 0
+    for q in range(2):
+        if cnt[q] > 0:
+            _advance_lanes(
+                Xv, Uv, Pv, ATv, MTv, XOv, AUXv, rows_q[q], mrow_q[q], cnt[q], WS, wsz, ls,
+                ints, q == 0,
+            )  # fmt: skip
     _keep_alive(IBUF)
     return _keep_alive(BUF)
 
