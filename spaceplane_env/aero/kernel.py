@@ -25,6 +25,21 @@ def _h(table, lo, hi, j, h00, h10, h01, h11):
     )
 
 
+@njit(cache=True, inline="always")
+def knot_interval(table, n_alpha, alpha):
+    """(lo, hi) = the knots around ``alpha`` (clamped to the table already) by bisection:
+    table[lo, 0] <= alpha < table[hi, 0], hi = lo + 1 (lo = n_alpha - 2 at the last knot)."""
+    lo = 0
+    hi = n_alpha - 1
+    while hi - lo > 1:
+        mid = (lo + hi) >> 1
+        if table[mid, 0] <= alpha:
+            lo = mid
+        else:
+            hi = mid
+    return lo, hi
+
+
 # inlined into the plant's RHS: a call per evaluation (argument passing of the table) cost about
 # a sixth of the plant kernel's time
 @njit(cache=True, inline="always")
@@ -44,14 +59,7 @@ def kernel_coefficients(alpha, beta, table, n_alpha):
     elif alpha > a1:
         alpha = a1
         oor = 1.0
-    lo = 0
-    hi = n_alpha - 1
-    while hi - lo > 1:
-        mid = (lo + hi) >> 1
-        if table[mid, 0] <= alpha:
-            lo = mid
-        else:
-            hi = mid
+    lo, hi = knot_interval(table, n_alpha, alpha)
     h = table[hi, 0] - table[lo, 0]
     s = (alpha - table[lo, 0]) / h
     s2 = s * s

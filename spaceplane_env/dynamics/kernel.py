@@ -44,7 +44,7 @@ from numba.core import cgutils
 from numba.core.errors import TypingError
 from numba.extending import intrinsic
 
-from spaceplane_env.aero.kernel import kernel_coefficients
+from spaceplane_env.aero.kernel import kernel_coefficients, knot_interval
 from spaceplane_env.mass.tables import vehicle_mass_properties
 
 from .layout import (
@@ -1012,17 +1012,7 @@ def _lane_load(x, u, P, AT, MT, H, upd, K, kr, D, diag, W, nm, lane, LA):
     LA[_ix(LR_FY, lane)] = H[H_LOADS + 4]
     LA[_ix(LR_FZ, lane)] = H[H_LOADS + 5]
     # rigid part (slosh masses removed), written into W by the last mass update
-    o = 14 * nm
-    LA[_ix(LR_MR, lane)] = H[H_RIGID_MASS]
-    LA[_ix(LR_RCX, lane)] = W[o]
-    LA[_ix(LR_RCY, lane)] = W[o + 1]
-    LA[_ix(LR_RCZ, lane)] = W[o + 2]
-    LA[_ix(LR_J00, lane)] = W[o + 3]
-    LA[_ix(LR_J01, lane)] = W[o + 4]
-    LA[_ix(LR_J02, lane)] = W[o + 5]
-    LA[_ix(LR_J11, lane)] = W[o + 7]
-    LA[_ix(LR_J12, lane)] = W[o + 8]
-    LA[_ix(LR_J22, lane)] = W[o + 11]
+    _lane_rigid_part(H, W, nm, lane, LA)
 
 
 @njit(cache=True, fastmath=_FAST, inline="always")
@@ -1351,14 +1341,7 @@ def _lb_thrust(H, LB, l):
 def _lb_interval(T, na, a, LB, l):
     """The aero table's interval holding alpha ``a`` (already clamped; kernel_coefficients'
     bisection) into lane l's cache."""
-    lo = 0
-    hi = na - 1
-    while hi - lo > 1:
-        mid = (lo + hi) >> 1
-        if T[mid, 0] <= a:
-            lo = mid
-        else:
-            hi = mid
+    lo, hi = knot_interval(T, na, a)
     LB[_ix(LB_TLO, l)] = T[lo, 0]
     LB[_ix(LB_THI, l)] = T[hi, 0]
     for j in range(N_AERO_COEF):

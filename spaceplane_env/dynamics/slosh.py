@@ -743,6 +743,38 @@ def _lane_core_one(n, l, M, S, Q, A, T):
 
 
 @njit(cache=True, fastmath=_FAST_LANES, error_model="numpy", inline="always")
+def _lanes_qddot(n_modes, l0, l1, M, S, Q, A):
+    """The last pass of both lane bodies: q_ddot = b2 / m + e . (sigma_ddot - omega_dot x r)
+    per mode, from omega_dot (``LR_OX`` ..) and sigma_ddot (``LR_PX`` ..) in A and the
+    generalized forces b2 that Q holds."""
+    for n in range(n_modes):
+        p = n_modes + 3 * n
+        d = 4 * n_modes + 6 * n
+        j = 2 * n
+        for l in range(l0, l1):
+            ox = A[_ix(LR_OX, l)]
+            oy = A[_ix(LR_OY, l)]
+            oz = A[_ix(LR_OZ, l)]
+            q1 = S[_ix(j, l)]
+            q2 = S[_ix(j + 1, l)]
+            e1x = M[_ix(d, l)]
+            e1y = M[_ix(d + 1, l)]
+            e1z = M[_ix(d + 2, l)]
+            e2x = M[_ix(d + 3, l)]
+            e2y = M[_ix(d + 4, l)]
+            e2z = M[_ix(d + 5, l)]
+            rx = M[_ix(p, l)] + q1 * e1x + q2 * e2x - A[_ix(LR_SGX, l)]
+            ry = M[_ix(p + 1, l)] + q1 * e1y + q2 * e2y - A[_ix(LR_SGY, l)]
+            rz = M[_ix(p + 2, l)] + q1 * e1z + q2 * e2z - A[_ix(LR_SGZ, l)]
+            px = A[_ix(LR_PX, l)] - (oy * rz - oz * ry)
+            py = A[_ix(LR_PY, l)] - (oz * rx - ox * rz)
+            pz = A[_ix(LR_PZ, l)] - (ox * ry - oy * rx)
+            inv = 1.0 / M[_ix(n, l)]
+            Q[_ix(j, l)] = Q[_ix(j, l)] * inv + (e1x * px + e1y * py + e1z * pz)
+            Q[_ix(j + 1, l)] = Q[_ix(j + 1, l)] * inv + (e2x * px + e2y * py + e2z * pz)
+
+
+@njit(cache=True, fastmath=_FAST_LANES, error_model="numpy", inline="always")
 def _lanes_body(n_modes, l0, l1, M, S, Q, A):
     """:func:`slosh_rhs_lanes` for lanes l0 <= l < l1."""
     # numba wraps negative indices with a select per access, which keeps the loop vectorizer
@@ -1013,31 +1045,7 @@ def _lanes_body(n_modes, l0, l1, M, S, Q, A):
         A[_ix(LR_PX, l)] = i00 * tx + i01 * ty + i02 * tz
         A[_ix(LR_PY, l)] = i01 * tx + i11 * ty + i12 * tz
         A[_ix(LR_PZ, l)] = i02 * tx + i12 * ty + i22 * tz
-    for n in range(n_modes):
-        p = n_modes + 3 * n
-        d = 4 * n_modes + 6 * n
-        j = 2 * n
-        for l in range(l0, l1):
-            ox = A[_ix(LR_OX, l)]
-            oy = A[_ix(LR_OY, l)]
-            oz = A[_ix(LR_OZ, l)]
-            q1 = S[_ix(j, l)]
-            q2 = S[_ix(j + 1, l)]
-            e1x = M[_ix(d, l)]
-            e1y = M[_ix(d + 1, l)]
-            e1z = M[_ix(d + 2, l)]
-            e2x = M[_ix(d + 3, l)]
-            e2y = M[_ix(d + 4, l)]
-            e2z = M[_ix(d + 5, l)]
-            rx = M[_ix(p, l)] + q1 * e1x + q2 * e2x - A[_ix(LR_SGX, l)]
-            ry = M[_ix(p + 1, l)] + q1 * e1y + q2 * e2y - A[_ix(LR_SGY, l)]
-            rz = M[_ix(p + 2, l)] + q1 * e1z + q2 * e2z - A[_ix(LR_SGZ, l)]
-            px = A[_ix(LR_PX, l)] - (oy * rz - oz * ry)
-            py = A[_ix(LR_PY, l)] - (oz * rx - ox * rz)
-            pz = A[_ix(LR_PZ, l)] - (ox * ry - oy * rx)
-            inv = 1.0 / M[_ix(n, l)]
-            Q[_ix(j, l)] = Q[_ix(j, l)] * inv + (e1x * px + e1y * py + e1z * pz)
-            Q[_ix(j + 1, l)] = Q[_ix(j + 1, l)] * inv + (e2x * px + e2y * py + e2z * pz)
+    _lanes_qddot(n_modes, l0, l1, M, S, Q, A)
 
 
 @njit(cache=True, fastmath=_FAST_LANES, error_model="numpy", inline="always")
@@ -1324,31 +1332,7 @@ def _lanes_body_shared(n_modes, l0, l1, M, S, Q, A):
         A[_ix(LR_PX, l)] = i00 * tx + i01 * ty + i02 * tz
         A[_ix(LR_PY, l)] = i01 * tx + i11 * ty + i12 * tz
         A[_ix(LR_PZ, l)] = i02 * tx + i12 * ty + i22 * tz
-    for n in range(n_modes):
-        p = n_modes + 3 * n
-        d = 4 * n_modes + 6 * n
-        j = 2 * n
-        for l in range(l0, l1):
-            ox = A[_ix(LR_OX, l)]
-            oy = A[_ix(LR_OY, l)]
-            oz = A[_ix(LR_OZ, l)]
-            q1 = S[_ix(j, l)]
-            q2 = S[_ix(j + 1, l)]
-            e1x = M[_ix(d, l)]
-            e1y = M[_ix(d + 1, l)]
-            e1z = M[_ix(d + 2, l)]
-            e2x = M[_ix(d + 3, l)]
-            e2y = M[_ix(d + 4, l)]
-            e2z = M[_ix(d + 5, l)]
-            rx = M[_ix(p, l)] + q1 * e1x + q2 * e2x - A[_ix(LR_SGX, l)]
-            ry = M[_ix(p + 1, l)] + q1 * e1y + q2 * e2y - A[_ix(LR_SGY, l)]
-            rz = M[_ix(p + 2, l)] + q1 * e1z + q2 * e2z - A[_ix(LR_SGZ, l)]
-            px = A[_ix(LR_PX, l)] - (oy * rz - oz * ry)
-            py = A[_ix(LR_PY, l)] - (oz * rx - ox * rz)
-            pz = A[_ix(LR_PZ, l)] - (ox * ry - oy * rx)
-            inv = 1.0 / M[_ix(n, l)]
-            Q[_ix(j, l)] = Q[_ix(j, l)] * inv + (e1x * px + e1y * py + e1z * pz)
-            Q[_ix(j + 1, l)] = Q[_ix(j + 1, l)] * inv + (e2x * px + e2y * py + e2z * pz)
+    _lanes_qddot(n_modes, l0, l1, M, S, Q, A)
 
 
 @njit(cache=True)
