@@ -26,6 +26,22 @@ def _h(table, lo, hi, j, h00, h10, h01, h11):
 
 
 @njit(cache=True, inline="always")
+def hermite_basis(alpha, t_lo, t_hi):
+    """The cubic Hermite basis (h00, h10, h01, h11) at ``alpha`` on the knot interval
+    [t_lo, t_hi], the slope terms scaled by its length (value_lo h00 + slope_lo h10 + ...)."""
+    h = t_hi - t_lo
+    s = (alpha - t_lo) / h
+    s2 = s * s
+    s3 = s2 * s
+    return (
+        2.0 * s3 - 3.0 * s2 + 1.0,
+        (s3 - 2.0 * s2 + s) * h,
+        -2.0 * s3 + 3.0 * s2,
+        (s3 - s2) * h,
+    )
+
+
+@njit(cache=True, inline="always")
 def knot_interval(table, n_alpha, alpha):
     """(lo, hi) = the knots around ``alpha`` (clamped to the table already) by bisection:
     table[lo, 0] <= alpha < table[hi, 0], hi = lo + 1 (lo = n_alpha - 2 at the last knot)."""
@@ -60,14 +76,7 @@ def kernel_coefficients(alpha, beta, table, n_alpha):
         alpha = a1
         oor = 1.0
     lo, hi = knot_interval(table, n_alpha, alpha)
-    h = table[hi, 0] - table[lo, 0]
-    s = (alpha - table[lo, 0]) / h
-    s2 = s * s
-    s3 = s2 * s
-    h00 = 2.0 * s3 - 3.0 * s2 + 1.0
-    h10 = (s3 - 2.0 * s2 + s) * h
-    h01 = -2.0 * s3 + 3.0 * s2
-    h11 = (s3 - s2) * h
+    h00, h10, h01, h11 = hermite_basis(alpha, table[lo, 0], table[hi, 0])
     cd = _h(table, lo, hi, 0, h00, h10, h01, h11)
     cl_lift = _h(table, lo, hi, 1, h00, h10, h01, h11)
     cm = _h(table, lo, hi, 2, h00, h10, h01, h11)

@@ -44,7 +44,7 @@ from numba.core import cgutils
 from numba.core.errors import TypingError
 from numba.extending import intrinsic
 
-from spaceplane_env.aero.kernel import kernel_coefficients, knot_interval
+from spaceplane_env.aero.kernel import hermite_basis, kernel_coefficients, knot_interval
 from spaceplane_env.mass.tables import vehicle_mass_properties
 
 from .layout import (
@@ -278,13 +278,37 @@ TRIG_MAX_D = 0.05
 
 @njit(cache=True, fastmath=_FAST, inline="always")
 def _sincos_near(a, a0, s0, c0):
-    d = a - a0
-    if abs(d) < TRIG_MAX_D:
-        d2 = d * d
-        sd = d * (1.0 - d2 / 6.0 * (1.0 - d2 / 20.0 * (1.0 - d2 / 42.0 * (1.0 - d2 / 72.0))))
-        cd = 1.0 - d2 / 2.0 * (1.0 - d2 / 12.0 * (1.0 - d2 / 30.0 * (1.0 - d2 / 56.0)))
-        return s0 * cd + c0 * sd, c0 * cd - s0 * sd
+    if abs(a - a0) < TRIG_MAX_D:
+        return _taylor_near(a, a0, s0, c0)
     return math.sin(a), math.cos(a)
+
+
+@njit(cache=True, inline="always")
+def _taylor_near(a, a0, s0, c0):
+    """The series branch of :func:`_sincos_near` (the lane passes select libm's values where
+    |a - a0| >= TRIG_MAX_D themselves); inlined, it takes its caller's fast-math flags."""
+    d = a - a0
+    d2 = d * d
+    sd = d * (1.0 - d2 / 6.0 * (1.0 - d2 / 20.0 * (1.0 - d2 / 42.0 * (1.0 - d2 / 72.0))))
+    cd = 1.0 - d2 / 2.0 * (1.0 - d2 / 12.0 * (1.0 - d2 / 30.0 * (1.0 - d2 / 56.0)))
+    return s0 * cd + c0 * sd, c0 * cd - s0 * sd
+
+
+@njit(cache=True, inline="always")
+def _aero_body_force(f1, f2, f3, sa, ca, sb, cb):
+    """F_B = C_A,B^T F_A (eqs. 5.5, B.1) of the aerodynamic-frame force (f1, f2, f3)."""
+    return (
+        cb * ca * f1 - sb * ca * f2 - sa * f3,
+        sb * f1 + cb * f2,
+        cb * sa * f1 - sb * sa * f2 + ca * f3,
+    )
+
+
+@njit(cache=True, inline="always")
+def _angle_rates(sa, ca, sb, cb, p, q, r):
+    """alpha_dot, beta_dot, sigma_dot of the single-point kinematics (5.22)."""
+    cpr = ca * p + sa * r
+    return q - sb / cb * cpr, sa * p - ca * r, -cpr / cb
 
 
 @njit(cache=True, inline="always")
@@ -640,9 +664,7 @@ def rhs(x, u, P, AT, MT, H, update_mass, K, kr, D, W, diag, defer):
         f2 = -qs * c_s
         f3 = -qs * c_l
         # body frame, F_B = C_A,B^T F_A (eqs. 5.5, B.1)
-        fax = cb * ca * f1 - sb * ca * f2 - sa * f3
-        fay = sb * f1 + cb * f2
-        faz = cb * sa * f1 - sb * sa * f2 + ca * f3
+        fax, fay, faz = _aero_body_force(f1, f2, f3, sa, ca, sb, cb)
         max_ = qs * P[P_BREF] * c_roll
         may = qs * P[P_CREF] * c_pitch
         maz = qs * P[P_BREF] * c_yaw
@@ -712,10 +734,7 @@ def rhs(x, u, P, AT, MT, H, update_mass, K, kr, D, W, diag, defer):
         K[kr, X_R] = H[H_JINV + 6] * gx + H[H_JINV + 7] * gy + H[H_JINV + 8] * gz
 
     # single-point kinematics (5.22)
-    cpr = ca * p + sa * r
-    K[kr, X_ALPHA] = q - sb / cb * cpr
-    K[kr, X_BETA] = sa * p - ca * r
-    K[kr, X_SIGMA] = -cpr / cb
+    K[kr, X_ALPHA], K[kr, X_BETA], K[kr, X_SIGMA] = _angle_rates(sa, ca, sb, cb, p, q, r)
 
     of = P[P_OF]
     mdot = H[H_MDOT]
@@ -1144,17 +1163,6 @@ N_LB = LB_TAB + 4 * N_AERO_COEF
 
 
 @njit(cache=True, fastmath=_FAST_LANES, inline="always")
-def _taylor_near(a, a0, s0, c0):
-    """The series branch of :func:`_sincos_near` (the caller selects libm's values where
-    |a - a0| >= TRIG_MAX_D)."""
-    d = a - a0
-    d2 = d * d
-    sd = d * (1.0 - d2 / 6.0 * (1.0 - d2 / 20.0 * (1.0 - d2 / 42.0 * (1.0 - d2 / 72.0))))
-    cd = 1.0 - d2 / 2.0 * (1.0 - d2 / 12.0 * (1.0 - d2 / 30.0 * (1.0 - d2 / 56.0)))
-    return s0 * cd + c0 * sd, c0 * cd - s0 * sd
-
-
-@njit(cache=True, fastmath=_FAST_LANES, inline="always")
 def _lb_hermite(LB, j, l, h00, h10, h01, h11):
     """Coefficient j of the aero table on lane l's cached interval (aero.kernel._h)."""
     t = LB_TAB + 4 * j
@@ -1198,15 +1206,7 @@ def _lanes_forces_body(l0, l1, LS, LB, LA):
             a = a_min
         elif a > a_max:
             a = a_max
-        t_lo = LB[_ix(LB_TLO, l)]
-        h = LB[_ix(LB_THI, l)] - t_lo
-        s = (a - t_lo) / h
-        s2 = s * s
-        s3 = s2 * s
-        h00 = 2.0 * s3 - 3.0 * s2 + 1.0
-        h10 = (s3 - 2.0 * s2 + s) * h
-        h01 = -2.0 * s3 + 3.0 * s2
-        h11 = (s3 - s2) * h
+        h00, h10, h01, h11 = hermite_basis(a, LB[_ix(LB_TLO, l)], LB[_ix(LB_THI, l)])
         c_d = _lb_hermite(LB, 0, l, h00, h10, h01, h11)
         c_l = _lb_hermite(LB, 1, l, h00, h10, h01, h11)
         c_pitch = _lb_hermite(LB, 2, l, h00, h10, h01, h11)
@@ -1220,9 +1220,7 @@ def _lanes_forces_body(l0, l1, LS, LB, LA):
         f1 = -qs * c_d
         f2 = -qs * c_s
         f3 = -qs * c_l
-        fax = cb * ca * f1 - sb * ca * f2 - sa * f3
-        fay = sb * f1 + cb * f2
-        faz = cb * sa * f1 - sb * sa * f2 + ca * f3
+        fax, fay, faz = _aero_body_force(f1, f2, f3, sa, ca, sb, cb)
         LB[_ix(LB_FAX, l)] = fax
         LB[_ix(LB_FAY, l)] = fay
         LB[_ix(LB_FAZ, l)] = faz
@@ -1275,10 +1273,10 @@ def _lanes_moments_body(l0, l1, o, LS, LB, LA, KS):
         ca = LB[_ix(LB_CA, l)]
         sb = LB[_ix(LB_SB, l)]
         cb = LB[_ix(LB_CB, l)]
-        cpr = ca * p + sa * r
-        KS[_ix(o + X_ALPHA, l)] = q - sb / cb * cpr
-        KS[_ix(o + X_BETA, l)] = sa * p - ca * r
-        KS[_ix(o + X_SIGMA, l)] = -cpr / cb
+        a_dot, b_dot, s_dot = _angle_rates(sa, ca, sb, cb, p, q, r)
+        KS[_ix(o + X_ALPHA, l)] = a_dot
+        KS[_ix(o + X_BETA, l)] = b_dot
+        KS[_ix(o + X_SIGMA, l)] = s_dot
         of = LB[_ix(LB_OF, l)]
         mdot = LB[_ix(LB_MDOT, l)]
         KS[_ix(o + X_USED_OX, l)] = mdot * of / (1.0 + of)
@@ -1766,6 +1764,8 @@ def _run_lanes(X, U, P, AT, MT, MT_index, XO, AUX, b0, b1):
     cnt = carray(_at_ptr(IBUF, 8 * LANES), 2)
     cnt[0] = 0
     cnt[1] = 0
+    m_last = -1
+    q_last = 0
     # owner-less views of the batch arrays too: the lockstep loops pass them down at every
     # stage, and numba counts references on every array that has an owner
     Xv = carray(_row_ptr(X, 0), X.shape)
@@ -1785,7 +1785,11 @@ def _run_lanes(X, U, P, AT, MT, MT_index, XO, AUX, b0, b1):
                 _row1(XO, b), _row1(AUX, b), K, H, D, W,
             )  # fmt: skip
             continue
-        q = 0 if _mt_shares_plane(MT, m, nm) else 1
+        if m != m_last:
+            # the modes are constant per mass-table row (usually one row for the whole batch)
+            m_last = m
+            q_last = 0 if _mt_shares_plane(MT, m, nm) else 1
+        q = q_last
         rows_q[q, cnt[q]] = b
         mrow_q[q, cnt[q]] = m
         cnt[q] += 1
