@@ -17,7 +17,7 @@ Campaigns (:data:`CAMPAIGNS`):
 * ``stuck``: each engine stuck at (0, 0) and (4, 4) deg, 1 deg alpha and bank steps, M15
   (Fig. 9.17): the thesis assignment (not told of the fault), the fault-aware roll-capable one
   holding the stuck engine ("no shutdown"), and the fault-aware roll-capable one with the
-  stuck-engine shutdown of :func:`baselines.allocation.plan_shutdowns` (column
+  stuck-engine shutdown of :func:`spaceplane_env.allocation.plan_shutdowns` (column
   ``shutdown_engines``);
 * ``stuck-grid``: each engine stuck at (+-4, +-4), (2, 2), (0, 4), (4, 0) and (-3, 2) deg at
   the 16 design points, 1 deg alpha, beta and bank steps, fault-aware roll-capable assignment
@@ -295,14 +295,14 @@ def _mass_variant(mach: float, mass: dict):
 
 def run_spec(spec: dict) -> dict:
     """One episode; returns the spec's fields plus the metrics (and a decimated trace)."""
-    from baselines.simulate import SensorModel, accommodate, parse_fault, run_episode
+    from baselines.simulate import SensorModel, accommodate, plant_faults, run_episode
     from spaceplane_env.metrics import SuccessEnvelope
 
     plant, model, ctrl, cfg = _built(float(spec["mach"]), spec["controller"], spec["allocation"])
     plant = _truth(float(spec["mach"]), bool(spec.get("slosh", False))) or plant
     if spec.get("mass"):
         plant = _mass_variant(float(spec["mach"]), spec["mass"])
-    faults = [parse_fault(f) for f in spec["faults"]]
+    faults = plant_faults(plant, spec["faults"])
     acc = accommodate(
         model,
         faults,

@@ -11,50 +11,20 @@ from __future__ import annotations
 
 import numpy as np
 
-from baselines.allocation import (
+from spaceplane_env.allocation import (
     ActuatorFaults,
     Allocator,
-    EngineGeometry,
     ShutdownPlan,
+    engine_geometry,
     make_allocator,
     plan_shutdowns,
 )
-from spaceplane_env.dynamics.layout import (
-    E_EPS0,
-    E_EPS_MAX,
-    E_POS,
-    E_PSI0,
-    E_PSI_MAX,
-    E_SCALE,
-    E_THRUST,
-    ENG_STRIDE,
-    N_ENGINES,
-    P_ENG,
-    P_RCS_MAX,
-    X_ALPHA,
-    X_P,
-)
+from spaceplane_env.dynamics.layout import X_ALPHA, X_P
 
-__all__ = ["NominalModel", "engine_geometry"]
+__all__ = ["NominalModel"]
 
 # Order of the LQR state (eq. E.6) in the plant state vector.
 _RIGID_FROM_PLANT = np.array([X_P, X_P + 1, X_P + 2, X_ALPHA, X_ALPHA + 1, X_ALPHA + 2])
-
-
-def engine_geometry(plant, x: np.ndarray) -> EngineGeometry:
-    """The actuator geometry of ``plant`` (its own parameter row) about the COM at ``x``."""
-    P = plant.params
-    com = plant.com_b(x)
-    r = np.empty((3, 3))
-    thrust = np.empty(3)
-    eps0, psi0, emax, pmax = (np.empty(3) for _ in range(4))
-    for i in range(N_ENGINES):
-        b = P_ENG + i * ENG_STRIDE
-        r[i] = P[b + E_POS : b + E_POS + 3] - com
-        thrust[i] = P[b + E_THRUST] * P[b + E_SCALE]
-        eps0[i], psi0[i] = P[b + E_EPS0], P[b + E_PSI0]
-        emax[i], pmax[i] = P[b + E_EPS_MAX], P[b + E_PSI_MAX]
-    return EngineGeometry(r, thrust, eps0, psi0, emax, pmax, float(P[P_RCS_MAX]))
 
 
 class NominalModel:
@@ -84,7 +54,7 @@ class NominalModel:
 
     def plan_shutdowns(self, faults: ActuatorFaults, margin: float = 0.1) -> ShutdownPlan:
         """Stuck engines to shut down so this model's allocator can hold the design trim
-        (:func:`baselines.allocation.plan_shutdowns` with the trim moment at the design
+        (:func:`spaceplane_env.allocation.plan_shutdowns` with the trim moment at the design
         attitude and ``margin`` of every range kept free)."""
         return plan_shutdowns(
             self.allocation,

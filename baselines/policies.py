@@ -21,7 +21,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from spaceplane_env.envs import _kernels as Kn
+from spaceplane_env.envs import layout as Kn
 
 __all__ = [
     "ClassicPolicy",
@@ -30,6 +30,7 @@ __all__ = [
     "MfLqrPolicy",
     "NdiPolicy",
     "NdiTssPolicy",
+    "POLICIES",
     "make_policy",
 ]
 
@@ -222,13 +223,14 @@ class MfLqrPolicy(ClassicPolicy):
     controller_name = "mf-lqr"
 
 
-_BY_NAME = {
+#: Policy class by controller name (the names of the CLI and the configs).
+POLICIES = {
     c.controller_name: c for c in (IndiPolicy, NdiPolicy, NdiTssPolicy, LqrPolicy, MfLqrPolicy)
 }
 
 
 def make_policy(name: str, env) -> ClassicPolicy:
     """``make_policy("indi", env)`` == ``IndiPolicy.from_env(env)``; names as in the CLI."""
-    if name not in _BY_NAME:
-        raise ValueError(f"policy must be one of {sorted(_BY_NAME)}, got {name!r}")
-    return _BY_NAME[name].from_env(env)
+    if name not in POLICIES:
+        raise ValueError(f"policy must be one of {sorted(POLICIES)}, got {name!r}")
+    return POLICIES[name].from_env(env)

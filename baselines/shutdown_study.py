@@ -5,7 +5,7 @@
 ``--angle`` (eps, psi) [deg], 1 deg steps in alpha, beta and bank, once holding the stuck engine
 and once with it shut down ``--delay`` seconds after the fault, and prints per Mach number and
 engine the outcome of the three steps (``S`` inside the success envelope, ``x`` under control but
-outside it, ``L`` lost) beside the :func:`baselines.allocation.plan_shutdowns` decision at the
+outside it, ``L`` lost) beside the :func:`spaceplane_env.allocation.plan_shutdowns` decision at the
 configured margin. docs/controllers.md ("Stuck engine shutdown") quotes its output.
 """
 
@@ -13,18 +13,15 @@ from __future__ import annotations
 
 import argparse
 
-import numpy as np
-
-from baselines.allocation import ActuatorFaults
 from baselines.model import NominalModel
 from baselines.simulate import (
-    Fault,
     accommodate,
     actuator_faults,
     load_controller_config,
     make_controller,
     run_episode,
 )
+from spaceplane_env.allocation import ActuatorFaults
 from spaceplane_env.metrics import SuccessEnvelope
 
 __all__ = ["outcomes"]
@@ -43,7 +40,7 @@ def outcomes(mach: float, engine: int, eps_deg: float, psi_deg: float, delay_s: 
     plant = Plant.from_config(float(mach))
     model = NominalModel(plant, "roll-tvc")
     ctrl = make_controller("indi", model, cfg)
-    f = Fault("stuck", engine, float(np.deg2rad(eps_deg)), float(np.deg2rad(psi_deg)))
+    f = {"type": "stuck_nozzle", "engine": engine, "eps_deg": eps_deg, "psi_deg": psi_deg}
     out = {"planned": bool(accommodate(model, [f], fault_aware=True, config=cfg).shutdown)}
     for mode, known, shut in (
         ("hold", actuator_faults([f]), ()),

@@ -13,12 +13,12 @@ control steps.
 
 from __future__ import annotations
 
+import math
 from collections import deque
 from dataclasses import dataclass, field
 
 import numpy as np
 
-from baselines.allocation import ActuatorFaults
 from baselines.controllers import (
     Controller,
     IndiController,
@@ -30,29 +30,31 @@ from baselines.controllers import (
 )
 from baselines.gains import cascade_gains, lqr_gains, ndi_gains
 from baselines.model import NominalModel
+from spaceplane_env.allocation import ActuatorFaults
 from spaceplane_env.dynamics.layout import (
     A_OMEGA_DOT,
     A_STATUS,
-    E_SCALE,
+    E_EPS_MAX,
+    E_PSI_MAX,
     STATUS_OK,
     X_ALPHA,
     X_P,
     engine_slot,
 )
-from spaceplane_env.dynamics.params import set_stuck, set_thrust_fluctuation, set_thrust_scale
-from spaceplane_env.faults import compose_thrust_scale
+from spaceplane_env.dynamics.params import set_thrust_scale
+from spaceplane_env.faults import apply_to_row, parse_scenario
 from spaceplane_env.metrics import SuccessEnvelope, episode_metrics
 
 __all__ = [
     "CONTROLLERS",
     "Accommodation",
     "EpisodeResult",
-    "Fault",
     "SensorModel",
     "accommodate",
+    "actuator_faults",
     "load_controller_config",
     "make_controller",
-    "parse_fault",
+    "plant_faults",
     "run_episode",
 ]
 
@@ -127,99 +129,23 @@ class SensorModel:
         return value
 
 
-@dataclass(frozen=True)
-class Fault:
-    """A plant fault for :func:`run_episode`.
-
-    kind: "engine-out" | "stuck" | "thrust" | "fluctuation"; engine: 1..3 (0 = all engines for
-    thrust and fluctuation); eps_rad, psi_rad (stuck); scale (thrust); amplitude, period_s
-    (fluctuation).
-    """
-
-    kind: str
-    engine: int = 0
-    eps_rad: float = 0.0
-    psi_rad: float = 0.0
-    scale: float = 1.0
-    amplitude: float = 0.0
-    period_s: float = 1.0
-
-    def apply(self, params: np.ndarray) -> None:
-        """Apply the fault to one vehicle's parameter row ``params`` (N_PARAM,), composing
-        with the faults already applied to it."""
-        if np.ndim(params) != 1:
-            raise ValueError(f"params must be one parameter row, got shape {np.shape(params)}")
-        engines = (1, 2, 3) if self.engine == 0 else (self.engine,)
-        for e in engines:
-            if self.kind == "engine-out":
-                set_thrust_scale(params, e, 0.0)
-            elif self.kind == "stuck":
-                set_stuck(params, e, self.eps_rad, self.psi_rad)  # checks the gimbal limits
-            elif self.kind == "thrust":
-                # deviations compose as in the env's fault wrappers
-                current = float(params[engine_slot(e, E_SCALE)])
-                set_thrust_scale(params, e, compose_thrust_scale(current, self.scale, e))
-            elif self.kind == "fluctuation":
-                set_thrust_fluctuation(params, e, self.amplitude, self.period_s)
-            else:
-                raise ValueError(f"unknown fault kind {self.kind!r}")
-
-
-def parse_fault(text: str) -> Fault:
-    """``engine-out:N``, ``stuck:N:EPS_DEG:PSI_DEG``, ``thrust:SCALE[:N]``,
-    ``fluctuation:AMPLITUDE:PERIOD_S[:N]``; engines 1 (upper), 2, 3 (lower)."""
-    parts = text.split(":")
-    # ``spaceplane replay`` spells these out / fluct (and the fault types' own names): accept all
-    kind = {
-        "out": "engine-out",
-        "engine_out": "engine-out",
-        "stuck_nozzle": "stuck",
-        "thrust_deviation": "thrust",
-        "fluct": "fluctuation",
-        "thrust_fluctuation": "fluctuation",
-    }.get(parts[0].lower(), parts[0].lower())
-
-    def engine(s: str) -> int:
-        e = int(s)
-        if e not in (1, 2, 3):
-            raise ValueError(f"fault engine must be 1, 2 or 3, got {e} in {text!r}")
-        return e
-
-    try:
-        if kind == "engine-out" and len(parts) == 2:
-            return Fault("engine-out", engine(parts[1]))
-        if kind == "stuck" and len(parts) == 4:
-            return Fault(
-                "stuck",
-                engine(parts[1]),
-                float(np.deg2rad(float(parts[2]))),
-                float(np.deg2rad(float(parts[3]))),
-            )
-        if kind == "thrust" and len(parts) in (2, 3):
-            return Fault(
-                "thrust", engine(parts[2]) if len(parts) == 3 else 0, scale=float(parts[1])
-            )
-        if kind == "fluctuation" and len(parts) in (3, 4):
-            return Fault(
-                "fluctuation",
-                engine(parts[3]) if len(parts) == 4 else 0,
-                amplitude=float(parts[1]),
-                period_s=float(parts[2]),
-            )
-    except ValueError as exc:
-        if "fault engine" in str(exc):
-            raise
-        raise ValueError(f"bad fault {text!r}: {exc}") from None
-    raise ValueError(
-        f"fault must be engine-out:N, stuck:N:EPS:PSI, thrust:SCALE[:N] or "
-        f"fluctuation:AMP:PERIOD[:N], got {text!r}"
-    )
+def plant_faults(plant, faults) -> tuple:
+    """``faults`` (any form :func:`~spaceplane_env.faults.parse_scenario` takes) validated for
+    ``plant``: stuck angles within its own gimbal limits."""
+    limits = [plant.params[engine_slot(e, k)] for e in (1, 2, 3) for k in (E_EPS_MAX, E_PSI_MAX)]
+    return parse_scenario(faults, math.degrees(float(min(limits))))
 
 
 def actuator_faults(faults) -> ActuatorFaults:
-    """What a fault-aware allocator is told about ``faults`` (engines out and stuck)."""
-    out = tuple(f.engine for f in faults if f.kind == "engine-out")
-    stuck = {f.engine: (f.eps_rad, f.psi_rad) for f in faults if f.kind == "stuck"}
+    """What a fault-aware allocator is told about ``faults`` (any form
+    :func:`~spaceplane_env.faults.parse_scenario` takes): engines out and stuck [rad]."""
+    specs = parse_scenario(faults)
+    out = tuple(f.get("engine") for f in specs if f.type == "engine_out")
+    stuck = {
+        f.get("engine"): (math.radians(f.get("eps_deg")), math.radians(f.get("psi_deg")))
+        for f in specs
+        if f.type == "stuck_nozzle"
+    }
     return ActuatorFaults(out=out, stuck=stuck)
 
 
@@ -229,7 +155,7 @@ class Accommodation:
 
     allocator: built from the nominal model (told of the faults when fault-aware); shutdown:
     engines (1-3) cut ``shutdown_delay_s`` [s] after the faults' onset (pass both to
-    :func:`run_episode`); plan: the :class:`~baselines.allocation.ShutdownPlan` (None when no
+    :func:`run_episode`); plan: the :class:`~spaceplane_env.allocation.ShutdownPlan` (None when no
     plan was made).
     """
 
@@ -300,8 +226,12 @@ def run_episode(
     """Fly one step-command episode on ``plant`` (the truth, faults applied to a copy of its
     row) with ``controller`` and ``allocator`` (built from the nominal model).
 
+    faults: plant faults in any form :func:`~spaceplane_env.faults.parse_scenario` takes
+    (text such as ``"stuck:1:4:4"``, dicts, FaultSpecs), all from t = 0; onsets later in the
+    episode and sensor faults need the env (``spaceplane_env.wrappers.FaultScenario``).
+
     shutdown: engines (1-3) the fault accommodation shuts down (see
-    :func:`baselines.allocation.plan_shutdowns`); their thrust is cut ``shutdown_delay_s``
+    :func:`spaceplane_env.allocation.plan_shutdowns`); their thrust is cut ``shutdown_delay_s``
     [s, >= 0] after the faults' onset at t = 0 (the command's latency and the thrust tail-off,
     lumped into one step change like the engine-out fault's).
     """
@@ -318,9 +248,16 @@ def run_episode(
             raise ValueError(f"shutdown engines must be 1, 2 or 3, got {e}")
     if not (np.isfinite(shutdown_delay_s) and 0.0 <= shutdown_delay_s <= duration_s):
         raise ValueError(f"shutdown_delay_s must be in [0, duration_s], got {shutdown_delay_s}")
+    specs = plant_faults(plant, faults)
+    late = [f for f in specs if f.onset_s > 0.0]
+    if late:
+        raise ValueError(
+            f"run_episode applies faults at t = 0; {late[0].type} has onset_s={late[0].onset_s} "
+            "(fly onsets through the env)"
+        )
     params = plant.params.copy()
-    for f in faults:
-        f.apply(params)
+    for f in specs:
+        apply_to_row(params, f)
     # control step at whose start the shut-down engines stop thrusting
     k_shut = int(np.ceil(shutdown_delay_s / plant.control_dt_s - 1e-9)) if shutdown else -1
     sensor = SensorModel() if sensor is None else sensor

@@ -98,6 +98,7 @@ def main(argv=None) -> None:
     import numba
 
     from spaceplane_env.dynamics import Plant
+    from spaceplane_env.dynamics import drivers as D
     from spaceplane_env.dynamics import kernel as K
     from spaceplane_env.dynamics.layout import N_AUX
 
@@ -180,7 +181,7 @@ def main(argv=None) -> None:
         K.step_batch_indexed_parallel(X.copy(), U, P, ATn, MTn, IDXn, XOn, AUXn)  # layer up
         for fn, how in (
             (
-                K.step_batch_threads,
+                D.step_batch_threads,
                 f"parallel ({numba.get_num_threads()} threads: caller + workers, Plant.step_batch)",
             ),
             (
@@ -196,7 +197,7 @@ def main(argv=None) -> None:
                 restart(X, X0n)
 
             r = _rate(batch, args.seconds, per_call=n)
-            target = "; target 500,000 on 2 cores" if fn is K.step_batch_threads else ""
+            target = "; target 500,000 on 2 cores" if fn is D.step_batch_threads else ""
             print(
                 f"batch of {n}{what}, {how}: {r:,.0f} vehicle-steps/s "
                 f"(x{r / acro:.1f} Acrobot-v1{target}) {_cpu()}"

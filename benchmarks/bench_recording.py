@@ -108,10 +108,11 @@ def main(argv: list[str] | None = None) -> int:
         print(f"after: {_load()}")
         return 0
 
-    from spaceplane_env.cli.replay import make_env, make_policy, parse_fault_arg, run_episode
+    from spaceplane_env.cli.replay import make_env, make_policy, run_episode
+    from spaceplane_env.faults import parse_fault_text
     from spaceplane_env.viz.recording import RecordEpisodes
 
-    faults = [parse_fault_arg(f) for f in (args.fault or [])]
+    faults = [parse_fault_text(f) for f in (args.fault or [])]
 
     def build(record: str | None):
         env = make_env(args.mach, None, faults, args.duration, slosh=False)

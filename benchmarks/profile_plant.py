@@ -68,6 +68,7 @@ def main(argv=None) -> int:
     import numpy as np
 
     from spaceplane_env.dynamics import Plant
+    from spaceplane_env.dynamics import drivers as D
     from spaceplane_env.dynamics import kernel as K
     from spaceplane_env.dynamics.layout import N_AUX
 
@@ -82,7 +83,7 @@ def main(argv=None) -> int:
     IDX = np.zeros(n, dtype=np.int64)
     XO = np.empty_like(X)
     AUX = np.empty((n, N_AUX))
-    fn = K.step_batch_indexed_serial if args.driver == "serial" else K.step_batch_threads
+    fn = K.step_batch_indexed_serial if args.driver == "serial" else D.step_batch_threads
     print(f"compiling the kernel into {tmp} ...", flush=True)
     fn(X, U, P, AT, MT, IDX, XO, AUX)
     compiled = K.step_rows_indexed if args.driver == "threads" else fn

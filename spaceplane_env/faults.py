@@ -23,12 +23,26 @@ Sensor units: ``rates`` in deg/s, ``angular_acceleration`` in deg/s^2 (the thesi
 INDI noise levels 0.01, 0.1, 1 "deg/s" for the omega-dot measurement, ch. 9.4; we read them as
 deg/s^2 on that signal).
 
+The same faults in the one text grammar (:func:`parse_fault_text`; every command's ``--fault``,
+the suites and the campaigns take it; angles in deg, times in s, ``@T`` sets the onset)::
+
+    out:E                   engine E delivers no thrust      (also engine-out, engine_out)
+    stuck:E:EPS:PSI         engine E's nozzle stuck          (also stuck_nozzle)
+    thrust:SCALE[:E]        thrust times SCALE, all or E     (also thrust_deviation)
+    fluct:AMP:PERIOD[:E]    thrust fluctuation               (also fluctuation, thrust_fluctuation)
+    gimbal:RATE_DPS:LAG_S   gimbal rate limit and lag        (also gimbal_dynamics)
+    noise:SIGNAL:STD        sensor noise                     (also sensor_noise)
+    bias:SIGNAL:BX,BY,BZ    sensor bias                      (also sensor_bias)
+    delay:SIGNAL:DELAY_S    sensor delay                     (also sensor_delay)
+    {"type": ...}           a JSON spec as above
+
 A *scenario* is a list of specs; a *suite* (``configs/faults/NAME.yaml``) is a named list of
 scenarios with optional weights.
 """
 
 from __future__ import annotations
 
+import json
 import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
@@ -119,15 +133,137 @@ class FaultSpec:
         return {k: (list(v) if isinstance(v, tuple) else v) for k, v in out.items()}
 
 
-def parse_fault(spec: Mapping[str, Any] | FaultSpec, gimbal_limit_deg: float = 4.0) -> FaultSpec:
-    """Validate a fault spec dict; raise ValueError naming the bad field and its range.
+# Text spellings of the fault types (the first of each is the canonical one).
+_KINDS = {
+    "engine_out": ("out", "engine-out", "engine_out"),
+    "stuck_nozzle": ("stuck", "stuck_nozzle"),
+    "thrust_deviation": ("thrust", "thrust_deviation"),
+    "thrust_fluctuation": ("fluct", "fluctuation", "thrust_fluctuation"),
+    "gimbal_dynamics": ("gimbal", "gimbal_dynamics"),
+    "sensor_noise": ("noise", "sensor_noise"),
+    "sensor_bias": ("bias", "sensor_bias"),
+    "sensor_delay": ("delay", "sensor_delay"),
+}
+_KIND_OF = {alias: ftype for ftype, aliases in _KINDS.items() for alias in aliases}
+#: The text forms, for messages and help texts.
+FAULT_FORMS = (
+    "out:ENGINE",
+    "stuck:ENGINE:EPS_DEG:PSI_DEG",
+    "thrust:SCALE[:ENGINE]",
+    "fluct:AMPLITUDE:PERIOD_S[:ENGINE]",
+    "gimbal:RATE_LIMIT_DPS:LAG_S",
+    "noise:SIGNAL:STD",
+    "bias:SIGNAL:BX,BY,BZ",
+    "delay:SIGNAL:DELAY_S",
+)
+
+
+def _text_number(text: str, what: str, whole: str) -> float:
+    try:
+        v = float(text)
+    except ValueError:
+        raise ValueError(f"fault {whole!r}: {what} must be a number, got {text!r}") from None
+    if not math.isfinite(v):
+        raise ValueError(f"fault {whole!r}: {what} must be finite, got {text!r}")
+    return v
+
+
+def _text_engine(text: str, whole: str) -> int:
+    v = _text_number(text, "engine", whole)
+    if v != int(v):
+        raise ValueError(f"fault {whole!r}: engine must be an integer 1, 2 or 3, got {text!r}")
+    return int(v)
+
+
+def parse_fault_text(text: str) -> dict[str, Any]:
+    """One fault in the text grammar of the module docstring -> its spec dict (not yet
+    validated against the ranges: :func:`parse_fault` does that).
+
+    Raises:
+        ValueError: naming the part that is wrong and the accepted forms.
+    """
+    if not isinstance(text, str):
+        raise ValueError(f"a fault in text form must be a string, got {text!r}")
+    whole = text.strip()
+    if whole.startswith("{"):
+        try:
+            spec = json.loads(whole)
+        except json.JSONDecodeError as exc:
+            raise ValueError(f"fault {whole!r}: invalid JSON ({exc.msg})") from None
+        if not isinstance(spec, dict):
+            raise ValueError(f"fault {whole!r}: a JSON fault spec must be an object")
+        return spec
+    body, at, onset = whole.partition("@")
+    kind, *parts = body.split(":")
+    ftype = _KIND_OF.get(kind.strip().lower())
+    if ftype is None:
+        raise ValueError(
+            f"fault {whole!r}: unknown fault {kind!r}; use one of {', '.join(FAULT_FORMS)} "
+            "or a JSON spec"
+        )
+    form = FAULT_FORMS[list(_KINDS).index(ftype)]
+    n_min = form.count(":") - form.count("[")
+    n_max = form.count(":")
+    if not n_min <= len(parts) <= n_max:
+        raise ValueError(f"fault {whole!r}: expected {form}")
+    num = lambda i, what: _text_number(parts[i], what, whole)  # noqa: E731
+    spec: dict[str, Any] = {"type": ftype}
+    if ftype == "engine_out":
+        spec["engine"] = _text_engine(parts[0], whole)
+    elif ftype == "stuck_nozzle":
+        spec["engine"] = _text_engine(parts[0], whole)
+        spec["eps_deg"] = num(1, "eps_deg")
+        spec["psi_deg"] = num(2, "psi_deg")
+    elif ftype == "thrust_deviation":
+        spec["scale"] = num(0, "scale")
+        if len(parts) == 2:
+            spec["engine"] = _text_engine(parts[1], whole)
+    elif ftype == "thrust_fluctuation":
+        spec["amplitude"] = num(0, "amplitude")
+        spec["period_s"] = num(1, "period_s")
+        if len(parts) == 3:
+            spec["engines"] = [_text_engine(parts[2], whole)]
+    elif ftype == "gimbal_dynamics":
+        spec["rate_limit_dps"] = num(0, "rate_limit_dps")
+        spec["lag_s"] = num(1, "lag_s")
+    else:
+        if parts[0] not in SENSOR_SIGNALS:
+            raise ValueError(f"fault {whole!r}: SIGNAL must be one of {SENSOR_SIGNALS}")
+        spec["signal"] = parts[0]
+        if ftype == "sensor_bias":
+            bias = [_text_number(v, "bias", whole) for v in parts[1].split(",")]
+            if len(bias) != 3:
+                raise ValueError(f"fault {whole!r}: bias needs 3 comma-separated values")
+            spec["bias"] = bias
+        elif ftype == "sensor_noise":
+            spec["std"] = num(1, "std")
+        else:
+            spec["delay_s"] = num(1, "delay_s")
+    if at:
+        spec["onset_s"] = _text_number(onset, "onset (after @)", whole)
+    return spec
+
+
+def parse_fault(
+    spec: str | Mapping[str, Any] | FaultSpec, gimbal_limit_deg: float = 4.0
+) -> FaultSpec:
+    """Validate one fault; raise ValueError naming the bad field and its range.
 
     Args:
-        spec: a dict as in the module docstring (or an already parsed FaultSpec).
+        spec: a dict as in the module docstring, its text form (:func:`parse_fault_text`) or an
+            already parsed FaultSpec.
         gimbal_limit_deg: the engines' gimbal limit [deg]; a stuck angle beyond it is rejected.
     """
     if isinstance(spec, FaultSpec):
         return spec
+    if isinstance(spec, str):
+        text = spec
+        try:
+            return parse_fault(parse_fault_text(text), gimbal_limit_deg)
+        except ValueError as exc:
+            if str(exc).startswith("fault "):
+                raise
+            raise ValueError(f"fault {text.strip()!r}: {exc}") from None
     if not isinstance(spec, Mapping):
         raise ValueError(f"a fault spec must be a mapping with a 'type' key, got {spec!r}")
     ftype = spec.get("type")
@@ -186,13 +322,16 @@ def parse_fault(spec: Mapping[str, Any] | FaultSpec, gimbal_limit_deg: float = 4
     return FaultSpec(ftype, tuple(sorted(p.items())), onset)
 
 
-def parse_scenario(faults: Sequence[Mapping[str, Any]] | None, gimbal_limit_deg: float = 4.0):
-    """Validate a list of fault specs (a scenario); ``None`` or ``[]`` is the nominal case."""
+def parse_scenario(
+    faults: Sequence[str | Mapping[str, Any] | FaultSpec] | None, gimbal_limit_deg: float = 4.0
+):
+    """Validate a list of faults (a scenario: dicts, text forms or FaultSpecs, mixed as one
+    likes); ``None`` or ``[]`` is the nominal case, one dict or one text is a list of one."""
     if faults is None:
         return ()
-    if isinstance(faults, Mapping):
+    if isinstance(faults, (Mapping, str, FaultSpec)):
         faults = [faults]
-    if isinstance(faults, (str, bytes)) or not isinstance(faults, Sequence):
+    if isinstance(faults, bytes) or not isinstance(faults, Sequence):
         raise ValueError(
             f"faults must be a list of fault specs (mappings with a 'type' key) or one spec, "
             f"got {faults!r}"
@@ -265,6 +404,59 @@ def apply_fault(fi, spec: FaultSpec, index: int = 0, time_s: float = 0.0) -> Non
     else:  # pragma: no cover - parse_fault rejects unknown types
         raise ValueError(f"unknown fault type {t!r}")
     fi.record(spec, time_s, index=index)
+
+
+#: Fault types that change the plant (its parameter row); the others corrupt the sensors.
+PLANT_FAULT_TYPES = FAULT_TYPES[:5]
+
+
+def apply_to_row(P: np.ndarray, spec: FaultSpec) -> None:
+    """Apply one parsed plant fault to one vehicle's parameter row ``P`` (N_PARAM,) in place,
+    composing with the faults the row already holds as :func:`apply_fault` does (thrust
+    deviations multiply, an engine out stays out, the stricter gimbal dynamics wins).
+
+    This is the plant-level path (``Plant.step`` with a faulted row); envs go through their
+    :class:`~spaceplane_env.envs.FaultInterface` with :func:`apply_fault` instead. Sensor
+    faults act on measurements, not on the row: ValueError.
+    """
+    from spaceplane_env.dynamics import layout as L
+    from spaceplane_env.dynamics import params
+
+    if np.ndim(P) != 1:
+        raise ValueError(f"P must be one parameter row, got shape {np.shape(P)}")
+    t = spec.type
+    if t not in PLANT_FAULT_TYPES:
+        raise ValueError(
+            f"{t} acts on the sensors, not on the plant's parameter row; fly it through the env "
+            f"(spaceplane_env.wrappers.FaultScenario), plant faults are {PLANT_FAULT_TYPES}"
+        )
+    if t == "engine_out":
+        params.set_thrust_scale(P, spec.get("engine"), 0.0)
+    elif t == "stuck_nozzle":
+        eps, psi = math.radians(spec.get("eps_deg")), math.radians(spec.get("psi_deg"))
+        params.set_stuck(P, spec.get("engine"), eps, psi)  # checks the row's gimbal limits
+    elif t == "thrust_deviation":
+        for e, s in enumerate(spec.get("scale"), start=1):
+            current = float(P[L.engine_slot(e, L.E_SCALE)])
+            params.set_thrust_scale(P, e, compose_thrust_scale(current, s, e))
+    elif t == "thrust_fluctuation":
+        for e in spec.get("engines"):
+            params.set_thrust_fluctuation(
+                P,
+                e,
+                spec.get("amplitude"),
+                spec.get("period_s"),
+                math.radians(spec.get("phase_deg")),
+            )
+    else:
+        rate = float(P[L.P_RATE_LIMIT]) or math.inf
+        lag_gain = float(P[L.P_LAG_GAIN])
+        lag = 0.0 if lag_gain >= 1.0 else -float(P[L.P_DT]) / math.log1p(-lag_gain)
+        params.set_gimbal_dynamics(
+            P,
+            min(rate, math.radians(spec.get("rate_limit_dps"))),
+            max(lag, spec.get("lag_s")),
+        )
 
 
 @dataclass(frozen=True)

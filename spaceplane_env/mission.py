@@ -40,6 +40,7 @@ from scipy.optimize import brentq
 
 from spaceplane_env.atmosphere import GAMMA_AIR, H_MAX_M, H_MIN_M, gravity, us76
 
+#: The design range of Table 2.3: every Mach number the models and envs accept.
 MACH_MIN = 5.0
 MACH_MAX = 20.0
 DESIGN_MACHS = tuple(range(5, 21))

@@ -11,7 +11,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from baselines.allocation import (
+from spaceplane_env.allocation import (
     ActuatorFaults,
     EngineGeometry,
     RollTvcAllocator,

@@ -64,9 +64,9 @@ def test_demo_runs_the_main_job(tmp_path, capsys):
     [("engine-out:2", "out:2"), ("fluctuation:0.2:10", "fluct:0.2:10")],
 )
 def test_replay_accepts_the_evaluate_fault_spelling(evaluate_form, replay_form):
-    from spaceplane_env.cli.replay import parse_fault_arg
+    from spaceplane_env.faults import parse_fault_text
 
-    assert parse_fault_arg(evaluate_form) == parse_fault_arg(replay_form)
+    assert parse_fault_text(evaluate_form) == parse_fault_text(replay_form)
 
 
 def test_missing_or_malformed_files_are_one_line_errors(tmp_path, capsys):

@@ -13,16 +13,15 @@ from baselines.kinematics import attitude_matrix, attitude_matrix_inverse
 from baselines.model import NominalModel
 from baselines.simulate import (
     CONTROLLERS,
-    Fault,
     SensorModel,
     accommodate,
     actuator_faults,
     make_controller,
-    parse_fault,
     run_episode,
 )
 from spaceplane_env.dynamics.layout import E_SCALE, engine_slot
 from spaceplane_env.dynamics.plant import Plant
+from spaceplane_env.faults import apply_to_row, parse_fault
 
 DEG = np.pi / 180.0
 _PLANTS: dict = {}
@@ -198,11 +197,11 @@ def trim_attainable(mach, faults):
 
 @pytest.mark.parametrize("engine", [1, 2, 3])
 def test_engine_out_and_stuck_at_zero_stay_under_control(engine):
-    for fault in (Fault("stuck", engine, 0.0, 0.0), Fault("engine-out", engine)):
+    for fault in (parse_fault(f"stuck:{engine}:0:0"), parse_fault(f"out:{engine}")):
         ok, miss = trim_attainable(15, (fault,))
         if not ok:
             pytest.xfail(
-                f"{fault.kind} {engine}: the remaining engines cannot hold the trim within their "
+                f"{fault.type} {engine}: the remaining engines cannot hold the trim within their "
                 f"gimbal limits (moment short by {np.round(miss)} N m): engine layout of "
                 "configs/vehicle_fssc12_actuators.yaml"
             )
@@ -218,12 +217,11 @@ def test_stuck_at_4_4_roll_capable_assignment():
     they cannot (engine 3 at M15). With the shutdown the thesis proposes for such cases ("the
     engine could be turned off if the disturbing moment is too large to overcome"), every
     engine's case stays under control and meets the envelope in alpha, beta and bank."""
-    stuck = 4.0 * DEG
     p = plant(15)
     model = NominalModel(p, "roll-tvc")
     shut_any = False
     for engine in (1, 2, 3):
-        fault = Fault("stuck", engine, stuck, stuck)
+        fault = parse_fault(f"stuck:{engine}:4:4")
         _, miss = trim_attainable(15, (fault,))
         short = float(np.max(np.abs(miss) / model.moment_max_b))  # in moment fractions
         m = fly("indi", 15, "sigma", faults=(fault,), allocation="roll-tvc", aware=True).metrics
@@ -259,7 +257,7 @@ def test_shutdown_cuts_the_engine_after_the_delay():
     p = plant(15)
     model = NominalModel(p, "roll-tvc")
     ctrl = make_controller("indi", model)
-    fault = Fault("stuck", 3, 4.0 * DEG, 4.0 * DEG)
+    fault = parse_fault("stuck:3:4:4")
     kw = dict(axis="alpha", faults=(fault,), duration_s=2.0)
     held = run_episode(ctrl, model.make_allocator(actuator_faults([fault])), p, **kw)
     acc = accommodate(model, (fault,), fault_aware=True)
@@ -282,13 +280,13 @@ def test_shutdown_cuts_the_engine_after_the_delay():
 
 @pytest.mark.parametrize("scale", [0.8, 1.2])
 def test_thrust_deviation_20_percent(scale):
-    m = fly("indi", 15, faults=(Fault("thrust", 0, scale=scale),)).metrics
+    m = fly("indi", 15, faults=(parse_fault(f"thrust:{scale}"),)).metrics
     assert m["success"], m
 
 
 def test_thrust_fluctuation():
     for period in (0.1, 1.0, 10.0, 50.0):
-        r = fly("indi", 15, faults=(Fault("fluctuation", 0, amplitude=0.2, period_s=period),))
+        r = fly("indi", 15, faults=(parse_fault(f"fluct:0.2:{period}"),))
         assert not r.metrics["lost_control"] and r.metrics["settling_time"] < 10.0, period
 
 
@@ -351,7 +349,7 @@ def test_stuck_engine_with_another_engine_out_is_shut_down_and_flown():
     in a bank step."""
     p = plant(15)
     model = NominalModel(p, "roll-tvc")
-    faults = (Fault("engine-out", 2), Fault("stuck", 1, 4.0 * DEG, 4.0 * DEG))
+    faults = (parse_fault("out:2"), parse_fault("stuck:1:4:4"))
     acc = accommodate(model, faults, fault_aware=True)
     assert acc.shutdown == (1,) and set(acc.plan.faults.out) == {1, 2}
     r = run_episode(
@@ -374,19 +372,19 @@ def test_thrust_faults_compose_like_the_env_wrappers():
     p = plant(15)
     row = p.params.copy()
     for f in (parse_fault("thrust:0.9"), parse_fault("engine-out:2"), parse_fault("thrust:1.1:3")):
-        f.apply(row)
+        apply_to_row(row, f)
     other = p.params.copy()
     for f in (parse_fault("engine-out:2"), parse_fault("thrust:1.1:3"), parse_fault("thrust:0.9")):
-        f.apply(other)
+        apply_to_row(other, f)
     np.testing.assert_array_equal(row, other)
     scales = [row[engine_slot(e, E_SCALE)] for e in (1, 2, 3)]
     np.testing.assert_allclose(scales, [0.9, 0.0, 0.99], rtol=1e-15)
     fresh = p.params.copy()
-    parse_fault("thrust:1.5").apply(fresh)
+    apply_to_row(fresh, parse_fault("thrust:1.5"))
     with pytest.raises(ValueError, match="engine 1 multiply to a scale of 2.25"):
-        parse_fault("thrust:1.5").apply(fresh)
+        apply_to_row(fresh, parse_fault("thrust:1.5"))
     with pytest.raises(ValueError, match="one parameter row"):
-        Fault("thrust", scale=0.9).apply(np.tile(p.params, (2, 1)))
+        apply_to_row(np.tile(p.params, (2, 1)), parse_fault("thrust:0.9"))
 
 
 def test_fault_strings_take_the_replay_spellings_too():

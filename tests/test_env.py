@@ -13,6 +13,7 @@ from gymnasium.utils.env_checker import check_env
 import spaceplane_env.envs  # noqa: F401  (registers the env)
 from spaceplane_env.envs import ENV_ID, TVCAttitudeEnv
 from spaceplane_env.envs import _kernels as Kn
+from spaceplane_env.envs import layout as EL
 
 # check_env warns that a wrapped env is not the raw env; that is a note about the checker, not
 # about the env, so it is the one warning let through.
@@ -66,11 +67,11 @@ def test_step_types_and_reset_state(env):
     base = env.unwrapped
     assert obs.dtype == np.float32 and obs.shape == env.observation_space.shape
     # Trim start: alpha at the design point's reference, beta = sigma = rates = 0.
-    assert obs[Kn.O_ANGLES] == pytest.approx(base.design.alpha_ref_rad, abs=1e-7)
-    assert np.all(obs[Kn.O_RATES : Kn.O_RATES + 3] == 0.0)
-    assert obs[Kn.O_MACH] == pytest.approx(15.0)
+    assert obs[EL.O_ANGLES] == pytest.approx(base.design.alpha_ref_rad, abs=1e-7)
+    assert np.all(obs[EL.O_RATES : EL.O_RATES + 3] == 0.0)
+    assert obs[EL.O_MACH] == pytest.approx(15.0)
     # The default task: 1 deg alpha step at t = 0.
-    assert obs[Kn.O_CMD] - obs[Kn.O_ANGLES] == pytest.approx(math.radians(1.0), rel=1e-5)
+    assert obs[EL.O_CMD] - obs[EL.O_ANGLES] == pytest.approx(math.radians(1.0), rel=1e-5)
     obs, r, term, trunc, info = env.step(np.zeros(3, dtype=np.float32))
     assert type(r) is float and type(term) is bool and type(trunc) is bool
     assert info["t_s"] == pytest.approx(0.04)
@@ -84,7 +85,7 @@ def test_reward_is_tracking_plus_effort():
     env.reset(seed=0)
     a = np.array([0.0, 0.3, 0.0], dtype=np.float32)
     obs, r, *_ = env.step(a)
-    e = obs[Kn.O_ERR : Kn.O_ERR + 3].astype(np.float64)
+    e = obs[EL.O_ERR : EL.O_ERR + 3].astype(np.float64)
     s = math.radians(2.0)
     expected = -(0.9 * math.tanh(np.sum((e / s) ** 2)) + 0.1 * float(np.mean(a.astype(float) ** 2)))
     assert r == pytest.approx(expected, rel=1e-5)
@@ -149,7 +150,7 @@ def test_mach_range_sampled_per_episode_and_seeded():
         obs, info = env.reset(seed=seed)
         machs.append(info["mach"])
         assert 8.0 <= info["mach"] <= 12.0
-        assert obs[Kn.O_MACH] == pytest.approx(info["mach"])
+        assert obs[EL.O_MACH] == pytest.approx(info["mach"])
         # snapped to the 0.25 grid
         assert (info["mach"] - 8.0) / 0.25 == pytest.approx(round((info["mach"] - 8.0) / 0.25))
     assert len(set(machs)) > 1
@@ -162,8 +163,8 @@ def test_step_time_and_random_schedule():
         ENV_ID, task={"type": "step", "axis": "sigma", "magnitude_deg": 5.0, "time_s": 0.2}
     )
     obs, _ = env.reset(seed=0)
-    assert obs[Kn.O_CMD + 2] == 0.0
-    cmds = [env.step(np.zeros(3))[0][Kn.O_CMD + 2] for _ in range(6)]
+    assert obs[EL.O_CMD + 2] == 0.0
+    cmds = [env.step(np.zeros(3))[0][EL.O_CMD + 2] for _ in range(6)]
     # observation k is taken at t = 0.04 (k + 1) s; the command switches at t = 0.2 s
     assert cmds[4] == pytest.approx(math.radians(5.0)) and cmds[4] == cmds[5]
     assert cmds[3] == 0.0
@@ -173,8 +174,8 @@ def test_step_time_and_random_schedule():
     o_b, _ = rnd.reset(seed=5)
     assert np.array_equal(o_a, o_b)
     ref = rnd.unwrapped.design.alpha_ref_rad
-    assert abs(o_a[Kn.O_CMD] - ref) <= math.radians(4.0) + 1e-6
-    assert abs(o_a[Kn.O_CMD + 1]) <= math.radians(2.0) + 1e-6
+    assert abs(o_a[EL.O_CMD] - ref) <= math.radians(4.0) + 1e-6
+    assert abs(o_a[EL.O_CMD + 1]) <= math.radians(2.0) + 1e-6
 
 
 def test_render_rgb_array():
@@ -189,7 +190,7 @@ def test_render_rgb_array():
 
 @pytest.mark.parametrize("mach", [5.0, 15.0, 20.0])
 def test_compiled_thesis_assignment_equals_the_baselines_allocator(mach):
-    from baselines.allocation import ThesisAllocator
+    from spaceplane_env.allocation import ThesisAllocator
 
     rows = TVCAttitudeEnv(mach=mach).design
     alloc = ThesisAllocator(rows.geometry)

@@ -14,6 +14,7 @@ import numpy as np
 import pytest
 
 from spaceplane_env.dynamics import Plant, _sync
+from spaceplane_env.dynamics import drivers as D
 from spaceplane_env.dynamics import kernel as K
 from spaceplane_env.dynamics import native_rows as NR
 from spaceplane_env.dynamics.layout import N_AUX
@@ -65,8 +66,8 @@ def test_native_workers_equal_the_serial_driver_bit_for_bit(n, slosh, k, indexed
 def test_step_batch_threads_takes_the_native_workers():
     X, U, P, AT, MT, idx = _batch(40)
     XO, AUX = np.empty_like(X), np.empty((40, N_AUX))
-    K.step_batch_threads(X, U, P, AT, MT, idx, XO, AUX)
-    assert K._native_rows() is NR
+    D.step_batch_threads(X, U, P, AT, MT, idx, XO, AUX)
+    assert D.native_driver() is NR
     ref, aux_ref = _serial(X, U, P, AT, MT, idx, steps=1)
     assert np.array_equal(XO, ref) and np.array_equal(AUX, aux_ref)
 
@@ -146,15 +147,15 @@ def test_forked_child_starts_its_own_workers():
 
 _EXIT_SCRIPT = """
 import numpy as np
-from spaceplane_env.dynamics import Plant, kernel as K
+from spaceplane_env.dynamics import Plant, drivers as D, kernel as K
 from spaceplane_env.dynamics.layout import N_AUX
 p = Plant.from_config(15.0)
 n = 16
 X = np.tile(p.initial_state(), (n, 1)); U = np.tile(p.trim().u, (n, 1))
 P = p.batch_params(n); AT, MT = p._tables(n); idx = np.zeros(n, np.int64)
 XO = np.empty_like(X); AUX = np.empty((n, N_AUX))
-K.step_batch_threads(X, U, P, AT, MT, idx, XO, AUX)
-print("native" if K._native_rows() is not None else "python", flush=True)
+D.step_batch_threads(X, U, P, AT, MT, idx, XO, AUX)
+print("native" if D.native_driver() is not None else "python", flush=True)
 """
 
 

@@ -63,7 +63,7 @@ def _lane_problem(seed, n_lanes=SL.LANES):
     return n, M, S, A, cases
 
 
-def _run_lanes(n, M, S, A, n_lanes):
+def run_lanes(n, M, S, A, n_lanes):
     Mf, Sf, Af = M.ravel().copy(), S.ravel().copy(), A.ravel().copy()
     Qf = np.zeros(2 * n * SL.LANES)
     SL.slosh_rhs_lanes(n, n_lanes, Mf, Sf, Qf, Af, np.empty(SL.lane_scratch_size(n)))
@@ -73,7 +73,7 @@ def _run_lanes(n, M, S, A, n_lanes):
 
 def test_lane_kernel_equals_the_one_vehicle_kernel_to_round_off():
     n, M, S, A, cases = _lane_problem(0)
-    wd_l, qdd_l = _run_lanes(n, M, S, A, SL.LANES)
+    wd_l, qdd_l = run_lanes(n, M, S, A, SL.LANES)
     err_w = err_q = 0.0
     for lane, c in enumerate(cases):
         wd = np.empty(3)
@@ -90,12 +90,12 @@ def test_lane_result_independent_of_column_and_lane_count():
     """The plant's bit-for-bit guarantees rest on this: the vectorized body and the remainder
     loop (lane counts that are not a multiple of the vector width) compute the same bits."""
     n, M, S, A, _ = _lane_problem(1)
-    ref_w, ref_q = _run_lanes(n, M, S, A, SL.LANES)
+    ref_w, ref_q = run_lanes(n, M, S, A, SL.LANES)
     for nl in (1, 3, 8, 13, 31):
-        w, q = _run_lanes(n, M, S, A, nl)
+        w, q = run_lanes(n, M, S, A, nl)
         assert np.array_equal(w, ref_w[:, :nl]) and np.array_equal(q, ref_q[:, :nl]), nl
     perm = np.random.default_rng(2).permutation(SL.LANES)
-    w, q = _run_lanes(n, M[:, perm], S[:, perm], A[:, perm], SL.LANES)
+    w, q = run_lanes(n, M[:, perm], S[:, perm], A[:, perm], SL.LANES)
     assert np.array_equal(w, ref_w[:, perm]) and np.array_equal(q, ref_q[:, perm])
 
 
@@ -232,7 +232,7 @@ def test_shared_plane_kernel_equals_the_general_one_to_round_off():
     n, M, S, A, _ = _lane_problem(7)
     for lane in range(SL.LANES):
         assert SL.modes_share_plane(n, M[4 * n : 10 * n, lane].copy())
-    ref_w, ref_q = _run_lanes(n, M, S, A, SL.LANES)
+    ref_w, ref_q = run_lanes(n, M, S, A, SL.LANES)
     w, q = _run_lanes_shared(n, M, S, A, SL.LANES)
     err_w = np.max(np.abs(w - ref_w)) / np.max(np.abs(ref_w))
     err_q = np.max(np.abs(q - ref_q)) / np.max(np.abs(ref_q))

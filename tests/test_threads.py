@@ -11,6 +11,7 @@ import pytest
 from numba import njit
 
 from spaceplane_env.dynamics import Plant
+from spaceplane_env.dynamics import drivers as D
 from spaceplane_env.dynamics import kernel as K
 from spaceplane_env.dynamics.layout import N_AUX
 from spaceplane_env.dynamics.threads import RowRunner, run_rows
@@ -37,7 +38,7 @@ def test_threads_equal_serial_bit_for_bit(n):
     old = numba.get_num_threads()
     try:
         numba.set_num_threads(min(2, numba.config.NUMBA_NUM_THREADS))
-        K.step_batch_threads(X, U, P, AT, MT, idx, XO_t, AUX_t)
+        D.step_batch_threads(X, U, P, AT, MT, idx, XO_t, AUX_t)
     finally:
         numba.set_num_threads(old)
     assert np.array_equal(XO_s, XO_t) and np.array_equal(AUX_s, AUX_t)

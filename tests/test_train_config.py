@@ -260,7 +260,7 @@ def test_envelope_shaping_pays_for_threshold_violations_only_after_its_start():
     import gymnasium as gym
     import numpy as np
 
-    from spaceplane_env.envs._kernels import O_ERR
+    from spaceplane_env.envs.layout import O_ERR
     from train.envs import EnvelopeShaping
 
     shaped = EnvelopeShaping(gym.make(ENV, mach=15.0), weight=0.3, after_s=0.2)

@@ -69,9 +69,9 @@ def test_vector_equals_single_envs_with_faults_and_autoreset():
 @pytest.fixture
 def small_parallel(monkeypatch):
     """Batches of 16 and more take the parallel driver (and the vector env's one-pass step)."""
-    from spaceplane_env.dynamics import plant
+    from spaceplane_env.dynamics import drivers
 
-    monkeypatch.setattr(plant, "PARALLEL_MIN_BATCH", 16)
+    monkeypatch.setattr(drivers, "PARALLEL_MIN_BATCH", 16)
 
 
 def test_vector_equals_single_envs_with_random_suite_parallel_kernel(small_parallel):
@@ -205,12 +205,12 @@ def test_parallel_step_with_slosh_equals_single_envs():
 
 def test_small_rigid_batches_run_serially():
     """Below the plant's threshold the separate serial calls are faster than waking a worker."""
-    from spaceplane_env.dynamics import kernel
-    from spaceplane_env.dynamics.plant import PARALLEL_MIN_BATCH
+    from spaceplane_env.dynamics import drivers
+    from spaceplane_env.dynamics.drivers import PARALLEL_MIN_BATCH
 
     assert not TVCAttitudeVectorEnv(PARALLEL_MIN_BATCH - 1).fleet.parallel
     vec = TVCAttitudeVectorEnv(PARALLEL_MIN_BATCH)
-    assert vec.fleet.parallel and vec.fleet.step_fn is kernel.step_batch_threads
+    assert vec.fleet.parallel and vec.fleet.step_fn is drivers.step_batch_threads
 
 
 def _run_with_rejected_step(inject: bool, n_steps: int = 120):

@@ -6,7 +6,8 @@ import argparse
 
 import pytest
 
-from spaceplane_env.cli.replay import parse_fault_arg, register
+from spaceplane_env.cli.replay import register
+from spaceplane_env.faults import parse_fault_text
 
 
 @pytest.mark.parametrize(
@@ -29,7 +30,7 @@ from spaceplane_env.cli.replay import parse_fault_arg, register
     ],
 )
 def test_fault_shorthand(text, spec):
-    assert parse_fault_arg(text) == spec
+    assert parse_fault_text(text) == spec
 
 
 @pytest.mark.parametrize(
@@ -48,7 +49,7 @@ def test_fault_shorthand(text, spec):
 )
 def test_fault_shorthand_errors(text, match):
     with pytest.raises(ValueError, match=match):
-        parse_fault_arg(text)
+        parse_fault_text(text)
 
 
 def _parser() -> argparse.ArgumentParser:

@@ -11,7 +11,7 @@ import pytest
 import spaceplane_env.envs  # noqa: F401
 from spaceplane_env.dynamics import layout as L
 from spaceplane_env.envs import ENV_ID
-from spaceplane_env.envs import _kernels as Kn
+from spaceplane_env.envs import layout as Kn
 from spaceplane_env.wrappers import (
     EngineOut,
     FaultScenario,

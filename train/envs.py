@@ -16,7 +16,7 @@ import gymnasium as gym
 import numpy as np
 
 import spaceplane_env.envs  # noqa: F401  (registers the env ids)
-from spaceplane_env.envs._kernels import O_ERR
+from spaceplane_env.envs.layout import O_ERR
 from spaceplane_env.faults import load_suite
 
 ENV_ID = "spaceplane_env/TVCAttitude-v0"
@@ -256,10 +256,10 @@ class ResidualBase:
         allocation: str = "thesis",
         penalty: float = 0.0,
     ):
-        from baselines.policies import _BY_NAME
+        from baselines.policies import POLICIES
 
-        if base not in _BY_NAME:
-            raise ValueError(f"residual base must be one of {sorted(_BY_NAME)}, got {base!r}")
+        if base not in POLICIES:
+            raise ValueError(f"residual base must be one of {sorted(POLICIES)}, got {base!r}")
         scale = float(scale)
         if not (0.0 < scale <= 2.0):
             raise ValueError(f"residual scale must be in (0, 2], got {scale}")
@@ -269,7 +269,7 @@ class ResidualBase:
         self.base_name = base
         self.scale = scale
         self.penalty = penalty
-        cls = _BY_NAME[base]
+        cls = POLICIES[base]
         if env is not None:
             self.policy = cls.from_env(env)
         else:

@@ -13,7 +13,7 @@ import importlib
 import pkgutil
 import sys
 
-from ._errors import report_errors
+from spaceplane_env.errors import report_errors
 
 
 def build_parser() -> argparse.ArgumentParser:

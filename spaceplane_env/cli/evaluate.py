@@ -69,24 +69,25 @@ def evaluate(
         accommodate,
         load_controller_config,
         make_controller,
-        parse_fault,
+        plant_faults,
         run_episode,
     )
     from spaceplane_env.dynamics.plant import Plant
     from spaceplane_env.metrics import SuccessEnvelope
+    from spaceplane_env.mission import MACH_MAX, MACH_MIN
 
     if controller not in CONTROLLERS:
         raise ValueError(f"controller must be one of {CONTROLLERS}, got {controller!r}")
-    if not (5.0 <= mach <= 20.0):
-        raise ValueError(f"mach must be in [5, 20], got {mach}")
+    if not (MACH_MIN <= mach <= MACH_MAX):
+        raise ValueError(f"mach must be in [{MACH_MIN:g}, {MACH_MAX:g}], got {mach}")
     if seed < 0:
         raise ValueError(f"--seed must be an integer >= 0, got {seed}")
     if not (np.isfinite(noise_degps2) and noise_degps2 >= 0.0):
         raise ValueError(f"noise must be >= 0 deg/s^2, got {noise_degps2}")
     axis, deg = parse_command(command)
-    fault_objs = [parse_fault(f) for f in faults]
     cfg = load_controller_config()
     plant = Plant.from_config(float(mach))
+    fault_objs = plant_faults(plant, list(faults))
     model = NominalModel(plant, allocation)
     ctrl = make_controller(controller, model, cfg)
     acc = accommodate(model, fault_objs, fault_aware=fault_aware, shutdown=shutdown, config=cfg)

@@ -6,18 +6,20 @@ Examples::
     spaceplane replay --model runs/sac/model.zip --mach 12 --task beta=1 --rrd sac.rrd --png sac.png
     spaceplane replay --controller indi --fault out:2@1.5 --duration 30 --json
 
-Fault shorthand (``--fault``, repeatable; angles in deg, times in s; ``@T`` sets the onset):
+Faults (``--fault``, repeatable) in the one grammar of :mod:`spaceplane_env.faults`, as every
+command takes them (angles in deg, times in s; ``@T`` sets the onset; engines 1 upper, 2, 3
+lower):
 
-    out:E | engine_out:E          engine E (1 upper, 2, 3 lower) delivers no thrust
-    stuck:E:EPS:PSI               engine E's nozzle stuck at (EPS, PSI)
-    thrust:SCALE[:E]              thrust multiplied by SCALE (all engines, or engine E)
-    fluct:AMP:PERIOD              thrust fluctuation, amplitude (fraction) and period [s]
-    gimbal:RATE_DPS:LAG_S         gimbal rate limit [deg/s] and first-order lag [s]
-    noise:SIGNAL:STD              sensor noise (SIGNAL: rates | angular_acceleration)
-    bias:SIGNAL:BX,BY,BZ          sensor bias
-    delay:SIGNAL:DELAY_S          sensor delay
+    out:E                   engine E delivers no thrust
+    stuck:E:EPS:PSI         engine E's nozzle stuck at (EPS, PSI)
+    thrust:SCALE[:E]        thrust multiplied by SCALE (all engines, or engine E)
+    fluct:AMP:PERIOD[:E]    thrust fluctuation, amplitude (fraction) and period [s]
+    gimbal:RATE_DPS:LAG_S   gimbal rate limit [deg/s] and first-order lag [s]
+    noise:SIGNAL:STD        sensor noise (SIGNAL: rates | angular_acceleration)
+    bias:SIGNAL:BX,BY,BZ    sensor bias
+    delay:SIGNAL:DELAY_S    sensor delay
 
-or a JSON fault spec as :mod:`spaceplane_env.faults` documents it.
+or a JSON fault spec.
 """
 
 from __future__ import annotations
@@ -25,112 +27,16 @@ from __future__ import annotations
 import argparse
 import json
 import math
-import sys
 import zipfile
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from spaceplane_env.envs.episodes import run_episode
+from spaceplane_env.faults import parse_fault_text
+
 CONTROLLERS = ("indi", "ndi", "ndi-tss", "lqr", "mf-lqr")
-_SIGNALS = ("rates", "angular_acceleration")
-
-
-def _num(text: str, what: str) -> float:
-    try:
-        v = float(text)
-    except ValueError:
-        raise ValueError(f"--fault: {what} must be a number, got {text!r}") from None
-    if not math.isfinite(v):
-        raise ValueError(f"--fault: {what} must be finite, got {text!r}")
-    return v
-
-
-def _int(text: str, what: str) -> int:
-    v = _num(text, what)
-    if v != int(v):
-        raise ValueError(f"--fault: {what} must be an integer, got {text!r}")
-    return int(v)
-
-
-def parse_fault_arg(text: str) -> dict[str, Any]:
-    """One ``--fault`` argument -> a fault spec dict of :mod:`spaceplane_env.faults`.
-
-    Raises:
-        ValueError: naming the part that is wrong and the accepted forms.
-    """
-    text = text.strip()
-    if text.startswith("{"):
-        try:
-            spec = json.loads(text)
-        except json.JSONDecodeError as exc:
-            raise ValueError(f"--fault: invalid JSON ({exc.msg})") from None
-        if not isinstance(spec, dict):
-            raise ValueError("--fault: a JSON fault spec must be an object")
-        return spec
-    body, _, onset = text.partition("@")
-    kind, *parts = body.split(":")
-    kind = kind.lower()
-    spec: dict[str, Any]
-
-    def need(n: int, form: str) -> None:
-        if len(parts) != n:
-            raise ValueError(f"--fault {text!r}: expected {form}")
-
-    # ``spaceplane evaluate`` spells these engine-out and fluctuation: accept both spellings.
-    kind = {"engine-out": "out", "fluctuation": "fluct"}.get(kind, kind)
-    if kind in ("out", "engine_out"):
-        need(1, "out:ENGINE")
-        spec = {"type": "engine_out", "engine": _int(parts[0], "engine")}
-    elif kind in ("stuck", "stuck_nozzle"):
-        need(3, "stuck:ENGINE:EPS_DEG:PSI_DEG")
-        spec = {
-            "type": "stuck_nozzle",
-            "engine": _int(parts[0], "engine"),
-            "eps_deg": _num(parts[1], "eps_deg"),
-            "psi_deg": _num(parts[2], "psi_deg"),
-        }
-    elif kind in ("thrust", "thrust_deviation"):
-        if len(parts) not in (1, 2):
-            raise ValueError(f"--fault {text!r}: expected thrust:SCALE or thrust:SCALE:ENGINE")
-        spec = {"type": "thrust_deviation", "scale": _num(parts[0], "scale")}
-        if len(parts) == 2:
-            spec["engine"] = _int(parts[1], "engine")
-    elif kind in ("fluct", "thrust_fluctuation"):
-        need(2, "fluct:AMPLITUDE:PERIOD_S")
-        spec = {
-            "type": "thrust_fluctuation",
-            "amplitude": _num(parts[0], "amplitude"),
-            "period_s": _num(parts[1], "period_s"),
-        }
-    elif kind in ("gimbal", "gimbal_dynamics"):
-        need(2, "gimbal:RATE_LIMIT_DPS:LAG_S")
-        spec = {
-            "type": "gimbal_dynamics",
-            "rate_limit_dps": _num(parts[0], "rate_limit_dps"),
-            "lag_s": _num(parts[1], "lag_s"),
-        }
-    elif kind in ("noise", "bias", "delay", "sensor_noise", "sensor_bias", "sensor_delay"):
-        kind = kind.removeprefix("sensor_")
-        value_name = {"noise": "std", "bias": "bias", "delay": "delay_s"}[kind]
-        need(2, f"{kind}:SIGNAL:{value_name.upper()}")
-        if parts[0] not in _SIGNALS:
-            raise ValueError(f"--fault {text!r}: SIGNAL must be one of {_SIGNALS}")
-        if kind == "bias":
-            value: Any = [_num(p, "bias") for p in parts[1].split(",")]
-            if len(value) != 3:
-                raise ValueError(f"--fault {text!r}: bias needs 3 comma-separated values")
-        else:
-            value = _num(parts[1], value_name)
-        spec = {"type": f"sensor_{kind}", "signal": parts[0], value_name: value}
-    else:
-        raise ValueError(
-            f"--fault {text!r}: unknown fault {kind!r}; use out, stuck, thrust, fluct, gimbal, "
-            "noise, bias, delay or a JSON spec"
-        )
-    if onset:
-        spec["onset_s"] = _num(onset, "onset (after @)")
-    return spec
 
 
 def make_env(
@@ -266,42 +172,6 @@ def _guess_algo(data: dict) -> str | None:
     return None
 
 
-def run_episode(env, policy, seed: int | None = 0, progress: bool = False):
-    """Roll one episode out; returns ``(trace, final_info, total_reward, n_steps)``.
-
-    ``trace`` is ``env.unwrapped.trace`` at the end (an EpisodeTrace). ``policy.predict`` is
-    called with ``deterministic=True`` and ``episode_start`` on the first step.
-    """
-    obs, info = env.reset(seed=seed)
-    state = None
-    start = True
-    total = 0.0
-    n = 0
-    bar = None
-    if progress:
-        from tqdm import tqdm
-
-        limit = getattr(env.spec, "max_episode_steps", None) if env.spec else None
-        bar = tqdm(total=limit, unit="step", leave=False, disable=not sys.stderr.isatty())
-    try:
-        while True:
-            action, state = policy.predict(
-                obs, state=state, episode_start=[start], deterministic=True
-            )
-            start = False
-            obs, reward, terminated, truncated, info = env.step(action)
-            total += float(reward)
-            n += 1
-            if bar is not None:
-                bar.update(1)
-            if terminated or truncated:
-                break
-    finally:
-        if bar is not None:
-            bar.close()
-    return env.unwrapped.trace, info, total, n
-
-
 def _jsonable(obj):
     if isinstance(obj, dict):
         return {str(k): _jsonable(v) for k, v in obj.items()}
@@ -317,7 +187,7 @@ def _jsonable(obj):
 
 
 def run(args: argparse.Namespace) -> int:
-    faults = [parse_fault_arg(f) for f in (args.fault or [])]
+    faults = [parse_fault_text(f) for f in (args.fault or [])]
     if args.model is None and args.controller is None:
         args.controller = "indi"
     overrides: dict = {}

@@ -15,8 +15,9 @@ from .plant import (
     aero_table,
     build_param_row,
     stack_plants,
+    trim_table,
 )
-from .trim import TrimResult, format_trim_table, trim, trim_table
+from .trim import TrimResult, format_trim_table, trim
 
 __all__ = [
     "BETA_LIMIT_RAD",

@@ -23,6 +23,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..mission import MACH_MAX, MACH_MIN
 from ..vehicle import VehicleConfig, check_overrides
 from .layout import (
     AT_COLS,
@@ -35,7 +36,7 @@ from .layout import (
     X_USED_FUEL,
     X_USED_OX,
 )
-from .plant import MACH_MAX, MACH_MIN, AeroSpec, ConstantMass, EngineSpec
+from .row import AeroSpec, ConstantMass, EngineSpec, build_param_row
 
 
 def _check_mach(mach) -> float:
@@ -189,7 +190,6 @@ def build_from_config(cls, mach, config=None, *, slosh=None, mass_update=None, *
 
 
 def _row(cls, cfg, engines, aero, cmass, of, mach, dp, mass_update):
-    from .plant import build_param_row
 
     return build_param_row(
         engines=engines,

@@ -33,7 +33,6 @@ is not needed at a fixed step, so 6 RHS evaluations per substep), ``P[P_NSUB]`` 
 over the substep.
 """
 
-import functools
 import math
 import os
 
@@ -150,7 +149,6 @@ from .slosh import (
     slosh_rhs_lanes,
     slosh_rhs_lanes_shared,
 )
-from .threads import run_rows
 
 # Threading layer of the parallel batch drivers, chosen before any parallel launch unless the user
 # picked one (NUMBA_THREADING_LAYER or numba.config); it applies to the whole process's numba
@@ -946,7 +944,7 @@ def _advance_one(x, u, P, AT, MT, xo, aux, K, H, D, W0):
 
 
 @njit(cache=True)
-def _advance_row(X, U, P, AT, MT, m, XO, AUX, b, K, H, D, W):
+def advance_row(X, U, P, AT, MT, m, XO, AUX, b, K, H, D, W):
     """:func:`advance` of vehicle ``b`` of the batch arrays, with mass-table row ``m``."""
     advance(
         _row1(X, b),
@@ -964,12 +962,12 @@ def _advance_row(X, U, P, AT, MT, m, XO, AUX, b, K, H, D, W):
 
 
 @njit(cache=True)
-def _ws_size(n):
+def ws_size(n):
     return 7 * n + N_HELD + N_DIAG + slosh_buffer_size(n)
 
 
 @njit(cache=True, inline="always")
-def _ws_views(WS, n):
+def ws_views(WS, n):
     """K (7, n), H, D and the slosh buffer W over the flat workspace ``WS``, as arrays without a
     memory-info owner (see :func:`_row1`): numba then takes no atomic reference counts on them
     in the stage loop (about 9 per RHS evaluation otherwise). ``WS`` must outlive them."""
@@ -984,7 +982,7 @@ def _ws_views(WS, n):
 
 
 @njit(cache=True)
-def _keep_alive(a):
+def keep_alive(a):
     """A use of ``a`` after the loops that work on its owner-less views (numba frees an array
     after its last use)."""
     return a.size
@@ -992,7 +990,7 @@ def _keep_alive(a):
 
 @njit(cache=True, inline="always")
 def _lane_views(WS, lane, wsz, n):
-    """:func:`_ws_views` of lane ``lane``'s slice ``WS[lane * wsz : (lane + 1) * wsz]``."""
+    """:func:`ws_views` of lane ``lane``'s slice ``WS[lane * wsz : (lane + 1) * wsz]``."""
     o = lane * wsz
     K = carray(_at_ptr(WS, o), (7, n))
     o += 7 * n
@@ -1714,12 +1712,12 @@ def _mt_shares_plane(MT, m, nm):
 
 
 @njit(cache=True)
-def _run_lanes(X, U, P, AT, MT, MT_index, XO, AUX, b0, b1):
+def run_lanes(X, U, P, AT, MT, MT_index, XO, AUX, b0, b1):
     """Vehicles b0 <= b < b1 with slosh states: those with slosh on in lockstep groups of up
     to LANES (:func:`_advance_lanes`), any with slosh off one by one (:func:`_advance_one`)."""
     n = X.shape[1]
     nm = slosh_n_modes(n)
-    wsz = _ws_size(n)
+    wsz = ws_size(n)
     nl_max = max(min(LANES, b1 - b0), 1)
     # one allocation for the lane arrays and the lanes' workspaces (a small batch steps in a
     # few microseconds; a dozen allocations per call showed in its time)
@@ -1805,8 +1803,8 @@ def _run_lanes(X, U, P, AT, MT, MT_index, XO, AUX, b0, b1):
                 Xv, Uv, Pv, ATv, MTv, XOv, AUXv, rows_q[q], mrow_q[q], cnt[q], WS, wsz, ls,
                 ints, q == 0,
             )  # fmt: skip
-    _keep_alive(IBUF)
-    return _keep_alive(BUF)
+    keep_alive(IBUF)
+    return keep_alive(BUF)
 
 
 @njit(cache=True)
@@ -1818,16 +1816,16 @@ def _run_chunk(X, U, P, AT, MT, MT_index, XO, AUX, b0, b1):
     # ~20 against ~14 us per step). The choice depends on the whole batch's size, not on the
     # rows of this chunk, so that thread counts do not change any result.
     if slosh_n_modes(n) > 0 and X.shape[0] > 1:
-        return _run_lanes(X, U, P, AT, MT, MT_index, XO, AUX, b0, b1)
-    WS = np.zeros(_ws_size(n))
-    K, H, D, W = _ws_views(WS, n)
+        return run_lanes(X, U, P, AT, MT, MT_index, XO, AUX, b0, b1)
+    WS = np.zeros(ws_size(n))
+    K, H, D, W = ws_views(WS, n)
     for b in range(b0, b1):
         if MT_index is None:
             m = b
         else:
             m = MT_index[b]
-        _advance_row(X, U, P, AT, MT, m, XO, AUX, b, K, H, D, W)
-    return _keep_alive(WS)
+        advance_row(X, U, P, AT, MT, m, XO, AUX, b, K, H, D, W)
+    return keep_alive(WS)
 
 
 @njit(cache=True)
@@ -1888,40 +1886,17 @@ def step_rows_indexed(X, U, P, AT, MT, MT_index, XO, AUX, b0, b1):
     _run_chunk(X, U, P, AT, MT, MT_index, XO, AUX, b0, b1)
 
 
-def step_batch_threads(X, U, P, AT, MT, MT_index, XO, AUX):
-    """As :func:`step_batch_indexed_parallel`, with the rows split between the calling thread
-    and persistent workers, ``numba.get_num_threads()`` threads in all: on Linux x86-64 workers
-    that never take the GIL (:mod:`.native_rows`), elsewhere (or with
-    ``SPACEPLANE_NATIVE_ROWS=0``) Python worker threads (:mod:`.threads`). Same results as the
-    serial driver bit for bit (the vehicles are independent)."""
-    k = min(numba.get_num_threads(), X.shape[0])
-    native = _native_rows()
-    if k >= 2 and native is not None:
-        native.step_batch_native(X, U, P, AT, MT, MT_index, XO, AUX, k)
-    else:
-        run_rows(step_rows_indexed, X.shape[0], X, U, P, AT, MT, MT_index, XO, AUX)
-
-
-@functools.cache
-def _native_rows():
-    """:mod:`.native_rows` where it runs (``_sync.available()``), else None; imported on first
-    use (it imports this module)."""
-    from . import native_rows
-
-    return native_rows if native_rows.available() else None
-
-
 @njit(cache=True)
 def rollout(x0, U, P, AT, MT, XS, AUXS):
     """Open-loop run of one vehicle: ``U`` (n_steps, 7) commands, states into ``XS`` (n+1, n_x)."""
     n = x0.shape[0]
-    WS = np.zeros(_ws_size(n))
-    K, H, D, W = _ws_views(WS, n)
+    WS = np.zeros(ws_size(n))
+    K, H, D, W = ws_views(WS, n)
     for i in range(n):
         XS[0, i] = x0[i]
     for k in range(U.shape[0]):
         advance(XS[k], U[k], P, AT, MT, XS[k + 1], AUXS[k], K, H, D, W)
-    return _keep_alive(WS)
+    return keep_alive(WS)
 
 
 @njit(cache=True)

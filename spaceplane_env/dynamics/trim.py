@@ -98,15 +98,6 @@ def trim(plant, x=None, xtol: float = 1.0e-12) -> TrimResult:
     )
 
 
-def trim_table(machs=None, config=None) -> list[TrimResult]:
-    """Trim at every design point (default the 16 of Table 2.3)."""
-    from .plant import Plant
-
-    if machs is None:
-        machs = range(5, 21)
-    return [Plant.from_config(float(m), config).trim() for m in machs]
-
-
 def format_trim_table(rows) -> str:
     """Markdown table of trim results (degrees and kN m at the edge)."""
     lines = [

@@ -14,11 +14,11 @@ import numpy as np
 from numba import njit
 
 from spaceplane_env.dynamics.kernel import (
-    _advance_row,
-    _keep_alive,
-    _run_lanes,
-    _ws_size,
-    _ws_views,
+    advance_row,
+    keep_alive,
+    run_lanes,
+    ws_size,
+    ws_views,
 )
 from spaceplane_env.dynamics.layout import (
     A_OMEGA_DOT,
@@ -43,38 +43,32 @@ from spaceplane_env.dynamics.layout import (
     X_P,
     X_TIME,
 )
-
-# Observation layout (see the class docstring of TVCAttitudeEnv for the table).
-O_ANGLES = 0  # alpha, beta, sigma [rad]
-O_RATES = 3  # p, q, r measured [rad/s]
-O_OMEGA_DOT = 6  # angular acceleration measured [rad/s^2]
-O_CMD = 9  # commanded alpha, beta, sigma [rad]
-O_ERR = 12  # command - angle [rad] (sigma wrapped to [-pi, pi))
-O_MACH = 15
-O_QBAR = 16  # [Pa]
-O_GIMBAL = 17  # actual gimbal angles eps_1, psi_1, ..., psi_3 [rad]
-O_RCS = 23  # roll-thruster torque command / limit [-]
-O_PREV = 24  # previous action (3 or 7 entries, each in [-1, 1])
-N_OBS_BASE = 24
-
-# Allocation constants per vehicle (thesis assignment, eq. 5.11 summed over engines).
-AC_MMAX = 0  # 3: moment_max_b (x, y, z) [N m]
-AC_DE = 3  # sum_i dM_y / d eps_i at zero command [N m / rad]
-AC_M0Y = 4  # engines' pitch moment at zero command [N m]
-AC_M0Z = 5  # engines' yaw moment at zero command [N m]
-AC_DP = 6  # sum_i dM_z / d psi_i at zero command [N m / rad]
-AC_LIM = 12  # 6: limits per u entry (eps_1, psi_1, ...) [rad]
-AC_RCS = 18  # roll-thruster limit [N m]
-N_AC = 19
-
-# Reward / termination constants (one shared row).
-RC_ANGLE_SCALE = 0  # [rad]
-RC_W_TRACK = 1
-RC_W_EFFORT = 2
-RC_PENALTY = 3
-RC_ERR_MAX = 4  # loss of control: |angle - command| [rad]
-RC_RATE_MAX = 5  # loss of control: |p|, |q|, |r| [rad/s]
-N_RC = 6
+from spaceplane_env.envs.layout import (
+    AC_DE,
+    AC_DP,
+    AC_LIM,
+    AC_M0Y,
+    AC_M0Z,
+    AC_MMAX,
+    AC_RCS,
+    N_OBS_BASE,
+    O_ANGLES,
+    O_CMD,
+    O_ERR,
+    O_GIMBAL,
+    O_MACH,
+    O_OMEGA_DOT,
+    O_PREV,
+    O_QBAR,
+    O_RATES,
+    O_RCS,
+    RC_ANGLE_SCALE,
+    RC_ERR_MAX,
+    RC_PENALTY,
+    RC_RATE_MAX,
+    RC_W_EFFORT,
+    RC_W_TRACK,
+)
 
 
 @njit(cache=True)
@@ -90,7 +84,7 @@ def thesis_allocate(eta, ac, u_out):
     Pitch and yaw by equal gimbal increments of all engines about their gimbal zero,
     ``d_eps = (M_y - M_y0) / sum_i dM_y/d eps_i`` (likewise yaw), each clipped at its limit; roll
     by the roll thrusters only (eq. 5.11 exactly when the engines are not canted). Same
-    arithmetic as :class:`baselines.allocation.ThesisAllocator` on the nominal vehicle.
+    arithmetic as :class:`spaceplane_env.allocation.ThesisAllocator` on the nominal vehicle.
     """
     for k in range(eta.shape[0]):
         _thesis_row(k, eta, ac, u_out)
@@ -516,7 +510,7 @@ def step_rows(
 
     ``lockstep`` (the vector env's ``slosh_lockstep``): every row's action and command first,
     then the plant step of all rows through the plant's lockstep slosh driver
-    (``kernel._run_lanes``: groups of up to 32 vehicles, the coupled slosh kernel vectorised
+    (``kernel.run_lanes``: groups of up to 32 vehicles, the coupled slosh kernel vectorised
     across them; a row's result does not depend on its group), then the rest row by row. The
     plant results then equal the one-vehicle path (the single env's) to round-off, not bit for
     bit.
@@ -528,16 +522,16 @@ def step_rows(
     row's generator, as the separate path does after the plant step).
     """
     nx = x.shape[1]
-    WS = np.zeros(_ws_size(nx))
-    K, H, D, W = _ws_views(WS, nx)
+    WS = np.zeros(ws_size(nx))
+    K, H, D, W = ws_views(WS, nx)
     if lockstep:
         for k in range(b0, b1):
             _pre_row(k, a_in, mode, ac, active, action, eta, u)
-        _run_lanes(x, u, p, at, mt, mt_index, xo, aux, b0, b1)
+        run_lanes(x, u, p, at, mt, mt_index, xo, aux, b0, b1)
     for k in range(b0, b1):
         if not lockstep:
             _pre_row(k, a_in, mode, ac, active, action, eta, u)
-            _advance_row(x, u, p, at, mt, mt_index[k], xo, aux, k, K, H, D, W)
+            advance_row(x, u, p, at, mt, mt_index[k], xo, aux, k, K, H, D, W)
         _post_row(
             k,
             x,
@@ -591,7 +585,7 @@ def step_rows(
                 p,
                 tbuf,
             )
-    return _keep_alive(WS)
+    return keep_alive(WS)
 
 
 @njit(cache=True)

@@ -10,8 +10,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from spaceplane_env.allocation import EngineGeometry, engine_geometry
 from spaceplane_env.dynamics import layout as L
-from spaceplane_env.envs import _kernels as K
+from spaceplane_env.envs import layout as EL
 
 
 @dataclass(frozen=True)
@@ -31,52 +32,26 @@ class VehicleRows:
     com_b: np.ndarray  # (3,)
     gimbal_limit_rad: float
     control_dt_s: float
-    geometry: object  # baselines.allocation.EngineGeometry of the nominal vehicle
+    geometry: EngineGeometry  # of the nominal vehicle
     plant: object  # the Plant (python-level model functions for controllers)
     slosh_mass_kg: np.ndarray  # (n_modes,) slosh masses (empty without slosh)
     slosh_pos_b: np.ndarray  # (n_modes, 3) rest positions [m]
     slosh_dirs_b: np.ndarray  # (n_modes, 2, 3) unit displacement directions
 
 
-def engine_geometry(plant, x) -> object:
-    """The allocator's :class:`baselines.allocation.EngineGeometry` of ``plant`` at state ``x``."""
-    from baselines.allocation import EngineGeometry
-
-    P = plant.params
-    com = plant.com_b(x)
-    r = np.zeros((3, 3))
-    thrust = np.zeros(3)
-    eps0, psi0, emax, pmax = (np.zeros(3) for _ in range(4))
-    for i in range(L.N_ENGINES):
-        b = L.P_ENG + i * L.ENG_STRIDE
-        r[i] = P[b + L.E_POS : b + L.E_POS + 3] - com
-        thrust[i] = P[b + L.E_THRUST] * P[b + L.E_SCALE]
-        eps0[i], psi0[i] = P[b + L.E_EPS0], P[b + L.E_PSI0]
-        emax[i], pmax[i] = P[b + L.E_EPS_MAX], P[b + L.E_PSI_MAX]
-    return EngineGeometry(
-        r_com_b=r,
-        thrust_n=thrust,
-        eps0_rad=eps0,
-        psi0_rad=psi0,
-        eps_max_rad=emax,
-        psi_max_rad=pmax,
-        rcs_max_nm=float(P[L.P_RCS_MAX]),
-    )
-
-
 def allocation_constants(geometry) -> np.ndarray:
     """Row of the compiled thesis assignment (see :func:`_kernels.thesis_allocate`)."""
-    ac = np.zeros(K.N_AC)
-    ac[K.AC_MMAX : K.AC_MMAX + 3] = geometry.moment_max_b(roll_tvc=False)
+    ac = np.zeros(EL.N_AC)
+    ac[EL.AC_MMAX : EL.AC_MMAX + 3] = geometry.moment_max_b(roll_tvc=False)
     zero = np.zeros(L.N_CONTROL)
     m0 = geometry.moment_b(zero)
     jac = geometry.jacobian(zero)
-    ac[K.AC_M0Y], ac[K.AC_M0Z] = m0[1], m0[2]
-    ac[K.AC_DE] = float(np.sum(jac[1, 0:6:2]))
-    ac[K.AC_DP] = float(np.sum(jac[2, 1:6:2]))
-    ac[K.AC_LIM : K.AC_LIM + 6 : 2] = geometry.eps_max_rad
-    ac[K.AC_LIM + 1 : K.AC_LIM + 6 : 2] = geometry.psi_max_rad
-    ac[K.AC_RCS] = geometry.rcs_max_nm
+    ac[EL.AC_M0Y], ac[EL.AC_M0Z] = m0[1], m0[2]
+    ac[EL.AC_DE] = float(np.sum(jac[1, 0:6:2]))
+    ac[EL.AC_DP] = float(np.sum(jac[2, 1:6:2]))
+    ac[EL.AC_LIM : EL.AC_LIM + 6 : 2] = geometry.eps_max_rad
+    ac[EL.AC_LIM + 1 : EL.AC_LIM + 6 : 2] = geometry.psi_max_rad
+    ac[EL.AC_RCS] = geometry.rcs_max_nm
     return ac
 
 
@@ -158,10 +133,8 @@ def step_function(n: int, n_x: int = L.N_RIGID, lockstep: bool = False):
     small batches, parallel from the plant's ``parallel_min_batch(n_x, lockstep)`` on
     (``lockstep``: slosh rows stepped in lockstep groups, whose threads must fill them). Both
     call the plant's per-vehicle :func:`~spaceplane_env.dynamics.kernel.advance`."""
-    from spaceplane_env.dynamics import kernel
-    from spaceplane_env.dynamics.plant import parallel_min_batch
+    from spaceplane_env.dynamics import drivers, kernel
 
-    # the plant's own drivers that share the mass tables by index
-    if n >= parallel_min_batch(n_x, lockstep=lockstep):
-        return kernel.step_batch_threads
+    if n >= drivers.parallel_min_batch(n_x, lockstep=lockstep):
+        return drivers.step_batch_threads
     return kernel.step_batch_indexed_serial

@@ -18,17 +18,19 @@ from typing import Any
 import numpy as np
 import yaml
 
-from spaceplane_env.dynamics import kernel
+from spaceplane_env.dynamics import drivers
 from spaceplane_env.dynamics import layout as L
 from spaceplane_env.dynamics.threads import run_rows
 from spaceplane_env.envs import _kernels as K
+from spaceplane_env.envs import layout as EL
 from spaceplane_env.envs._vehicle import VehicleRows, build_vehicle, step_function
 from spaceplane_env.envs.fault_interface import FaultInterface
 from spaceplane_env.faults import FaultSpec
+from spaceplane_env.mission import MACH_MAX, MACH_MIN
 
 REPO_ROOT = Path(__file__).resolve().parents[2]
 DEFAULT_CONFIG = REPO_ROOT / "configs" / "env_default.yaml"
-MACH_RANGE = (5.0, 20.0)
+MACH_RANGE = (MACH_MIN, MACH_MAX)
 AXES = ("alpha", "beta", "sigma")
 _AXIS_ALIASES = {"alpha": 0, "beta": 1, "sigma": 2, "bank": 2}
 ACTION_MODES = ("moment_fractions", "gimbal")
@@ -294,7 +296,7 @@ class Fleet:
         self.MT = np.ascontiguousarray(first.mass_table)[None].copy()
         self.MT_index = np.zeros(n, dtype=np.int64)
         self._mt_rows: dict[int, int] = {id(first.mass_table): 0}
-        self.AC = np.zeros((n, K.N_AC))
+        self.AC = np.zeros((n, EL.N_AC))
         self.flight = np.zeros((n, 2))
         self.mach = np.zeros(n)
         self._vehicle_set = np.zeros(n, dtype=bool)
@@ -312,19 +314,19 @@ class Fleet:
         self._steps_bound = 0
         self.rates_meas = np.zeros((n, 3))
         self.acc_meas = np.zeros((n, 3))
-        self.obs = np.zeros((n, K.N_OBS_BASE + self.n_action), dtype=np.float32)
+        self.obs = np.zeros((n, EL.N_OBS_BASE + self.n_action), dtype=np.float32)
         self.reward = np.zeros(n)
         self.lost = np.zeros(n, dtype=np.bool_)
         self.obs_low, self.obs_high = K.observation_bounds(self.n_action, self.gimbal_limit_rad)
         rw, tm = cfg["reward"], cfg["termination"]
-        self.RC = np.zeros(K.N_RC)
-        self.RC[K.RC_ANGLE_SCALE] = math.radians(float(rw["angle_scale_deg"]))
-        self.RC[K.RC_W_TRACK] = float(rw["w_track"])
-        self.RC[K.RC_W_EFFORT] = float(rw["w_effort"])
-        self.RC[K.RC_PENALTY] = float(rw["termination_penalty"])
-        self.RC[K.RC_ERR_MAX] = math.radians(float(tm["angle_error_deg"]))
-        self.RC[K.RC_RATE_MAX] = math.radians(float(tm["rate_dps"]))
-        if not np.all(np.isfinite(self.RC)) or self.RC[K.RC_ANGLE_SCALE] <= 0:
+        self.RC = np.zeros(EL.N_RC)
+        self.RC[EL.RC_ANGLE_SCALE] = math.radians(float(rw["angle_scale_deg"]))
+        self.RC[EL.RC_W_TRACK] = float(rw["w_track"])
+        self.RC[EL.RC_W_EFFORT] = float(rw["w_effort"])
+        self.RC[EL.RC_PENALTY] = float(rw["termination_penalty"])
+        self.RC[EL.RC_ERR_MAX] = math.radians(float(tm["angle_error_deg"]))
+        self.RC[EL.RC_RATE_MAX] = math.radians(float(tm["rate_dps"]))
+        if not np.all(np.isfinite(self.RC)) or self.RC[EL.RC_ANGLE_SCALE] <= 0:
             raise ValueError("reward.angle_scale_deg must be > 0 and all reward entries finite")
         self.fi = FaultInterface(n, self.gimbal_limit_rad, self.dt_s)
         self.fi.clock = self.time_s
@@ -346,7 +348,7 @@ class Fleet:
         self.lockstep = bool(slosh_lockstep) and nx > L.N_RIGID
         self.step_fn = step_function(n, nx, self.lockstep)
         # large batches split the compiled step between threads (dynamics/threads.py)
-        self.parallel = self.step_fn is kernel.step_batch_threads
+        self.parallel = self.step_fn is drivers.step_batch_threads
         self._noise_z = np.zeros((n, 2, 3))
         self._no_history = np.zeros((1, 1, 2, 3))
         self.mode = (
@@ -427,7 +429,7 @@ class Fleet:
         self.u_trim[k] = rows.u_trim
         self.X0[k] = rows.x0
         if self.allocation == "roll-tvc":
-            from baselines.allocation import RollTvcAllocator
+            from spaceplane_env.allocation import RollTvcAllocator
 
             self._roll_tvc[k] = RollTvcAllocator(rows.geometry)
         self._vehicle_set[k] = True

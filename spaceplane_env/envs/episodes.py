@@ -1,70 +1,49 @@
-"""One-call episodes of the registered env with a classic policy (for the CLI and scripts).
+"""One episode of an env with a policy: the rollout loop every env-based runner shares.
 
-    from spaceplane_env.envs.episodes import run_policy_episode
-    metrics, trace = run_policy_episode("indi", mach=15.0, task="alpha=1",
-                                        faults=[{"type": "engine_out", "engine": 2}])
+    from spaceplane_env.envs.episodes import run_episode
+    trace, info, total_reward, n_steps = run_episode(env, policy, seed=0)
 
-The policy is built from the nominal configuration (:mod:`baselines.policies`); the faults act
-through :class:`spaceplane_env.wrappers.FaultScenario`; the trace is the env's
-:class:`~spaceplane_env.trace.EpisodeTrace` (plots, Rerun recordings).
+``policy`` is anything with stable-baselines3's ``predict(obs, state, episode_start,
+deterministic)``: a classic policy of :mod:`baselines.policies`, a trained SB3 model, a
+learned policy of :mod:`train.evaluate`.
 """
 
 from __future__ import annotations
 
-from typing import Any
-
-import gymnasium as gym
-
-from spaceplane_env.envs import ENV_ID, MAX_EPISODE_STEPS
+import sys
 
 
-def run_policy_episode(
-    controller: str = "indi",
-    *,
-    mach: Any = 15.0,
-    task: Any = "alpha=1",
-    faults: list[dict] | None = None,
-    seed: int = 0,
-    action_mode: str = "moment_fractions",
-    allocation: str = "thesis",
-    slosh: bool = False,
-    max_episode_steps: int = MAX_EPISODE_STEPS,
-    **env_kwargs,
-):
-    """Run one episode; returns ``(metrics, trace)``.
+def run_episode(env, policy, seed: int | None = 0, progress: bool = False):
+    """Roll one episode out; returns ``(trace, final_info, total_reward, n_steps)``.
 
-    ``metrics`` is ``info["metrics"]`` of the last step (:func:`spaceplane_env.metrics.
-    episode_metrics`, plus ``return`` and ``steps``); ``trace`` the episode's EpisodeTrace.
+    ``trace`` is ``env.unwrapped.trace`` at the end (an EpisodeTrace). ``policy.predict`` is
+    called with ``deterministic=True`` and ``episode_start`` on the first step.
     """
-    from baselines.policies import make_policy
-    from spaceplane_env.wrappers import FaultScenario
-
-    env = gym.make(
-        ENV_ID,
-        mach=mach,
-        task=task,
-        action_mode=action_mode,
-        allocation=allocation,
-        slosh=slosh,
-        max_episode_steps=max_episode_steps,
-        horizon_steps=max_episode_steps,
-        **env_kwargs,
-    )
-    if faults:
-        env = FaultScenario(env, list(faults))
-    policy = make_policy(controller, env)
     obs, info = env.reset(seed=seed)
-    policy.reset()
-    total, steps = 0.0, 0
-    while True:
-        action, _ = policy.predict(obs, deterministic=True)
-        obs, reward, terminated, truncated, info = env.step(action)
-        total += reward
-        steps += 1
-        if terminated or truncated:
-            break
-    metrics = dict(info.get("metrics") or env.unwrapped.episode_metrics())
-    metrics["return"] = total
-    metrics["steps"] = steps
-    metrics["faults"] = info.get("faults", [])
-    return metrics, env.unwrapped.trace
+    state = None
+    start = True
+    total = 0.0
+    n = 0
+    bar = None
+    if progress:
+        from tqdm import tqdm
+
+        limit = getattr(env.spec, "max_episode_steps", None) if env.spec else None
+        bar = tqdm(total=limit, unit="step", leave=False, disable=not sys.stderr.isatty())
+    try:
+        while True:
+            action, state = policy.predict(
+                obs, state=state, episode_start=[start], deterministic=True
+            )
+            start = False
+            obs, reward, terminated, truncated, info = env.step(action)
+            total += float(reward)
+            n += 1
+            if bar is not None:
+                bar.update(1)
+            if terminated or truncated:
+                break
+    finally:
+        if bar is not None:
+            bar.close()
+    return env.unwrapped.trace, info, total, n

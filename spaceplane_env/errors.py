@@ -1,4 +1,5 @@
-"""Bad input on the command line: one line naming it and exit status 2, not a traceback."""
+"""Bad input at a command-line entry point (`spaceplane`, the training scripts): one line naming
+it and exit status 2, not a traceback."""
 
 from __future__ import annotations
 

@@ -38,6 +38,8 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 from scipy.optimize import lsq_linear
 
+from spaceplane_env.dynamics import layout as L
+
 __all__ = [
     "ActuatorFaults",
     "Allocator",
@@ -45,12 +47,11 @@ __all__ = [
     "RollTvcAllocator",
     "ShutdownPlan",
     "ThesisAllocator",
+    "engine_geometry",
     "make_allocator",
     "plan_shutdowns",
     "trim_miss",
 ]
-
-N_ENGINES = 3
 
 
 def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -172,6 +173,32 @@ class EngineGeometry:
         if m_x <= 0.0 or m_y <= 0.0 or m_z <= 0.0:
             raise ValueError("the actuators give no control moment about some axis")
         return np.array([m_x, m_y, m_z])
+
+
+def engine_geometry(plant, x: np.ndarray) -> EngineGeometry:
+    """The actuator geometry of ``plant`` (a :class:`~spaceplane_env.dynamics.Plant`, from its
+    own parameter row) about the COM at state ``x``: gimbal points, thrust (times its scale),
+    gimbal zeros and limits, roll-thruster limit."""
+    P = plant.params
+    com = plant.com_b(x)
+    r = np.zeros((3, 3))
+    thrust = np.zeros(3)
+    eps0, psi0, emax, pmax = (np.zeros(3) for _ in range(4))
+    for i in range(L.N_ENGINES):
+        b = L.P_ENG + i * L.ENG_STRIDE
+        r[i] = P[b + L.E_POS : b + L.E_POS + 3] - com
+        thrust[i] = P[b + L.E_THRUST] * P[b + L.E_SCALE]
+        eps0[i], psi0[i] = P[b + L.E_EPS0], P[b + L.E_PSI0]
+        emax[i], pmax[i] = P[b + L.E_EPS_MAX], P[b + L.E_PSI_MAX]
+    return EngineGeometry(
+        r_com_b=r,
+        thrust_n=thrust,
+        eps0_rad=eps0,
+        psi0_rad=psi0,
+        eps_max_rad=emax,
+        psi_max_rad=pmax,
+        rcs_max_nm=float(P[L.P_RCS_MAX]),
+    )
 
 
 @dataclass(frozen=True)
