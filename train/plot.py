@@ -7,8 +7,8 @@
 Three panels against environment steps: the training episodes' mean return
 (``rollout/ep_rew_mean``, over SB3's last 100 episodes, random training faults), the
 checkpoint-selection evaluations' mean return (``eval/mean_reward``) and success rate
-(``eval/success_rate``) on the run's ``eval_faults`` suite (validation since commit 022b486;
-older runs in ``models/`` evaluated on the held-out suite: see their ``config.yaml``): the fixed
+(``eval/success_rate``) on the run's ``eval_faults`` suite (each run's ``config.yaml`` names
+it; some older runs in ``models/`` selected on the held-out suite): the fixed
 validation grid with ``eval_selection: success`` (train.callbacks.GridValidation), SB3's
 EvalCallback with ``eval_selection: return``.
 The return is the env's reward summed over an episode (at most 0, -250 extra on loss of

@@ -12,17 +12,15 @@ then sleeps on a Linux futex on ``C_WORD`` (``FUTEX_TIMEOUT_NS`` at a time) that
 wakes. The worker stores ``C_SLEEP`` before it checks ``C_SEQ`` a last time and the poster
 stores ``C_SEQ`` before it checks ``C_SLEEP``, so one of them always sees the other: no lost
 wake-up. The handing thread never sleeps: after ``SPIN_S`` it yields its core between checks
-(a descheduled worker then gets it). Yielding earlier, after 20 us, was slower on the loaded
-2-core machine (two busy loops beside a rigid batch of 256: 236k-373k against 388k-441k
-vehicle-steps/s): a yielding thread gives the core away for a whole time slice.
+(a descheduled worker then gets it). It does not yield sooner: a yielding thread gives the
+core away for a whole time slice, which on a loaded machine costs more than the spin.
 
 Used by :mod:`.native_rows` (the plant's batch driver). :func:`available` is False off Linux
 x86-64 (syscall numbers, the ``pause`` hint), and with ``SPACEPLANE_NATIVE_ROWS=0``; the plant
 then uses :mod:`.threads` (``threading.Event``). :mod:`.threads` itself keeps the Event: its
-workers must take the GIL to start each job, and with these waits the hand-overs still cost
-23-29 us per call against 40 (tried 2026-12-14, ``benchmarks/bench_threads.py``), while a
-spinning worker would take a core from the Python code between env steps (a policy's
-forward pass).
+workers must take the GIL to start each job, so these waits would save little of a hand-over
+(docs/history.md), while a spinning worker would take a core from the Python code between env
+steps (a policy's forward pass).
 """
 
 from __future__ import annotations

@@ -24,14 +24,14 @@ from . import kernel
 from .layout import N_RIGID
 from .threads import run_rows
 
-#: Rigid vehicles, Python workers (~40 us per wake-up against ~2 us per vehicle-step).
+#: Rigid vehicles, Python workers (a wake-up costs about as much as tens of vehicle-steps).
 PARALLEL_MIN_BATCH = 96
-#: Slosh on, vehicle by vehicle (the env's rows, ~13 us per vehicle-step).
+#: Slosh on, vehicle by vehicle (the env's rows; a slosh vehicle-step costs several rigid ones).
 PARALLEL_MIN_BATCH_SLOSH = 16
 #: Slosh on in lockstep groups of up to 32 vehicles (:func:`.kernel.run_lanes`): a thread's
 #: share must fill its groups.
 PARALLEL_MIN_BATCH_SLOSH_LOCKSTEP = 64
-#: The same two with the GIL-free workers, whose wake-up costs ~4 us instead of ~40 us.
+#: The same two with the GIL-free workers, whose wake-up costs a tenth of a Python worker's.
 PARALLEL_MIN_BATCH_NATIVE = 8
 PARALLEL_MIN_BATCH_SLOSH_LOCKSTEP_NATIVE = 16
 

@@ -153,13 +153,12 @@ from .slosh import (
 # Threading layer of the parallel batch drivers, chosen before any parallel launch unless the user
 # picked one (NUMBA_THREADING_LAYER or numba.config); it applies to the whole process's numba
 # code and does not support nested parallel launches. workqueue sleeps between launches: it
-# neither collapses under load (OpenMP's default spin-wait ran a batch of 256 ~6x slower than
-# serially on a loaded machine) nor breaks fork(). OpenMP with OMP_WAIT_POLICY=PASSIVE sleeps
-# too and launches about twice as fast on an idle machine (batch of 256, same minute: ~800,000
-# against ~400,000 vehicle-steps/s), but GNU OpenMP is not fork-safe: a process that forks
-# after a parallel launch (multiprocessing's default on Linux, the campaign's worker pool)
-# aborts its children ("fork() called from a process already using GNU OpenMP"). Set both
-# variables before starting Python to opt in where nothing forks.
+# neither collapses under load (OpenMP's default spin-wait does, on a loaded machine) nor breaks
+# fork(). OpenMP with OMP_WAIT_POLICY=PASSIVE sleeps too and launches faster on an idle machine,
+# but GNU OpenMP is not fork-safe: a process that forks after a parallel launch
+# (multiprocessing's default on Linux, the campaign's worker pool) aborts its children ("fork()
+# called from a process already using GNU OpenMP"). Set both variables before starting Python
+# to opt in where nothing forks; docs/plant.md has the measured launch costs.
 if "NUMBA_THREADING_LAYER" not in os.environ and numba.config.THREADING_LAYER == "default":
     numba.config.THREADING_LAYER = "workqueue"
 
@@ -1002,8 +1001,8 @@ def _lane_views(WS, lane, wsz, n):
     return K, H, D, W
 
 
-# Lockstep batches with slosh on. The coupled slosh kernel is ~3/4 of a slosh vehicle's step on
-# one vehicle at a time (0.33 us per evaluation for 9 modes, ~25 evaluations per step). Up to
+# Lockstep batches with slosh on. The coupled slosh kernel is most of a slosh vehicle's step on
+# one vehicle at a time (docs/plant.md has the profile). Up to
 # LANES vehicles therefore run their DOPRI stages together: each stage evaluates the rest of the
 # RHS (aero, thrust, mass properties, moments) vehicle by vehicle exactly as rhs does, the
 # coupled kernel once for all of them (slosh.slosh_rhs_lanes, vectorized across vehicles), then
@@ -1812,9 +1811,9 @@ def _run_chunk(X, U, P, AT, MT, MT_index, XO, AUX, b0, b1):
     """Vehicles b0 <= b < b1 of the batch, one workspace for all (``MT_index`` None: vehicle b
     uses mass-table row b)."""
     n = X.shape[1]
-    # lockstep only from two vehicles: a lone one is faster alone (the lane layout costs it
-    # ~20 against ~14 us per step). The choice depends on the whole batch's size, not on the
-    # rows of this chunk, so that thread counts do not change any result.
+    # lockstep only from two vehicles: a lone one is faster alone (the lane layout's copies
+    # cost more than they save for one vehicle). The choice depends on the whole batch's size,
+    # not on the rows of this chunk, so that thread counts do not change any result.
     if slosh_n_modes(n) > 0 and X.shape[0] > 1:
         return run_lanes(X, U, P, AT, MT, MT_index, XO, AUX, b0, b1)
     WS = np.zeros(ws_size(n))

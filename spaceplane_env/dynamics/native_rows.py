@@ -1,8 +1,8 @@
 """Row-range parallelism for the plant's batch step with workers that never take the GIL.
 
 :mod:`.threads` wakes Python worker threads through ``threading.Event``; each call then hands
-the GIL back and forth, 38-48 us per call on the 2-core benchmark machine
-(``benchmarks/bench_threads.py``), a tenth of a rigid batch step of 256 vehicles. Here each
+the GIL back and forth, which costs a sizeable part of a rigid batch step
+(``benchmarks/bench_threads.py`` measures it). Here each
 worker thread enters one compiled, ``nogil`` loop (:func:`_worker_loop`) once and stays in it: it
 waits for a job on its control row (atomic loads; ``pause`` while spinning, then a Linux futex
 sleep), runs the rows of the job through the same compiled batch code as the serial driver

@@ -162,7 +162,7 @@ def slosh_coupled_rhs(
     """
     n = mode_mass.size
     # .flat indexes a C-contiguous array directly (and works for any layout); a reshape view
-    # per argument went through numba's reshape helper and cost ~0.1 us per call.
+    # per argument would go through numba's reshape helper on every call.
     _coupled_core(
         n,
         mode_mass,
@@ -586,9 +586,7 @@ def slosh_rhs_flat(
 # accumulators in registers): the same vehicle gives the same bits in every lane layout. No
 # "contract" either: LLVM fuses multiply-adds differently in a loop's vector body and in its
 # scalar remainder, so with it a vehicle's last bits depended on its column for some mode
-# layouts (6 of 200 random plane orientations; the tests' layouts happened to agree). Without
-# it a slosh batch of 256 steps ~2 % slower (serial, 05:35 UTC: 3.54-3.73 against 3.43-3.61 us
-# per vehicle-step).
+# layouts. The price is a few per cent of a slosh batch's speed (docs/history.md).
 _FAST_LANES = {"arcp", "nsz", "afn"}
 # Fewer lanes than this run one at a time (see slosh_rhs_lanes).
 LANES_VECTOR_MIN = 8
@@ -644,8 +642,8 @@ def slosh_rhs_lanes(n_modes, n_lanes, M, S, Q, A, T):
     else:
         # a few lanes: each through _coupled_core on a contiguous copy of its column, the
         # same statements in the same order with the sums in registers (the vector loops
-        # keep them in memory and pay run-time alias checks on every entry: ~0.41 against
-        # ~0.35 us per evaluation of a lone vehicle)
+        # keep them in memory and pay run-time alias checks on every entry, which a few lanes
+        # do not win back)
         for l in range(n_lanes):
             _lane_core_one(max(n_modes, 0), l, M, S, Q, A, T)
 

@@ -35,11 +35,10 @@ class TVCAttitudeVectorEnv(VectorEnv):
         task, action_mode, allocation, slosh, config, record_trace: as for the single env.
         max_episode_steps: episode length in control steps (0.04 s each).
         slosh_lockstep: with slosh on, step the sub-envs' plants in the plant's lockstep groups
-            (the coupled slosh kernel vectorised across up to 32 vehicles; ~2.3x the
-            env-steps/s at 256 sub-envs, docs/env.md). Sub-env results then equal the single
-            env's to round-off (states within ~1e-9 relative over 40-60 steps of random
-            actions; flags equal) instead of bit for bit; they still do not depend on
-            ``num_envs``, the row order or the thread count.
+            (the coupled slosh kernel vectorised across up to 32 vehicles; faster, figures in
+            docs/env.md). Sub-env results then equal the single env's to round-off
+            (``tests/test_vector.py`` bounds the difference) instead of bit for bit; they
+            still do not depend on ``num_envs``, the row order or the thread count.
 
     With ``num_envs == 2`` a list of two numbers is one Mach range; give per-sub-env design
     points as ``[[5, 5], [10, 10]]`` then. ``infos`` is empty (for speed); the fault state is in
