@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import math
 from collections import deque
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -42,7 +42,7 @@ from spaceplane_env.dynamics.layout import (
     engine_slot,
 )
 from spaceplane_env.dynamics.params import set_thrust_scale
-from spaceplane_env.faults import apply_to_row, parse_scenario
+from spaceplane_env.faults import PLANT_FAULT_TYPES, FaultSpec, apply_to_row, parse_scenario
 from spaceplane_env.metrics import SuccessEnvelope, episode_metrics
 
 __all__ = [
@@ -101,7 +101,8 @@ def make_controller(name: str, model: NominalModel, config: dict | None = None) 
 
 @dataclass
 class SensorModel:
-    """Angular-acceleration sensor: noise_std, bias [rad/s^2], delay in control steps."""
+    """Angular-acceleration sensor: noise_std (one value or per axis), bias [rad/s^2], delay in
+    control steps."""
 
     noise_std_radps2: float = 0.0
     bias_radps2: np.ndarray = field(default_factory=lambda: np.zeros(3))
@@ -109,7 +110,8 @@ class SensorModel:
     rng: np.random.Generator = field(default_factory=lambda: np.random.default_rng(0))
 
     def __post_init__(self) -> None:
-        if not (np.isfinite(self.noise_std_radps2) and self.noise_std_radps2 >= 0.0):
+        std = np.asarray(self.noise_std_radps2, dtype=float)
+        if std.shape not in ((), (3,)) or not (np.all(np.isfinite(std)) and np.all(std >= 0.0)):
             raise ValueError(f"noise_std_radps2 must be >= 0, got {self.noise_std_radps2}")
         if self.delay_steps < 0:
             raise ValueError(f"delay_steps must be >= 0, got {self.delay_steps}")
@@ -119,12 +121,31 @@ class SensorModel:
     def reset(self) -> None:
         self._buf = deque()
 
+    def with_fault(self, spec: FaultSpec, control_dt_s: float) -> SensorModel:
+        """This sensor with one more sensor fault of the angular acceleration (noise adds in
+        variance, biases add, the longer delay wins, rounded to whole control steps of
+        ``control_dt_s``); ValueError for other signals or onsets."""
+        if spec.get("signal") != "angular_acceleration":
+            raise ValueError(
+                f"{spec.type} of {spec.get('signal')!r}: the plant-level runner measures angles "
+                "and rates exactly; fly rate-sensor faults through the env (spaceplane evaluate)"
+            )
+        if spec.onset_s > 0.0:
+            raise ValueError(f"{spec.type}: sensor faults act from t = 0 here, got an onset")
+        if spec.type == "sensor_noise":
+            std = np.sqrt(np.asarray(self.noise_std_radps2) ** 2 + np.radians(spec.get("std")) ** 2)
+            return replace(self, noise_std_radps2=std)
+        if spec.type == "sensor_bias":
+            return replace(self, bias_radps2=self.bias_radps2 + np.radians(spec.get("bias")))
+        steps = int(round(spec.get("delay_s") / control_dt_s))
+        return replace(self, delay_steps=max(self.delay_steps, steps))
+
     def measure(self, omega_dot_true: np.ndarray) -> np.ndarray:
         self._buf.append(np.array(omega_dot_true, dtype=float))
         while len(self._buf) > self.delay_steps + 1:
             self._buf.popleft()
         value = self._buf[0] + self.bias_radps2
-        if self.noise_std_radps2 > 0.0:
+        if np.any(self.noise_std_radps2 > 0.0):
             value = value + self.rng.normal(0.0, self.noise_std_radps2, 3)
         return value
 
@@ -174,7 +195,7 @@ def accommodate(
     config: dict | None = None,
 ) -> Accommodation:
     """The allocator for ``faults`` and, when fault-aware with ``shutdown``, the stuck engines
-    to shut down (``configs/controllers.yaml`` ``accommodation``: margin and delay).
+    to shut down (:func:`accommodation_config`: margin and delay).
 
     Not fault-aware: the nominal allocator, nothing shut down (the vehicle does not know).
     Fault-aware: the allocator is told of the engines out and stuck; with ``shutdown`` a stuck
@@ -186,14 +207,25 @@ def accommodate(
     known = actuator_faults(faults)
     if not (shutdown and known.stuck):
         return Accommodation(model.make_allocator(known))
-    cfg = (load_controller_config() if config is None else config).get("accommodation", {})
-    plan = model.plan_shutdowns(known, margin=float(cfg.get("margin", 0.1)))
+    cfg = accommodation_config(config)
+    plan = model.plan_shutdowns(known, margin=float(cfg["margin"]))
     return Accommodation(
         model.make_allocator(plan.faults),
         plan.shutdown,
-        float(cfg.get("shutdown_delay_s", 0.0)),
+        float(cfg["shutdown_delay_s"]),
         plan,
     )
+
+
+def accommodation_config(config: dict | None = None) -> dict:
+    """Margin and shutdown delay of the fault-aware accommodation: ``config["accommodation"]``
+    where given, else the env's (``configs/env_default.yaml``), which the env's own
+    ``fault_aware`` assignment uses too."""
+    if config is not None and "accommodation" in config:
+        return dict(config["accommodation"])
+    from spaceplane_env.envs.core import load_config
+
+    return dict(load_config(None)["accommodation"])
 
 
 @dataclass
@@ -226,9 +258,11 @@ def run_episode(
     """Fly one step-command episode on ``plant`` (the truth, faults applied to a copy of its
     row) with ``controller`` and ``allocator`` (built from the nominal model).
 
-    faults: plant faults in any form :func:`~spaceplane_env.faults.parse_scenario` takes
-    (text such as ``"stuck:1:4:4"``, dicts, FaultSpecs), all from t = 0; onsets later in the
-    episode and sensor faults need the env (``spaceplane_env.wrappers.FaultScenario``).
+    faults: any form :func:`~spaceplane_env.faults.parse_scenario` takes (text such as
+    ``"stuck:1:4:4@2"``, dicts, FaultSpecs). Plant faults act from the start of the first
+    control step at or after their onset; faults of the angular-acceleration sensor join
+    ``sensor`` (:meth:`SensorModel.with_fault`) from t = 0. This runner measures the angles and
+    rates exactly: rate-sensor faults need the env (``spaceplane evaluate``).
 
     shutdown: engines (1-3) the fault accommodation shuts down (see
     :func:`spaceplane_env.allocation.plan_shutdowns`); their thrust is cut ``shutdown_delay_s``
@@ -249,18 +283,21 @@ def run_episode(
     if not (np.isfinite(shutdown_delay_s) and 0.0 <= shutdown_delay_s <= duration_s):
         raise ValueError(f"shutdown_delay_s must be in [0, duration_s], got {shutdown_delay_s}")
     specs = plant_faults(plant, faults)
-    late = [f for f in specs if f.onset_s > 0.0]
-    if late:
-        raise ValueError(
-            f"run_episode applies faults at t = 0; {late[0].type} has onset_s={late[0].onset_s} "
-            "(fly onsets through the env)"
-        )
-    params = plant.params.copy()
-    for f in specs:
-        apply_to_row(params, f)
-    # control step at whose start the shut-down engines stop thrusting
-    k_shut = int(np.ceil(shutdown_delay_s / plant.control_dt_s - 1e-9)) if shutdown else -1
     sensor = SensorModel() if sensor is None else sensor
+    for f in specs:
+        if f.type not in PLANT_FAULT_TYPES:
+            sensor = sensor.with_fault(f, plant.control_dt_s)
+    dt = plant.control_dt_s
+    # plant faults: at t = 0, or at the start of the first control step at or after the onset
+    # (as the env applies them)
+    timed = [(int(np.ceil(f.onset_s / dt - 1e-9)), f) for f in specs if f.type in PLANT_FAULT_TYPES]
+    params = plant.params.copy()
+    for k_on, f in timed:
+        if k_on == 0:
+            apply_to_row(params, f)
+    later = sorted((kf for kf in timed if kf[0] > 0), key=lambda kf: kf[0])
+    # control step at whose start the shut-down engines stop thrusting
+    k_shut = int(np.ceil(shutdown_delay_s / dt - 1e-9)) if shutdown else -1
     env = SuccessEnvelope() if envelope is None else envelope
     sensor.reset()
     controller.reset()
@@ -287,6 +324,8 @@ def run_episode(
         eta_log[k], u_log[k] = eta, u
         if k == n - 1:
             break
+        while later and later[0][0] == k:
+            apply_to_row(params, later.pop(0)[1])
         if k == k_shut:
             for e in shutdown:
                 set_thrust_scale(params, e, 0.0)

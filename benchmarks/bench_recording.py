@@ -108,7 +108,7 @@ def main(argv: list[str] | None = None) -> int:
         print(f"after: {_load()}")
         return 0
 
-    from spaceplane_env.cli.replay import make_env, make_policy, run_episode
+    from spaceplane_env.cli.episode import make_env, make_policy, run_episode
     from spaceplane_env.faults import parse_fault_text
     from spaceplane_env.viz.recording import RecordEpisodes
 

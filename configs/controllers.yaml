@@ -27,14 +27,8 @@ mf_lqr:
     angle_max_deg: 1.0
     rate_max_degps: 2.0
   settling_time_s: 3.0
-# Fault-aware accommodation of a stuck engine (baselines.allocation.plan_shutdowns, thesis 9.3.2:
-# "the engine could be turned off if the disturbing moment is too large to overcome"): a stuck
-# engine is shut down when the healthy gimbals and the roll thrusters, kept within (1 - margin)
-# of their ranges, cannot hold the design trim with it thrusting. The thrust is cut
-# shutdown_delay_s after the fault's onset (command latency and tail-off as one step change).
-accommodation:
-  margin: 0.1
-  shutdown_delay_s: 0.2
+# The fault-aware accommodation of a stuck engine (margin, shutdown delay) is the env's:
+# configs/env_default.yaml, "accommodation".
 # Success envelope of a step response (spaceplane_env.metrics.SuccessEnvelope); the FESTIP
 # envelope of the thesis's Fig. 2.2 is not printed, these numbers restate its text (9.1, 9.2).
 envelope:

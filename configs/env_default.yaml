@@ -36,3 +36,14 @@ reward:
 termination:
   angle_error_deg: 10.0
   rate_dps: 20.0
+
+# The fault-aware assignment (fault_aware=True, off by default; also baselines' plant-level
+# episodes): an oracle that tells the allocator the engines out and stuck as they strike. With
+# fault_shutdown (on by default) a stuck engine is shut down when the healthy gimbals and the
+# roll thrusters, kept within (1 - margin) of their ranges, cannot hold the design trim with it
+# thrusting (spaceplane_env.allocation.plan_shutdowns, thesis 9.3.2: "the engine could be turned
+# off if the disturbing moment is too large to overcome"). The thrust is cut shutdown_delay_s
+# after the fault's onset (command latency and tail-off as one step change).
+accommodation:
+  margin: 0.1
+  shutdown_delay_s: 0.2

@@ -284,7 +284,13 @@ def parse_fault(
         check_engine(spec.get("engine"))
         p["engine"] = int(spec["engine"])
         for key in ("eps_deg", "psi_deg"):
-            p[key] = _finite(spec.get(key, 0.0), key, -gimbal_limit_deg, gimbal_limit_deg)
+            v = _finite(spec.get(key, 0.0), key)
+            if abs(v) > gimbal_limit_deg:
+                raise ValueError(
+                    f"stuck {key} of engine {p['engine']} must lie within the gimbal limit "
+                    f"+-{gimbal_limit_deg:g} deg, got {v:g} deg"
+                )
+            p[key] = v
     elif ftype == "thrust_deviation":
         if "engine" in spec:
             check_engine(spec["engine"])
@@ -326,15 +332,16 @@ def parse_scenario(
     faults: Sequence[str | Mapping[str, Any] | FaultSpec] | None, gimbal_limit_deg: float = 4.0
 ):
     """Validate a list of faults (a scenario: dicts, text forms or FaultSpecs, mixed as one
-    likes); ``None`` or ``[]`` is the nominal case, one dict or one text is a list of one."""
+    likes); ``None`` or ``[]`` is the nominal case, one dict or FaultSpec a list of one. A bare
+    string is refused (a suite name or a misspelt list would otherwise pass as one fault)."""
     if faults is None:
         return ()
-    if isinstance(faults, (Mapping, str, FaultSpec)):
+    if isinstance(faults, (Mapping, FaultSpec)):
         faults = [faults]
-    if isinstance(faults, bytes) or not isinstance(faults, Sequence):
+    if isinstance(faults, (str, bytes)) or not isinstance(faults, Sequence):
         raise ValueError(
-            f"faults must be a list of fault specs (mappings with a 'type' key) or one spec, "
-            f"got {faults!r}"
+            "faults must be a list of fault specs (mappings with a 'type' key, or text such as "
+            f"'out:2' or 'stuck:1:4:4@2') or one spec, got {faults!r}"
         )
     return tuple(parse_fault(f, gimbal_limit_deg) for f in faults)
 

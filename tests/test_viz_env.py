@@ -9,7 +9,7 @@ pytest.importorskip("rerun")
 pytest.importorskip("spaceplane_env.envs")
 pytest.importorskip("baselines.policies")
 
-from spaceplane_env.cli.replay import make_env, make_policy, run_episode  # noqa: E402
+from spaceplane_env.cli.episode import make_env, make_policy, run_episode  # noqa: E402
 from spaceplane_env.viz.recording import RecordEpisodes  # noqa: E402
 from spaceplane_env.viz.rerun_adapter import read_rrd, temporal_entity_paths  # noqa: E402
 

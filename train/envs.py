@@ -17,7 +17,7 @@ import numpy as np
 
 import spaceplane_env.envs  # noqa: F401  (registers the env ids)
 from spaceplane_env.envs.layout import O_ERR
-from spaceplane_env.faults import load_suite
+from spaceplane_env.faults import load_suite, parse_scenario
 
 ENV_ID = "spaceplane_env/TVCAttitude-v0"
 NOMINAL = "nominal"
@@ -133,12 +133,20 @@ class CycleFaults(gym.Wrapper):
         return obs, reward, terminated, truncated, info
 
 
-def suite_scenarios(suite: str | None, include_nominal: bool = True) -> list[tuple[str, tuple]]:
-    """``[(name, parsed faults), ...]`` of a suite (``None`` or "none": nominal only)."""
+def suite_scenarios(
+    suite: str | None, include_nominal: bool = True, faults=None
+) -> list[tuple[str, tuple]]:
+    """``[(name, parsed faults), ...]`` of a suite (``None`` or "none": nominal only), plus one
+    scenario of ``faults`` (a list in any form :func:`~spaceplane_env.faults.parse_scenario`
+    takes, e.g. the text grammar's ``["out:2", "stuck:1:4:4@2"]``) when given."""
     out: list[tuple[str, tuple]] = [(NOMINAL, ())] if include_nominal else []
     if suite not in (None, "none", NOMINAL):
         loaded = load_suite(suite)
         out += list(zip(loaded.scenario_names, loaded.scenarios, strict=True))
+    if faults:
+        specs = parse_scenario(list(faults))
+        name = " + ".join(f if isinstance(f, str) else f.type for f in faults)
+        out.append((name, specs))
     if not out:
         raise ValueError(f"suite={suite!r} with include_nominal=False gives no scenarios")
     return out

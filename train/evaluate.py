@@ -266,8 +266,10 @@ def run_episodes(
     env_kwargs: dict[str, Any] | None = None,
     include_nominal: bool = True,
     progress: bool = False,
+    faults=None,
 ) -> list[dict[str, Any]]:
-    """One row (dict of :data:`EPISODE_COLUMNS`) per (policy, scenario, Mach, seed) episode."""
+    """One row (dict of :data:`EPISODE_COLUMNS`) per (policy, scenario, Mach, seed) episode;
+    ``faults`` adds one scenario of its own (:func:`train.envs.suite_scenarios`)."""
     import gymnasium as gym
 
     specs = [p if isinstance(p, PolicySpec) else parse_policy(p) for p in policies]
@@ -276,7 +278,7 @@ def run_episodes(
     labels = [s.label for s in specs]
     if len(set(labels)) != len(labels):
         raise ValueError(f"policy labels must be unique, got {labels}")
-    scenarios = suite_scenarios(suite, include_nominal)
+    scenarios = suite_scenarios(suite, include_nominal, faults)
     kwargs = dict(env_kwargs or {})
     kwargs.pop("mach", None)
     rows: list[dict[str, Any]] = []
@@ -401,10 +403,11 @@ def evaluate(
     include_nominal: bool = True,
     progress: bool = False,
     command: str = "",
+    faults=None,
 ) -> dict[str, Path]:
     """Run :func:`run_episodes`, write the CSV and markdown tables; return their paths."""
     rows = run_episodes(
-        policies, suite, machs, seeds, env_id, env_kwargs, include_nominal, progress
+        policies, suite, machs, seeds, env_id, env_kwargs, include_nominal, progress, faults
     )
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
@@ -455,6 +458,12 @@ def main(argv: list[str] | None = None) -> int:
         help=f"classic names {CLASSIC} and/or model paths (run dir or .zip), label=path ok",
     )
     parser.add_argument("--suite", default="heldout", help="fault suite name/path, or 'none'")
+    parser.add_argument(
+        "--fault",
+        action="append",
+        metavar="SPEC",
+        help="one more scenario of these faults (repeatable; the grammar of spaceplane --fault)",
+    )
     parser.add_argument("--no-nominal", action="store_true", help="leave out the nominal case")
     parser.add_argument("--mach", type=float, nargs="+", default=[5.0, 10.0, 15.0, 20.0])
     parser.add_argument("--seeds", type=int, nargs="+", default=[0])
@@ -485,6 +494,7 @@ def main(argv: list[str] | None = None) -> int:
         not args.no_nominal,
         progress=not args.no_progress,
         command=command,
+        faults=args.fault,
     )
     print(paths["markdown"].read_text())
     for p in paths.values():

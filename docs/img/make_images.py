@@ -25,7 +25,7 @@ def main() -> int:
     ap.add_argument("--wait", type=float, default=75.0, help="seconds for the viewer to load")
     args = ap.parse_args()
 
-    from spaceplane_env.cli.replay import make_env, make_policy, run_episode
+    from spaceplane_env.cli.episode import make_env, make_policy, run_episode
     from spaceplane_env.viz.plots import plot_step_response
     from spaceplane_env.viz.rerun_adapter import write_rrd
 

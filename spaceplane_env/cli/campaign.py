@@ -24,6 +24,13 @@ def run(args: argparse.Namespace) -> int:
     if args.workers is not None and args.workers < 1:
         raise ValueError(f"workers must be >= 1, got {args.workers}")
     specs = campaign_specs(args.name, args.controller, args.runs, args.seed, args.allocation)
+    if args.fault:
+        from spaceplane_env.faults import parse_fault
+
+        for f in args.fault:
+            parse_fault(f, 90.0)  # the grammar here; each run checks the angles on its plant
+        for spec in specs:
+            spec["faults"] = list(spec["faults"]) + list(args.fault)
     t0 = time.perf_counter()
     rows = run_campaign(
         specs, args.workers, progress=not args.quiet, backend=args.backend, address=args.address
@@ -43,6 +50,12 @@ def register(subparsers) -> None:
 
     p = subparsers.add_parser("campaign", help="run a campaign of episodes (CSV + PNG)")
     p.add_argument("name", choices=CAMPAIGNS)
+    p.add_argument(
+        "--fault",
+        action="append",
+        metavar="SPEC",
+        help="a fault added to every run (repeatable; the grammar of spaceplane evaluate)",
+    )
     p.add_argument(
         "--controller", default="indi", choices=("indi", "ndi", "ndi-tss", "lqr", "mf-lqr")
     )

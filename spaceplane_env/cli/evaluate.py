@@ -1,17 +1,21 @@
-"""``spaceplane evaluate``: one step-command episode of a classic controller, its metrics.
+"""``spaceplane evaluate``: one step-command episode of a classic controller (or a trained
+model), its metrics.
 
 Example::
 
-    spaceplane evaluate --controller indi --mach 15 --command alpha=1 --fault engine-out:2 --json
+    spaceplane evaluate --controller indi --mach 15 --command alpha=1 --fault out:2 --json
 
-Commands are in degrees on ``alpha``, ``beta`` or ``sigma`` (bank). Faults:
-``engine-out:N``, ``stuck:N:EPS_DEG:PSI_DEG``, ``thrust:SCALE[:N]``,
-``fluctuation:AMPLITUDE:PERIOD_S[:N]`` with engines 1 (upper), 2 and 3 (lower). The controller
-and its allocator are built from the nominal vehicle; the faults act on the simulated one only,
-unless ``--fault-aware`` tells the allocator which engines are out or stuck. Fault-aware, a
-stuck engine whose moment the healthy actuators cannot hold with a margin is shut down (thesis
-9.3.2; ``configs/controllers.yaml`` ``accommodation``) unless ``--no-shutdown``; the JSON lists
-the engines shut down under ``shutdown``.
+The episode is the registered env's (``spaceplane_env/TVCAttitude-v0``), flown by the one
+runner ``spaceplane replay`` uses too: the same options give the same episode and the same
+metrics (:mod:`spaceplane_env.cli.episode`). Commands are in degrees on ``alpha``, ``beta`` or
+``sigma`` (bank), a step at t = 0. Faults in the grammar of :mod:`spaceplane_env.faults`
+(``out:E``, ``stuck:E:EPS:PSI``, ``thrust:SCALE[:E]``, ``fluct:AMP:PERIOD[:E]``, ``gimbal:...``,
+``noise:...``, ``bias:...``, ``delay:...``, ``@T`` for the onset) with engines 1 (upper), 2 and
+3 (lower). The controller is built from the nominal vehicle and the allocator assumes it,
+unless ``--fault-aware`` tells the allocator which engines are out or stuck as they strike.
+Fault-aware, a stuck engine whose moment the healthy actuators cannot hold with a margin is
+shut down (thesis 9.3.2; ``configs/env_default.yaml`` ``accommodation``) unless
+``--no-shutdown``; the JSON lists the engines shut down under ``shutdown``.
 """
 
 from __future__ import annotations
@@ -19,6 +23,8 @@ from __future__ import annotations
 import argparse
 import json
 import math
+
+from spaceplane_env.cli.episode import Episode, add_episode_arguments, fly
 
 AXES = ("alpha", "beta", "sigma")
 
@@ -58,82 +64,52 @@ def evaluate(
     noise_degps2: float = 0.0,
     seed: int = 0,
     shutdown: bool = True,
+    model: str | None = None,
+    slosh: bool = False,
 ) -> dict:
-    """Run the episode and return its metrics (JSON-friendly: inf and nan become None)."""
-    import numpy as np
+    """Fly the episode and return its metrics (JSON-friendly: inf and nan become None)."""
+    args = argparse.Namespace(
+        controller=None if model else controller,
+        model=model,
+        algo="auto",
+        mach=float(mach),
+        task=command,
+        fault=list(faults),
+        allocation=allocation,
+        fault_aware=bool(fault_aware),
+        no_shutdown=not shutdown,
+        noise=float(noise_degps2),
+        duration=float(duration_s),
+        seed=int(seed),
+        slosh=bool(slosh),
+    )
+    return summarize(args, fly(args))
 
-    from baselines.model import NominalModel
-    from baselines.simulate import (
-        CONTROLLERS,
-        SensorModel,
-        accommodate,
-        load_controller_config,
-        make_controller,
-        plant_faults,
-        run_episode,
-    )
-    from spaceplane_env.dynamics.plant import Plant
-    from spaceplane_env.metrics import SuccessEnvelope
-    from spaceplane_env.mission import MACH_MAX, MACH_MIN
 
-    if controller not in CONTROLLERS:
-        raise ValueError(f"controller must be one of {CONTROLLERS}, got {controller!r}")
-    if not (MACH_MIN <= mach <= MACH_MAX):
-        raise ValueError(f"mach must be in [{MACH_MIN:g}, {MACH_MAX:g}], got {mach}")
-    if seed < 0:
-        raise ValueError(f"--seed must be an integer >= 0, got {seed}")
-    if not (np.isfinite(noise_degps2) and noise_degps2 >= 0.0):
-        raise ValueError(f"noise must be >= 0 deg/s^2, got {noise_degps2}")
-    axis, deg = parse_command(command)
-    cfg = load_controller_config()
-    plant = Plant.from_config(float(mach))
-    fault_objs = plant_faults(plant, list(faults))
-    model = NominalModel(plant, allocation)
-    ctrl = make_controller(controller, model, cfg)
-    acc = accommodate(model, fault_objs, fault_aware=fault_aware, shutdown=shutdown, config=cfg)
-    sensor = SensorModel(
-        noise_std_radps2=float(np.deg2rad(noise_degps2)), rng=np.random.default_rng(seed)
-    )
-    res = run_episode(
-        ctrl,
-        acc.allocator,
-        plant,
-        axis=axis,
-        command_rad=float(np.deg2rad(deg)),
-        duration_s=duration_s,
-        faults=fault_objs,
-        sensor=sensor,
-        envelope=SuccessEnvelope.from_dict(cfg["envelope"]),
-        shutdown=acc.shutdown,
-        shutdown_delay_s=acc.shutdown_delay_s,
-    )
+def summarize(args: argparse.Namespace, ep: Episode) -> dict:
+    """The JSON of ``spaceplane evaluate``: the episode's options, then its metrics."""
+    axis, deg = parse_command(args.task)
+    metrics = ep.info.get("metrics")
+    if metrics is None:  # pragma: no cover - a step task always ends with its metrics
+        raise ValueError("the episode ended without metrics")
     out = {
-        "controller": controller,
-        "mach": float(mach),
+        "controller": ep.name,
+        "mach": float(args.mach),
         "command": {"axis": axis, "deg": deg},
-        "faults": list(faults),
-        "allocation": allocation,
-        "fault_aware": bool(fault_aware),
-        "shutdown": list(acc.shutdown),
-        "duration_s": duration_s,
+        "faults": list(args.fault or []),
+        "allocation": args.allocation,
+        "fault_aware": bool(args.fault_aware),
+        "shutdown": list(ep.info.get("shutdown", [])),
+        "duration_s": args.duration,
+        "seed": args.seed,
     }
-    out.update(res.metrics)
+    out.update(metrics)
     return _json_safe(out)
 
 
 def run(args: argparse.Namespace) -> int:
-    out = evaluate(
-        args.controller,
-        args.mach,
-        args.command,
-        args.fault or (),
-        args.allocation,
-        args.fault_aware,
-        args.duration,
-        args.noise,
-        args.seed,
-        not args.no_shutdown,
-    )
+    parse_command(args.task)  # a step command: the metrics are a step response's
+    out = summarize(args, fly(args))
     if args.json:
         print(json.dumps(out))
     else:
@@ -144,37 +120,10 @@ def run(args: argparse.Namespace) -> int:
 
 def register(subparsers) -> None:
     p = subparsers.add_parser(
-        "evaluate", help="one step-command episode of a classic controller and its metrics"
+        "evaluate",
+        help="one step-command episode of a classic controller or a trained model, its metrics",
+        description=__doc__,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
     )
-    p.add_argument(
-        "--controller", default="indi", choices=("indi", "ndi", "ndi-tss", "lqr", "mf-lqr")
-    )
-    p.add_argument("--mach", type=float, default=15.0, help="design Mach number, 5-20")
-    p.add_argument("--command", default="alpha=1", help="alpha=DEG, beta=DEG or sigma=DEG")
-    p.add_argument(
-        "--fault",
-        action="append",
-        help="engine-out:N | stuck:N:EPS:PSI | thrust:SCALE[:N] | "
-        "fluctuation:AMP:PERIOD[:N] (repeatable)",
-    )
-    p.add_argument("--allocation", default="thesis", choices=("thesis", "roll-tvc"))
-    p.add_argument(
-        "--fault-aware",
-        action="store_true",
-        help="tell the allocator which engines are out or stuck",
-    )
-    p.add_argument(
-        "--no-shutdown",
-        action="store_true",
-        help="fault-aware without shutting down a stuck engine the others cannot balance",
-    )
-    p.add_argument("--duration", type=float, default=10.0, help="episode length [s]")
-    p.add_argument(
-        "--noise",
-        type=float,
-        default=0.0,
-        help="INDI angular-acceleration noise, standard deviation [deg/s^2]",
-    )
-    p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--json", action="store_true", help="print one JSON object")
+    add_episode_arguments(p, task_default="alpha=1")
     p.set_defaults(func=run)

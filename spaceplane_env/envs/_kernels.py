@@ -497,7 +497,6 @@ def step_rows(
     noise_std,
     noise_z,
     use_delay,
-    lockstep,
     b0,
     b1,
 ):
@@ -508,13 +507,6 @@ def step_rows(
     same arithmetic. The actions must have passed :func:`actions_finite`; with the external
     assignment ``u`` and ``eta`` are already written.
 
-    ``lockstep`` (the vector env's ``slosh_lockstep``): every row's action and command first,
-    then the plant step of all rows through the plant's lockstep slosh driver
-    (``kernel.run_lanes``: groups of up to 32 vehicles, the coupled slosh kernel vectorised
-    across them; a row's result does not depend on its group), then the rest row by row. The
-    plant results then equal the one-vehicle path (the single env's) to round-off, not bit for
-    bit.
-
     Sensor faults (``corrupt``): ``history`` (n, H, 2, 3) the delay ring buffer (written only
     when ``use_delay``, i.e. ``delay_steps`` (n, 2) has an entry > 0; any array otherwise),
     ``bias`` and ``noise_std`` (n, 2, 3) [rad/s, rad/s^2], ``noise_z`` (n, 2, 3) the standard
@@ -524,20 +516,20 @@ def step_rows(
     nx = x.shape[1]
     WS = np.zeros(ws_size(nx))
     K, H, D, W = ws_views(WS, nx)
-    if lockstep:
-        for k in range(b0, b1):
-            _pre_row(k, a_in, mode, ac, active, action, eta, u)
-        run_lanes(x, u, p, at, mt, mt_index, xo, aux, b0, b1)
     for k in range(b0, b1):
-        if not lockstep:
-            _pre_row(k, a_in, mode, ac, active, action, eta, u)
-            advance_row(x, u, p, at, mt, mt_index[k], xo, aux, k, K, H, D, W)
-        _post_row(
+        _pre_row(k, a_in, mode, ac, active, action, eta, u)
+        advance_row(x, u, p, at, mt, mt_index[k], xo, aux, k, K, H, D, W)
+        _rest_of_row(
             k,
+            ac,
+            active,
+            action,
+            eta,
+            u,
             x,
+            p,
             xo,
             aux,
-            active,
             steps,
             task_static,
             cmd_times,
@@ -546,46 +538,213 @@ def step_rows(
             cmd,
             rates_meas,
             acc_meas,
+            flight,
+            rc,
+            lo,
+            hi,
+            obs,
+            reward,
+            lost,
+            record,
+            tbuf,
+            corrupt,
+            history,
+            delay_steps,
+            bias,
+            noise_std,
+            noise_z,
+            use_delay,
         )
-        if corrupt:
-            _corrupt_row(
-                k,
-                active[k],
-                use_delay,
-                steps,
-                history,
-                delay_steps,
-                bias,
-                noise_std,
-                noise_z,
-                rates_meas,
-                acc_meas,
-            )
-        if active[k]:
-            _finish_row(
-                k,
-                x,
-                aux,
-                cmd,
-                rates_meas,
-                acc_meas,
-                flight,
-                u,
-                action,
-                ac,
-                rc,
-                lo,
-                hi,
-                obs,
-                reward,
-                lost,
-                record,
-                steps,
-                eta,
-                p,
-                tbuf,
-            )
     return keep_alive(WS)
+
+
+@njit(cache=True, nogil=True)
+def step_rows_lockstep(
+    a_in,
+    mode,
+    ac,
+    active,
+    action,
+    eta,
+    u,
+    x,
+    p,
+    at,
+    mt,
+    mt_index,
+    xo,
+    aux,
+    steps,
+    task_static,
+    cmd_times,
+    cmd_vals,
+    dt,
+    cmd,
+    rates_meas,
+    acc_meas,
+    flight,
+    rc,
+    lo,
+    hi,
+    obs,
+    reward,
+    lost,
+    record,
+    tbuf,
+    corrupt,
+    history,
+    delay_steps,
+    bias,
+    noise_std,
+    noise_z,
+    use_delay,
+    b0,
+    b1,
+):
+    """:func:`step_rows` with the plant step of all rows through the plant's lockstep slosh
+    driver (the vector env's ``slosh_lockstep``; ``kernel.run_lanes``: groups of up to 32
+    vehicles, the coupled slosh kernel vectorised across them; a row's result does not depend on
+    its group): every row's action and command first, then the plant step of all rows, then the
+    rest row by row. The plant results equal the one-vehicle path (the single env's) to
+    round-off, not bit for bit. A separate function, so that an env without it never compiles
+    the lane code.
+    """
+    for k in range(b0, b1):
+        _pre_row(k, a_in, mode, ac, active, action, eta, u)
+    run_lanes(x, u, p, at, mt, mt_index, xo, aux, b0, b1)
+    for k in range(b0, b1):
+        _rest_of_row(
+            k,
+            ac,
+            active,
+            action,
+            eta,
+            u,
+            x,
+            p,
+            xo,
+            aux,
+            steps,
+            task_static,
+            cmd_times,
+            cmd_vals,
+            dt,
+            cmd,
+            rates_meas,
+            acc_meas,
+            flight,
+            rc,
+            lo,
+            hi,
+            obs,
+            reward,
+            lost,
+            record,
+            tbuf,
+            corrupt,
+            history,
+            delay_steps,
+            bias,
+            noise_std,
+            noise_z,
+            use_delay,
+        )
+
+
+@njit(cache=True, nogil=True)
+def _rest_of_row(
+    k,
+    ac,
+    active,
+    action,
+    eta,
+    u,
+    x,
+    p,
+    xo,
+    aux,
+    steps,
+    task_static,
+    cmd_times,
+    cmd_vals,
+    dt,
+    cmd,
+    rates_meas,
+    acc_meas,
+    flight,
+    rc,
+    lo,
+    hi,
+    obs,
+    reward,
+    lost,
+    record,
+    tbuf,
+    corrupt,
+    history,
+    delay_steps,
+    bias,
+    noise_std,
+    noise_z,
+    use_delay,
+):
+    """After row ``k``'s plant step: clock, command and exact sensors, the sensor faults,
+    observation, reward and trace row (shared by :func:`step_rows` and
+    :func:`step_rows_lockstep`; called, not inlined: numba's inliner refuses this many
+    arguments)."""
+    _post_row(
+        k,
+        x,
+        xo,
+        aux,
+        active,
+        steps,
+        task_static,
+        cmd_times,
+        cmd_vals,
+        dt,
+        cmd,
+        rates_meas,
+        acc_meas,
+    )
+    if corrupt:
+        _corrupt_row(
+            k,
+            active[k],
+            use_delay,
+            steps,
+            history,
+            delay_steps,
+            bias,
+            noise_std,
+            noise_z,
+            rates_meas,
+            acc_meas,
+        )
+    if active[k]:
+        _finish_row(
+            k,
+            x,
+            aux,
+            cmd,
+            rates_meas,
+            acc_meas,
+            flight,
+            u,
+            action,
+            ac,
+            rc,
+            lo,
+            hi,
+            obs,
+            reward,
+            lost,
+            record,
+            steps,
+            eta,
+            p,
+            tbuf,
+        )
 
 
 @njit(cache=True)

@@ -37,6 +37,7 @@ class VehicleRows:
     slosh_mass_kg: np.ndarray  # (n_modes,) slosh masses (empty without slosh)
     slosh_pos_b: np.ndarray  # (n_modes, 3) rest positions [m]
     slosh_dirs_b: np.ndarray  # (n_modes, 2, 3) unit displacement directions
+    trim_moment_b: np.ndarray  # (3,) control moment that holds the trim attitude [N m]
 
 
 def allocation_constants(geometry) -> np.ndarray:
@@ -125,6 +126,7 @@ def _build_vehicle(mach: float, slosh: bool, plant_config) -> VehicleRows:
         slosh_mass_kg=s_mass,
         slosh_pos_b=s_pos,
         slosh_dirs_b=s_dirs,
+        trim_moment_b=-np.asarray(plant.aero_moment_b(x0), dtype=float),
     )
 
 

@@ -18,6 +18,7 @@ from typing import Any
 import numpy as np
 import yaml
 
+from spaceplane_env.allocation import ActuatorFaults, make_allocator, plan_shutdowns
 from spaceplane_env.dynamics import drivers
 from spaceplane_env.dynamics import layout as L
 from spaceplane_env.dynamics.threads import run_rows
@@ -25,7 +26,7 @@ from spaceplane_env.envs import _kernels as K
 from spaceplane_env.envs import layout as EL
 from spaceplane_env.envs._vehicle import VehicleRows, build_vehicle, step_function
 from spaceplane_env.envs.fault_interface import FaultInterface
-from spaceplane_env.faults import FaultSpec
+from spaceplane_env.faults import FaultSpec, parse_fault
 from spaceplane_env.mission import MACH_MAX, MACH_MIN
 
 REPO_ROOT = Path(__file__).resolve().parents[2]
@@ -88,7 +89,7 @@ def _check_config(cfg: dict) -> None:
     if pc is not None and not isinstance(pc, (str, Path)):
         raise ValueError(f"config['plant_config'] must be a file path or null, got {pc!r}")
     _config_number("config['mach_grid_step']", cfg["mach_grid_step"], 0.0, 15.0, lo_open=True)
-    for key in ("task", "random_task", "reward", "termination"):
+    for key in ("task", "random_task", "reward", "termination", "accommodation"):
         if not isinstance(cfg[key], Mapping):
             raise ValueError(f"config[{key!r}] must be a mapping, got {cfg[key]!r}")
     rt = cfg["random_task"]
@@ -110,6 +111,9 @@ def _check_config(cfg: dict) -> None:
         "config['termination']['angle_error_deg']", tm["angle_error_deg"], 0.0, 180.0, True
     )
     _config_number("config['termination']['rate_dps']", tm["rate_dps"], 0.0, 1e4, True)
+    acc = cfg["accommodation"]
+    _config_number("config['accommodation']['margin']", acc["margin"], 0.0, 0.99)
+    _config_number("config['accommodation']['shutdown_delay_s']", acc["shutdown_delay_s"], 0, 60)
 
 
 def _task_number(key: str, value) -> float:
@@ -227,6 +231,10 @@ def parse_task(task: Any, cfg: dict) -> Task:
     raise ValueError(f"task type must be 'step' or 'random', got {ttype!r}")
 
 
+def _fault_key(faults: ActuatorFaults) -> tuple:
+    return tuple(sorted(faults.out)), tuple(sorted(faults.stuck.items()))
+
+
 class Fleet:
     """``n`` vehicles stepped together by one call of the compiled plant kernel.
 
@@ -240,8 +248,14 @@ class Fleet:
         cfg: the resolved configuration dict.
         record_trace: keep an EpisodeTrace per vehicle.
         slosh_lockstep: with slosh on, step the plant of all rows in the plant's lockstep
-            groups (``_kernels.step_rows``'s ``lockstep``): faster, equal to the single env
+            groups (``_kernels.step_rows_lockstep``): faster, equal to the single env
             to round-off instead of bit for bit.
+        fault_aware: the allocator is *told* the engines out and stuck as they strike (an
+            oracle: the fault-aware assignment of thesis 9.3.2; off by default). With
+            ``fault_shutdown`` a stuck engine whose moment the healthy actuators cannot hold
+            within ``cfg["accommodation"]["margin"]`` of their ranges is shut down
+            ``shutdown_delay_s`` after its onset (:func:`spaceplane_env.allocation.
+            plan_shutdowns`); :attr:`shut_down` lists them per vehicle.
     """
 
     def __init__(
@@ -255,6 +269,8 @@ class Fleet:
         cfg: dict,
         record_trace: bool = False,
         slosh_lockstep: bool = False,
+        fault_aware: bool = False,
+        fault_shutdown: bool = True,
     ):
         if action_mode not in ACTION_MODES:
             raise ValueError(f"action_mode must be one of {ACTION_MODES}, got {action_mode!r}")
@@ -264,6 +280,8 @@ class Fleet:
             ("slosh", slosh),
             ("record_trace", record_trace),
             ("slosh_lockstep", slosh_lockstep),
+            ("fault_aware", fault_aware),
+            ("fault_shutdown", fault_shutdown),
         ):
             if not isinstance(flag, (bool, np.bool_)):
                 raise ValueError(f"{name} must be True or False, got {flag!r}")
@@ -275,6 +293,13 @@ class Fleet:
         self.slosh = bool(slosh)
         self.cfg = cfg
         self.record_trace = bool(record_trace)
+        self.fault_aware = bool(fault_aware)
+        self.fault_shutdown = bool(fault_shutdown)
+        if self.fault_aware and action_mode == "gimbal":
+            raise ValueError(
+                "fault_aware tells the env's allocator of the faults; action_mode='gimbal' "
+                "bypasses it (use action_mode='moment_fractions')"
+            )
         self.grid_step = float(cfg["mach_grid_step"])
         self._cache: dict[float, VehicleRows] = {}
         first = self.vehicle(self.mach_ranges[0][0])
@@ -343,7 +368,13 @@ class Fleet:
         self._trace_cache: dict[int, tuple] = {}
         self.episode = np.zeros(n, dtype=np.int64)
         self._all = np.ones(n, dtype=bool)
-        self._roll_tvc: list = [None] * n
+        # per vehicle: the allocator of the external assignment (roll-tvc, or any fault-aware
+        # one), its nominal geometry and trim moment, what it was told, the engines shut down
+        self._alloc: list = [None] * n
+        self._geometry: list = [None] * n
+        self._m_trim: list = [None] * n
+        self._told: list = [None] * n
+        self.shut_down: list[list[int]] = [[] for _ in range(n)]
         # the plant's batch driver for this batch size (the env step itself runs K.step_rows)
         self.lockstep = bool(slosh_lockstep) and nx > L.N_RIGID
         self.step_fn = step_function(n, nx, self.lockstep)
@@ -355,7 +386,7 @@ class Fleet:
             K.MODE_GIMBAL
             if action_mode == "gimbal"
             else K.MODE_THESIS
-            if allocation == "thesis"
+            if allocation == "thesis" and not self.fault_aware
             else K.MODE_EXTERNAL
         )
         self.task_static = task.type == "step" and task.time_s <= 0.0
@@ -428,10 +459,11 @@ class Fleet:
         self.alpha_ref[k] = rows.alpha_ref_rad
         self.u_trim[k] = rows.u_trim
         self.X0[k] = rows.x0
-        if self.allocation == "roll-tvc":
-            from spaceplane_env.allocation import RollTvcAllocator
-
-            self._roll_tvc[k] = RollTvcAllocator(rows.geometry)
+        if self.mode == K.MODE_EXTERNAL:
+            self._alloc[k] = make_allocator(self.allocation, rows.geometry)
+            self._geometry[k] = rows.geometry
+            self._m_trim[k] = rows.trim_moment_b
+            self._told[k] = ActuatorFaults()
         self._vehicle_set[k] = True
         self._pnom_dirty[k] = True
         self._pnom_any = True
@@ -449,9 +481,10 @@ class Fleet:
         for k, rng in zip(rows.tolist(), rngs, strict=True):
             self.set_vehicle(k, self.sample_mach(k, rng))
             self._schedule(k, rng)
-            if self._roll_tvc[k] is not None:
-                self._roll_tvc[k].reset()
+            if self._alloc[k] is not None:
+                self._alloc[k].reset()
             self.events[k] = []
+            self.shut_down[k] = []
         self.X[rows] = self.X0[rows]
         self.XO[rows] = self.X0[rows]
         self.U[rows] = self.u_trim[rows]
@@ -559,6 +592,46 @@ class Fleet:
             fi.rate_limit_rps,
             fi.lag_s,
         )
+        if self.fault_aware:
+            for k in rows.tolist():
+                self._tell(k)
+            if fi.any_dirty:  # a shutdown due at once: into the rows before this step
+                self._sync_params()
+
+    def _tell(self, k: int) -> None:
+        """Tell vehicle ``k``'s fault-aware allocator what its fault interface holds (engines
+        out, engines stuck); with ``fault_shutdown`` plan the shutdown of stuck engines the
+        others cannot hold and schedule their cut ``shutdown_delay_s`` from now."""
+        fi = self.fi
+        out = tuple(e + 1 for e in range(L.N_ENGINES) if fi.thrust_scale[k, e] == 0.0)
+        stuck = {
+            e + 1: (float(fi.stuck_rad[k, e, 0]), float(fi.stuck_rad[k, e, 1]))
+            for e in range(L.N_ENGINES)
+            if fi.stuck[k, e] and e + 1 not in out
+        }
+        known = ActuatorFaults(out=out, stuck=stuck)
+        if _fault_key(known) == _fault_key(self._told[k]):
+            return
+        if self.fault_shutdown and stuck:
+            acc = self.cfg["accommodation"]
+            plan = plan_shutdowns(
+                self.allocation,
+                self._geometry[k],
+                known,
+                self._m_trim[k],
+                margin=float(acc["margin"]),
+            )
+            at = self.time_s(k) + float(acc["shutdown_delay_s"])
+            cuts = [
+                parse_fault({"type": "engine_out", "engine": e, "onset_s": at})
+                for e in plan.shutdown
+            ]
+            self.shut_down[k].extend(plan.shutdown)
+            known = plan.faults
+            if cuts:
+                fi.schedule(cuts, index=k)
+        self._told[k] = known
+        self._alloc[k] = make_allocator(self.allocation, self._geometry[k], known)
 
     # ------------------------------------------------------------------ step
     def check_actions(self, a: np.ndarray, active: np.ndarray | None = None) -> None:
@@ -606,7 +679,7 @@ class Fleet:
         if self.mode == K.MODE_EXTERNAL:
             K.clip_actions(a, act, self.action)
             for k in np.flatnonzero(act):
-                self.U[k] = self._roll_tvc[k](self.action[k])
+                self.U[k] = self._alloc[k](self.action[k])
                 self.eta[k] = self.action[k]
         self._step_rows(a, act)
         if active is not None:
@@ -666,12 +739,12 @@ class Fleet:
             fi.noise_std,
             self._noise_z,
             use_delay,
-            self.lockstep,
         )
+        step = K.step_rows_lockstep if self.lockstep else K.step_rows
         if self.parallel:
-            run_rows(K.step_rows, self.n, *args)
+            run_rows(step, self.n, *args)
         else:
-            K.step_rows(*args, 0, self.n)
+            step(*args, 0, self.n)
 
     def _finish(self, active: np.ndarray, record: bool) -> None:
         """Observations, rewards and loss-of-control flags of the ``active`` rows (compiled);

@@ -122,7 +122,8 @@ class TVCAttitudeEnv(gym.Env):
     ## Arguments
     ``gymnasium.make("spaceplane_env/TVCAttitude-v0", mach=15.0, task=None,
     action_mode="moment_fractions", allocation="thesis", slosh=False, config=None,
-    render_mode=None, record_trace=True, horizon_steps=250)``
+    render_mode=None, record_trace=True, horizon_steps=250, fault_aware=False,
+    fault_shutdown=True)``
 
     - ``mach``: design point, a Mach number in [5, 20] (or "M15"), or ``[low, high]``.
     - ``task``: ``None`` (config default: 1 deg alpha step at t = 0), ``"alpha=1"``,
@@ -137,6 +138,10 @@ class TVCAttitudeEnv(gym.Env):
       .trace``), needed for ``info["metrics"]`` and rendering.
     - ``horizon_steps``: the step whose ``info`` carries the metrics; the env cannot see the
       ``TimeLimit`` around it, so pass the same number when you change ``max_episode_steps``.
+    - ``fault_aware``: the allocator is told the engines out and stuck as they strike (an
+      oracle: the fault-aware assignment of thesis 9.3.2, with ``action_mode=
+      "moment_fractions"``); ``fault_shutdown``: it also shuts down a stuck engine the others
+      cannot hold (``config["accommodation"]``), listed in ``info["shutdown"]``.
 
     ## Version History
     - v0: initial version.
@@ -155,6 +160,8 @@ class TVCAttitudeEnv(gym.Env):
         render_mode: str | None = None,
         record_trace: bool = True,
         horizon_steps: int = 250,
+        fault_aware: bool = False,
+        fault_shutdown: bool = True,
     ):
         if not isinstance(horizon_steps, (int, np.integer)) or horizon_steps < 1:
             raise ValueError(f"horizon_steps must be an integer >= 1, got {horizon_steps!r}")
@@ -177,6 +184,8 @@ class TVCAttitudeEnv(gym.Env):
             slosh,  # the Fleet checks the flags
             self.cfg,
             record_trace=record_trace,
+            fault_aware=fault_aware,
+            fault_shutdown=fault_shutdown,
         )
         self.action_mode = action_mode
         n_act = self.fleet.n_action
@@ -259,6 +268,8 @@ class TVCAttitudeEnv(gym.Env):
             "faults": [dict(f) for f in fl.fi.active[0]],
             "lost_control": bool(fl.lost[0]),
         }
+        if fl.fault_aware:
+            info["shutdown"] = list(fl.shut_down[0])
         if end and self.task.type == "step" and self.fleet.record_trace:
             info["metrics"] = self.episode_metrics()
         return info

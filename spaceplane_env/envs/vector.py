@@ -32,7 +32,8 @@ class TVCAttitudeVectorEnv(VectorEnv):
         faults: None; a suite name or path (``configs/faults/NAME.yaml``; one scenario drawn per
             sub-env episode from its generator, like the ``RandomFault`` wrapper); one scenario
             (a list of fault specs, for every sub-env); or a list of ``num_envs`` scenarios.
-        task, action_mode, allocation, slosh, config, record_trace: as for the single env.
+        task, action_mode, allocation, slosh, config, record_trace, fault_aware,
+            fault_shutdown: as for the single env.
         max_episode_steps: episode length in control steps (0.04 s each).
         slosh_lockstep: with slosh on, step the sub-envs' plants in the plant's lockstep groups
             (the coupled slosh kernel vectorised across up to 32 vehicles; faster, figures in
@@ -61,6 +62,8 @@ class TVCAttitudeVectorEnv(VectorEnv):
         record_trace: bool = False,
         render_mode: str | None = None,
         slosh_lockstep: bool = False,
+        fault_aware: bool = False,
+        fault_shutdown: bool = True,
     ):
         if not isinstance(num_envs, (int, np.integer)) or num_envs < 1:
             raise ValueError(f"num_envs must be an integer >= 1, got {num_envs!r}")
@@ -95,6 +98,8 @@ class TVCAttitudeVectorEnv(VectorEnv):
             cfg,
             record_trace=record_trace,
             slosh_lockstep=slosh_lockstep,
+            fault_aware=fault_aware,
+            fault_shutdown=fault_shutdown,
         )
         lim = self.fleet.gimbal_limit_rad
         self._suite: FaultSuite | None = None
