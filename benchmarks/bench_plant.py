@@ -7,7 +7,7 @@ Prints plant steps per second for
   (``kernel.step_batch_serial``, what an env's hot loop calls),
 - the single vehicle through ``Plant.step`` (Python API: copies and checks included),
 - a batch of N vehicles through the parallel driver that ``Plant.step_batch`` uses (the
-  calling thread plus persistent workers, ``kernel.step_batch_threads``; on Linux
+  calling thread plus persistent workers, ``drivers.step_batch_threads``; on Linux
   x86-64 workers that never take the GIL, ``dynamics/native_rows.py``), beside
   numba's ``prange`` driver and the serial one (vehicle-steps per second),
 each beside Gymnasium's Acrobot-v1 ``env.step`` rate measured in the same run (every rate,

@@ -10,7 +10,7 @@ function on one row in the calling thread alone. The difference is the driver's 
 (waking the worker, the GIL handovers, the dispatch of two calls): it bounds the speed-up of a
 batch whose half takes about as long as that overhead.
 
-The plant's batch step (``kernel.step_batch_threads``) runs on Linux x86-64 through the GIL-free
+The plant's batch step (``drivers.step_batch_threads``) runs on Linux x86-64 through the GIL-free
 workers of ``spaceplane_env.dynamics.native_rows`` instead; the last lines compare both drivers
 on plant batches of 2 (one vehicle per thread) and 64, against half the batch stepped serially
 in the calling thread.

@@ -20,6 +20,7 @@ BENCHMARKS = {
     "env": "bench_env.py",
     "recording": "bench_recording.py",
     "threads": "bench_threads.py",
+    "compile": "bench_compile.py",
 }
 
 

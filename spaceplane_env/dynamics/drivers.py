@@ -11,7 +11,7 @@ this module only decides how rows are spread over cores:
 - :func:`parallel_min_batch` is the smallest batch for which waking the workers pays off.
   Below it a worker's wake-up costs more than its share of the rows saves; the thresholds are
   measured with ``benchmarks/bench_plant.py --batch B --threads 2`` and
-  ``benchmarks/bench_threads.py`` (figures in docs/plant.md).
+  ``benchmarks/bench_threads.py`` (figures in docs/history.md).
 """
 
 from __future__ import annotations

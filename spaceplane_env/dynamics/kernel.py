@@ -158,7 +158,7 @@ from .slosh import (
 # but GNU OpenMP is not fork-safe: a process that forks after a parallel launch
 # (multiprocessing's default on Linux, the campaign's worker pool) aborts its children ("fork()
 # called from a process already using GNU OpenMP"). Set both variables before starting Python
-# to opt in where nothing forks; docs/plant.md has the measured launch costs.
+# to opt in where nothing forks; docs/history.md has the measured launch costs.
 if "NUMBA_THREADING_LAYER" not in os.environ and numba.config.THREADING_LAYER == "default":
     numba.config.THREADING_LAYER = "workqueue"
 
@@ -676,7 +676,7 @@ def rhs(x, u, P, AT, MT, H, update_mass, K, kr, D, W, diag, defer):
         update_mass_properties(
             x, P, MT, (fax + ftx) / mass, (fay + fty) / mass, (faz + ftz) / mass, H
         )
-        if P[P_SLOSH_ON] != 0.0:
+        if W is not None and P[P_SLOSH_ON] != 0.0:
             _slosh_rigid_part(mass, H, W, slosh_n_modes(x.shape[0]))
     cx = H[H_COM]
     cy = H[H_COM + 1]
@@ -705,14 +705,14 @@ def rhs(x, u, P, AT, MT, H, update_mass, K, kr, D, W, diag, defer):
     my = may + mty + P[P_MDIST + 1]
     mz = maz + mtz + P[P_MDIST + 2]
 
-    if P[P_SLOSH_ON] != 0.0 and defer:
+    if W is not None and P[P_SLOSH_ON] != 0.0 and defer:
         H[H_LOADS] = mx
         H[H_LOADS + 1] = my
         H[H_LOADS + 2] = mz
         H[H_LOADS + 3] = fax + ftx
         H[H_LOADS + 4] = fay + fty
         H[H_LOADS + 5] = faz + ftz
-    elif P[P_SLOSH_ON] != 0.0:
+    elif W is not None and P[P_SLOSH_ON] != 0.0:
         # coupled rigid body + slosh masses (the slosh package's kernel) replaces Euler's
         # equation; the moment is about the q = 0 COM (the mass model's COM)
         _slosh_accel(
@@ -856,9 +856,12 @@ def _advance_one(x, u, P, AT, MT, xo, aux, K, H, D, W0):
     # a second, conditionally assigned one defeats numba's reference-count pruning)
     W = W0
     if P[P_SLOSH_ON] != 0.0:
-        if W.size < slosh_buffer_size(n):
-            raise ValueError("advance: slosh workspace W0 smaller than slosh_buffer(n_x)")
-        slosh_load(MT, W, slosh_n_modes(n))
+        if W is None:
+            raise ValueError("advance: a vehicle with slosh on needs the slosh workspace W0")
+        else:
+            if W.size < slosh_buffer_size(n):
+                raise ValueError("advance: slosh workspace W0 smaller than slosh_buffer(n_x)")
+            slosh_load(MT, W, slosh_n_modes(n))
     status = _state_status(xo, P)
     H[H_INCL] = 0.0
     h = P[P_DT]
@@ -945,7 +948,7 @@ def _advance_one(x, u, P, AT, MT, xo, aux, K, H, D, W0):
 @njit(cache=True)
 def advance_row(X, U, P, AT, MT, m, XO, AUX, b, K, H, D, W):
     """:func:`advance` of vehicle ``b`` of the batch arrays, with mass-table row ``m``."""
-    advance(
+    _advance_one(
         _row1(X, b),
         _row1(U, b),
         _row1(P, b),
@@ -1899,11 +1902,12 @@ def rollout(x0, U, P, AT, MT, XS, AUXS):
 
 
 @njit(cache=True)
-def evaluate(x, u, P, AT, MT, apply_actuator, dx, D, H):
+def evaluate(x, u, P, AT, MT, apply_actuator, dx, D, H, slosh):
     """Model evaluation for the Python API: derivative ``dx``, diagnostics ``D``, held ``H``.
 
     ``apply_actuator`` replaces the gimbal angles by their saturated / stuck targets first (the
-    ideal actuator's applied angles); otherwise the state's gimbal angles act.
+    ideal actuator's applied angles); otherwise the state's gimbal angles act. ``slosh``: None
+    for a rigid vehicle (then the slosh code is not compiled), True with slosh states.
     """
     xa = x.copy()
     H[H_INCL] = 0.0
@@ -1914,8 +1918,13 @@ def evaluate(x, u, P, AT, MT, apply_actuator, dx, D, H):
     engine_directions(xa, P, H)
     engine_forces(xa, P, H)
     n = x.shape[0]
-    W = slosh_buffer(n)
-    slosh_load(MT, W, slosh_n_modes(n))
+    if slosh is None:
+        if P[P_SLOSH_ON] != 0.0:
+            raise ValueError("evaluate: a vehicle with slosh on needs slosh=True")
+        W = None
+    else:
+        W = slosh_buffer(n)
+        slosh_load(MT, W, slosh_n_modes(n))
     K = dx.reshape((1, n))
     _trig_base(xa, H)
     rhs_call(xa, u, P, AT, MT, H, True, K, 0, D, W)

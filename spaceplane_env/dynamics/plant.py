@@ -174,7 +174,8 @@ def _diag(plant, x, u, P=None):
     D = np.empty(K.N_DIAG)
     H = np.empty(K.N_HELD)
     ideal = P[P_LAG_GAIN] == 1.0 and P[P_RATE_LIMIT] <= 0.0
-    K.evaluate(x, u, P, plant.aero_table, plant.mass_table, ideal, dx, D, H)
+    slosh = None if x.shape[0] == N_RIGID else True
+    K.evaluate(x, u, P, plant.aero_table, plant.mass_table, ideal, dx, D, H, slosh)
     return dx, D, H
 
 

@@ -302,7 +302,7 @@ def clip_actions(a_in, active, action):
                 action[k, j] = min(1.0, max(-1.0, a_in[k, j]))
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, nogil=True)
 def _finish_row(
     k,
     x,
@@ -327,7 +327,7 @@ def _finish_row(
     tbuf,
 ):
     """Observation, reward and loss-of-control flag of row ``k``; its trace row with
-    ``record``."""
+    ``record``. Called (not inlined) by the reset and the step paths, so it compiles once."""
     _observe_row(
         k, x, aux, cmd, rates_meas, acc_meas, flight, u, action, ac, rc, lo, hi, obs, reward, lost
     )
@@ -497,6 +497,7 @@ def step_rows(
     noise_std,
     noise_z,
     use_delay,
+    slosh,
     b0,
     b1,
 ):
@@ -512,10 +513,19 @@ def step_rows(
     ``bias`` and ``noise_std`` (n, 2, 3) [rad/s, rad/s^2], ``noise_z`` (n, 2, 3) the standard
     normal draws of this step for the active rows with noise (drawn by the caller from each
     row's generator, as the separate path does after the plant step).
+
+    ``slosh``: None for rigid vehicles (the slosh code is then not even compiled), True with
+    slosh states.
     """
     nx = x.shape[1]
     WS = np.zeros(ws_size(nx))
-    K, H, D, W = ws_views(WS, nx)
+    K, H, D, Ws = ws_views(WS, nx)
+    # rigid rows (``slosh`` None): no slosh workspace, so the plant's slosh code is pruned
+    # before it is compiled (numba drops branches on a None argument)
+    if slosh is None:
+        W = None
+    else:
+        W = Ws
     for k in range(b0, b1):
         _pre_row(k, a_in, mode, ac, active, action, eta, u)
         advance_row(x, u, p, at, mt, mt_index[k], xo, aux, k, K, H, D, W)
@@ -598,6 +608,7 @@ def step_rows_lockstep(
     noise_std,
     noise_z,
     use_delay,
+    slosh,
     b0,
     b1,
 ):

@@ -739,6 +739,7 @@ class Fleet:
             fi.noise_std,
             self._noise_z,
             use_delay,
+            None if self.nx == L.N_RIGID else True,
         )
         step = K.step_rows_lockstep if self.lockstep else K.step_rows
         if self.parallel:

@@ -1,0 +1,122 @@
+"""Cold start: the first env step on a machine whose numba cache is empty.
+
+    .venv/bin/python benchmarks/bench_compile.py [--reference CHECKOUT] [--top 15] [--slosh]
+
+Each measurement runs in a fresh interpreter with an empty ``NUMBA_CACHE_DIR``: import,
+``gymnasium.make("spaceplane_env/TVCAttitude-v0", mach=15)`` and ``reset``, an INDI policy, and
+one ``env.step`` (what a fresh container, CI run, notebook or Ray worker pays before anything
+moves). It prints the wall time of each phase, the compile time numba reports for it, and the
+functions whose own compilation (nested compilations subtracted) took longest.
+
+``--reference CHECKOUT`` runs the same measurement on another checkout of the project (for
+example ``git worktree add /tmp/old <commit>``) in the same run, imported through
+``PYTHONPATH``, and prints both side by side: machines here differ in speed by 3x or more, so
+only figures from one run compare.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import subprocess
+import sys
+import tempfile
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+
+# Runs in the child interpreter; prints one JSON line.
+_CHILD = r"""
+import collections, json, sys, time
+t0 = time.perf_counter()
+from numba.core import event
+own = collections.defaultdict(float)
+stack = []
+phase = ["import"]
+by_phase = collections.defaultdict(float)
+class Listener(event.Listener):
+    def on_start(self, ev):
+        stack.append([time.perf_counter(), 0.0])
+    def on_end(self, ev):
+        start, nested = stack.pop()
+        dur = time.perf_counter() - start
+        f = ev.data["dispatcher"].py_func
+        own[f.__module__ + "." + f.__qualname__] += dur - nested
+        if stack:
+            stack[-1][1] += dur
+        else:
+            by_phase[phase[0]] += dur
+event.register("numba:compile", Listener())
+import gymnasium as gym
+import spaceplane_env  # noqa: F401
+from baselines.policies import make_policy
+t1 = time.perf_counter(); phase[0] = "make+reset"
+env = gym.make("spaceplane_env/TVCAttitude-v0", mach=15.0, slosh=SLOSH)
+obs, _ = env.reset(seed=0)
+t2 = time.perf_counter(); phase[0] = "policy"
+policy = make_policy("indi", env)
+action, _ = policy.predict(obs)
+t3 = time.perf_counter(); phase[0] = "first step"
+env.step(action)
+t4 = time.perf_counter()
+print(json.dumps({
+    "phases": {"import": t1 - t0, "make+reset": t2 - t1, "policy": t3 - t2,
+               "first step": t4 - t3, "total": t4 - t0},
+    "compile": dict(by_phase),
+    "own": sorted(own.items(), key=lambda kv: -kv[1]),
+}))
+"""
+
+
+def measure(checkout: Path, slosh: bool) -> dict:
+    """One cold measurement of ``checkout`` in a fresh interpreter and an empty numba cache."""
+    with tempfile.TemporaryDirectory(prefix="numba-cold-") as cache:
+        env = dict(os.environ, NUMBA_CACHE_DIR=cache, PYTHONPATH=str(checkout))
+        code = _CHILD.replace("SLOSH", repr(bool(slosh)))
+        out = subprocess.run(
+            [sys.executable, "-c", code],
+            cwd=checkout,
+            env=env,
+            capture_output=True,
+            text=True,
+            check=False,
+        )
+    if out.returncode != 0:
+        raise SystemExit(f"cold run in {checkout} failed:\n{out.stderr[-4000:]}")
+    return json.loads(out.stdout.strip().splitlines()[-1])
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser.add_argument("--reference", type=Path, help="another checkout to measure beside")
+    parser.add_argument("--top", type=int, default=15, help="slowest functions to list (15)")
+    parser.add_argument("--slosh", action="store_true", help="the env with slosh on")
+    args = parser.parse_args(argv)
+    if args.reference is not None and not (args.reference / "spaceplane_env").is_dir():
+        raise SystemExit(f"--reference {args.reference}: not a checkout of spaceplane_env")
+    runs = {"this checkout": measure(ROOT, args.slosh)}
+    if args.reference is not None:
+        runs[f"reference {args.reference}"] = measure(args.reference, args.slosh)
+    names = list(runs)
+    print(f"cold first step (empty NUMBA_CACHE_DIR), slosh {'on' if args.slosh else 'off'}:")
+    print(f"{'phase':<14}" + "".join(f"{n[:34]:>36}" for n in names))
+    for ph in ("import", "make+reset", "policy", "first step", "total"):
+        cells = []
+        for n in names:
+            r = runs[n]
+            c = r["compile"].get(ph)
+            cells.append(f"{r['phases'][ph]:8.1f} s" + (f" ({c:5.1f} s compile)" if c else ""))
+        print(f"{ph:<14}" + "".join(f"{c:>36}" for c in cells))
+    if len(names) == 2:
+        a, b = (runs[n]["phases"]["total"] for n in names)
+        print(f"total: {a:.1f} s against {b:.1f} s, {a / b:.2f} of the reference")
+    for n in names:
+        print(f"\n{n}: functions by their own compile time")
+        for name, sec in runs[n]["own"][: args.top]:
+            print(f"  {sec:6.2f} s  {name}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
