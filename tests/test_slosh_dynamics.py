@@ -8,11 +8,8 @@ import pytest
 from scipy.integrate import solve_ivp
 
 from spaceplane_env.dynamics.slosh import (
-    coupled_mass_matrix,
-    coupled_natural_frequencies,
     pack_modes,
     rigid_part,
-    simulate_rk4,
     slosh_angular_momentum,
     slosh_coupled_rhs,
     slosh_energy,
@@ -20,6 +17,7 @@ from spaceplane_env.dynamics.slosh import (
     system_com,
 )
 from spaceplane_env.mass.slosh import slosh_modes
+from tests.slosh_reference import coupled_mass_matrix, coupled_natural_frequencies, simulate_rk4
 
 
 @dataclass(frozen=True)
