@@ -16,3 +16,5 @@ if [[ ! -f $stamp ]]; then
     rm -f .venv/.bootstrap-*
     touch "$stamp"
 fi
+# Compile the kernels a first run needs into numba's cache (a line per step, with its time).
+.venv/bin/spaceplane warm-up

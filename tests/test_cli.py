@@ -9,7 +9,7 @@ import pytest
 
 from spaceplane_env.cli import build_parser, main
 
-COMMANDS = ("engine", "evaluate", "campaign", "replay", "propulsion", "bench", "demo")
+COMMANDS = ("engine", "evaluate", "campaign", "replay", "propulsion", "bench", "demo", "warm-up")
 
 
 def test_every_documented_command_is_registered():
@@ -24,6 +24,13 @@ def test_help_of_each_command(command, capsys):
         main([command, "--help"])
     assert exc.value.code == 0
     assert "usage: spaceplane " + command in capsys.readouterr().out
+
+
+def test_warm_up_prints_a_line_per_step(capsys):
+    assert main(["warm-up"]) == 0
+    out = capsys.readouterr().out
+    assert "warm-up 1/2: plant, trim and the env step (rigid) ..." in out
+    assert "warm-up done in" in out
 
 
 def test_error_line_names_the_sub_command(capsys):
