@@ -933,7 +933,9 @@ def _advance_one(x, u, P, AT, MT, xo, aux, K, H, D, W0):
     if status != STATUS_OK or nsub == 0:
         engine_directions(xo, P, H)
     engine_forces(xo, P, H)
-    rhs_call(xo, u, P, AT, MT, H, upd_sub or status != STATUS_OK, K, 0, D, W)
+    # np.int64(0), np.bool_(True): run-time values, not literals, so that this call and the
+    # Python API's (evaluate) share one compiled rhs_call (each literal gets its own)
+    rhs_call(xo, u, P, AT, MT, H, upd_sub or status != STATUS_OK, K, np.int64(0), D, W)
     aux[A_STATUS] = status
     for i in range(3):
         aux[A_FSPEC + i] = D[D_FSPEC + i]
@@ -1927,4 +1929,4 @@ def evaluate(x, u, P, AT, MT, apply_actuator, dx, D, H, slosh):
         slosh_load(MT, W, slosh_n_modes(n))
     K = dx.reshape((1, n))
     _trig_base(xa, H)
-    rhs_call(xa, u, P, AT, MT, H, True, K, 0, D, W)
+    rhs_call(xa, u, P, AT, MT, H, np.bool_(True), K, np.int64(0), D, W)  # see _advance_one
