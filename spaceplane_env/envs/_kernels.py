@@ -302,7 +302,7 @@ def clip_actions(a_in, active, action):
                 action[k, j] = min(1.0, max(-1.0, a_in[k, j]))
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, inline="always")
 def _finish_row(
     k,
     x,
@@ -327,7 +327,7 @@ def _finish_row(
     tbuf,
 ):
     """Observation, reward and loss-of-control flag of row ``k``; its trace row with
-    ``record``. Called (not inlined) by the reset and the step paths, so it compiles once."""
+    ``record``."""
     _observe_row(
         k, x, aux, cmd, rates_meas, acc_meas, flight, u, action, ac, rc, lo, hi, obs, reward, lost
     )
@@ -497,6 +497,7 @@ def step_rows(
     noise_std,
     noise_z,
     use_delay,
+    lockstep,
     slosh,
     b0,
     b1,
@@ -508,38 +509,44 @@ def step_rows(
     same arithmetic. The actions must have passed :func:`actions_finite`; with the external
     assignment ``u`` and ``eta`` are already written.
 
+    ``lockstep`` (the vector env's ``slosh_lockstep``; None: off): every row's action and
+    command first, then the plant step of all rows through the plant's lockstep slosh driver
+    (``kernel.run_lanes``: groups of up to 32 vehicles, the coupled slosh kernel vectorised
+    across them; a row's result does not depend on its group), then the rest row by row. The
+    plant results then equal the one-vehicle path (the single env's) to round-off, not bit for
+    bit. ``slosh``: None for rigid vehicles, True with slosh states.
+
+    Both switches are None or True, not False: numba drops the branches of a None argument
+    before it compiles, so an env without lockstep never compiles the lane code and a rigid
+    env never compiles the plant's slosh code.
+
     Sensor faults (``corrupt``): ``history`` (n, H, 2, 3) the delay ring buffer (written only
     when ``use_delay``, i.e. ``delay_steps`` (n, 2) has an entry > 0; any array otherwise),
     ``bias`` and ``noise_std`` (n, 2, 3) [rad/s, rad/s^2], ``noise_z`` (n, 2, 3) the standard
     normal draws of this step for the active rows with noise (drawn by the caller from each
     row's generator, as the separate path does after the plant step).
-
-    ``slosh``: None for rigid vehicles (the slosh code is then not even compiled), True with
-    slosh states.
     """
     nx = x.shape[1]
     WS = np.zeros(ws_size(nx))
     K, H, D, Ws = ws_views(WS, nx)
-    # rigid rows (``slosh`` None): no slosh workspace, so the plant's slosh code is pruned
-    # before it is compiled (numba drops branches on a None argument)
     if slosh is None:
         W = None
     else:
         W = Ws
+    if lockstep is not None:
+        for k in range(b0, b1):
+            _pre_row(k, a_in, mode, ac, active, action, eta, u)
+        run_lanes(x, u, p, at, mt, mt_index, xo, aux, b0, b1)
     for k in range(b0, b1):
-        _pre_row(k, a_in, mode, ac, active, action, eta, u)
-        advance_row(x, u, p, at, mt, mt_index[k], xo, aux, k, K, H, D, W)
-        _rest_of_row(
+        if lockstep is None:
+            _pre_row(k, a_in, mode, ac, active, action, eta, u)
+            advance_row(x, u, p, at, mt, mt_index[k], xo, aux, k, K, H, D, W)
+        _post_row(
             k,
-            ac,
-            active,
-            action,
-            eta,
-            u,
             x,
-            p,
             xo,
             aux,
+            active,
             steps,
             task_static,
             cmd_times,
@@ -548,214 +555,46 @@ def step_rows(
             cmd,
             rates_meas,
             acc_meas,
-            flight,
-            rc,
-            lo,
-            hi,
-            obs,
-            reward,
-            lost,
-            record,
-            tbuf,
-            corrupt,
-            history,
-            delay_steps,
-            bias,
-            noise_std,
-            noise_z,
-            use_delay,
         )
+        if corrupt:
+            _corrupt_row(
+                k,
+                active[k],
+                use_delay,
+                steps,
+                history,
+                delay_steps,
+                bias,
+                noise_std,
+                noise_z,
+                rates_meas,
+                acc_meas,
+            )
+        if active[k]:
+            _finish_row(
+                k,
+                x,
+                aux,
+                cmd,
+                rates_meas,
+                acc_meas,
+                flight,
+                u,
+                action,
+                ac,
+                rc,
+                lo,
+                hi,
+                obs,
+                reward,
+                lost,
+                record,
+                steps,
+                eta,
+                p,
+                tbuf,
+            )
     return keep_alive(WS)
-
-
-@njit(cache=True, nogil=True)
-def step_rows_lockstep(
-    a_in,
-    mode,
-    ac,
-    active,
-    action,
-    eta,
-    u,
-    x,
-    p,
-    at,
-    mt,
-    mt_index,
-    xo,
-    aux,
-    steps,
-    task_static,
-    cmd_times,
-    cmd_vals,
-    dt,
-    cmd,
-    rates_meas,
-    acc_meas,
-    flight,
-    rc,
-    lo,
-    hi,
-    obs,
-    reward,
-    lost,
-    record,
-    tbuf,
-    corrupt,
-    history,
-    delay_steps,
-    bias,
-    noise_std,
-    noise_z,
-    use_delay,
-    slosh,
-    b0,
-    b1,
-):
-    """:func:`step_rows` with the plant step of all rows through the plant's lockstep slosh
-    driver (the vector env's ``slosh_lockstep``; ``kernel.run_lanes``: groups of up to 32
-    vehicles, the coupled slosh kernel vectorised across them; a row's result does not depend on
-    its group): every row's action and command first, then the plant step of all rows, then the
-    rest row by row. The plant results equal the one-vehicle path (the single env's) to
-    round-off, not bit for bit. A separate function, so that an env without it never compiles
-    the lane code.
-    """
-    for k in range(b0, b1):
-        _pre_row(k, a_in, mode, ac, active, action, eta, u)
-    run_lanes(x, u, p, at, mt, mt_index, xo, aux, b0, b1)
-    for k in range(b0, b1):
-        _rest_of_row(
-            k,
-            ac,
-            active,
-            action,
-            eta,
-            u,
-            x,
-            p,
-            xo,
-            aux,
-            steps,
-            task_static,
-            cmd_times,
-            cmd_vals,
-            dt,
-            cmd,
-            rates_meas,
-            acc_meas,
-            flight,
-            rc,
-            lo,
-            hi,
-            obs,
-            reward,
-            lost,
-            record,
-            tbuf,
-            corrupt,
-            history,
-            delay_steps,
-            bias,
-            noise_std,
-            noise_z,
-            use_delay,
-        )
-
-
-@njit(cache=True, nogil=True)
-def _rest_of_row(
-    k,
-    ac,
-    active,
-    action,
-    eta,
-    u,
-    x,
-    p,
-    xo,
-    aux,
-    steps,
-    task_static,
-    cmd_times,
-    cmd_vals,
-    dt,
-    cmd,
-    rates_meas,
-    acc_meas,
-    flight,
-    rc,
-    lo,
-    hi,
-    obs,
-    reward,
-    lost,
-    record,
-    tbuf,
-    corrupt,
-    history,
-    delay_steps,
-    bias,
-    noise_std,
-    noise_z,
-    use_delay,
-):
-    """After row ``k``'s plant step: clock, command and exact sensors, the sensor faults,
-    observation, reward and trace row (shared by :func:`step_rows` and
-    :func:`step_rows_lockstep`; called, not inlined: numba's inliner refuses this many
-    arguments)."""
-    _post_row(
-        k,
-        x,
-        xo,
-        aux,
-        active,
-        steps,
-        task_static,
-        cmd_times,
-        cmd_vals,
-        dt,
-        cmd,
-        rates_meas,
-        acc_meas,
-    )
-    if corrupt:
-        _corrupt_row(
-            k,
-            active[k],
-            use_delay,
-            steps,
-            history,
-            delay_steps,
-            bias,
-            noise_std,
-            noise_z,
-            rates_meas,
-            acc_meas,
-        )
-    if active[k]:
-        _finish_row(
-            k,
-            x,
-            aux,
-            cmd,
-            rates_meas,
-            acc_meas,
-            flight,
-            u,
-            action,
-            ac,
-            rc,
-            lo,
-            hi,
-            obs,
-            reward,
-            lost,
-            record,
-            steps,
-            eta,
-            p,
-            tbuf,
-        )
 
 
 @njit(cache=True)

@@ -248,7 +248,7 @@ class Fleet:
         cfg: the resolved configuration dict.
         record_trace: keep an EpisodeTrace per vehicle.
         slosh_lockstep: with slosh on, step the plant of all rows in the plant's lockstep
-            groups (``_kernels.step_rows_lockstep``): faster, equal to the single env
+            groups (``_kernels.step_rows``'s ``lockstep``): faster, equal to the single env
             to round-off instead of bit for bit.
         fault_aware: the allocator is *told* the engines out and stuck as they strike (an
             oracle: the fault-aware assignment of thesis 9.3.2; off by default). With
@@ -739,13 +739,13 @@ class Fleet:
             fi.noise_std,
             self._noise_z,
             use_delay,
+            True if self.lockstep else None,  # None, not False: see K.step_rows
             None if self.nx == L.N_RIGID else True,
         )
-        step = K.step_rows_lockstep if self.lockstep else K.step_rows
         if self.parallel:
-            run_rows(step, self.n, *args)
+            run_rows(K.step_rows, self.n, *args)
         else:
-            step(*args, 0, self.n)
+            K.step_rows(*args, 0, self.n)
 
     def _finish(self, active: np.ndarray, record: bool) -> None:
         """Observations, rewards and loss-of-control flags of the ``active`` rows (compiled);
