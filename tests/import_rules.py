@@ -17,6 +17,7 @@ counting imports inside functions too (they still tie the modules together).
 from __future__ import annotations
 
 import ast
+import functools
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -52,42 +53,58 @@ def _base(module: str, path: Path, node: ast.ImportFrom) -> str:
     return ".".join(pkg + ([node.module] if node.module else []))
 
 
-def import_edges(root: Path) -> tuple[dict[str, Path], list[Edge], list[Edge]]:
+def import_edges(
+    root: Path, overrides: dict[str, str] | None = None
+) -> tuple[dict[str, Path], list[Edge], list[Edge]]:
     """All project-internal imports under ``root``: ``(modules, edges, attribute uses)``.
 
     An attribute use ``Edge(source, target, (attr,), line)`` is ``alias.attr`` where ``alias``
-    names the imported module ``target``.
+    names the imported module ``target``. ``overrides`` maps a file's path relative to ``root``
+    to the text to read instead of the file's (the tests break the rules that way).
     """
     mods = module_names(root)
     edges: list[Edge] = []
     attrs: list[Edge] = []
+    overrides = overrides or {}
     for module, path in mods.items():
-        tree = ast.parse(path.read_text(), filename=str(path))
-        aliases: dict[str, str] = {}
-        for node in ast.walk(tree):
-            if isinstance(node, ast.Import):
-                for a in node.names:
-                    if a.name in mods:
-                        edges.append(Edge(module, a.name, ("",), node.lineno))
-                        if a.asname:
-                            aliases[a.asname] = a.name
-            elif isinstance(node, ast.ImportFrom):
-                base = _base(module, path, node)
-                for a in node.names:
-                    sub = f"{base}.{a.name}"
-                    if sub in mods:  # ``from pkg import module``
-                        edges.append(Edge(module, sub, ("",), node.lineno))
-                        aliases[a.asname or a.name] = sub
-                    elif base in mods:
-                        edges.append(Edge(module, base, (a.name,), node.lineno))
-        for node in ast.walk(tree):
-            if (
-                isinstance(node, ast.Attribute)
-                and isinstance(node.value, ast.Name)
-                and node.value.id in aliases
-            ):
-                attrs.append(Edge(module, aliases[node.value.id], (node.attr,), node.lineno))
+        rel = path.relative_to(root).as_posix()
+        e, a = _file_edges(module, path, overrides.get(rel), frozenset(mods))
+        edges += e
+        attrs += a
     return mods, edges, attrs
+
+
+@functools.lru_cache(maxsize=4096)
+def _file_edges(module: str, path: Path, text: str | None, mods: frozenset[str]):
+    """Edges and attribute uses of one file (cached: every file is parsed once per text)."""
+    edges: list[Edge] = []
+    attrs: list[Edge] = []
+    tree = ast.parse(path.read_text() if text is None else text, filename=str(path))
+    aliases: dict[str, str] = {}
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Import):
+            for a in node.names:
+                if a.name in mods:
+                    edges.append(Edge(module, a.name, ("",), node.lineno))
+                    if a.asname:
+                        aliases[a.asname] = a.name
+        elif isinstance(node, ast.ImportFrom):
+            base = _base(module, path, node)
+            for a in node.names:
+                sub = f"{base}.{a.name}"
+                if sub in mods:  # ``from pkg import module``
+                    edges.append(Edge(module, sub, ("",), node.lineno))
+                    aliases[a.asname or a.name] = sub
+                elif base in mods:
+                    edges.append(Edge(module, base, (a.name,), node.lineno))
+    for node in ast.walk(tree):
+        if (
+            isinstance(node, ast.Attribute)
+            and isinstance(node.value, ast.Name)
+            and node.value.id in aliases
+        ):
+            attrs.append(Edge(module, aliases[node.value.id], (node.attr,), node.lineno))
+    return tuple(edges), tuple(attrs)
 
 
 def layer(module: str) -> int:
@@ -145,9 +162,10 @@ def cycles(modules, edges: list[Edge]) -> list[list[str]]:
     return found
 
 
-def violations(root: Path) -> list[str]:
-    """Every broken rule under ``root``, one readable line each (empty: all rules hold)."""
-    mods, edges, attrs = import_edges(root)
+def violations(root: Path, overrides: dict[str, str] | None = None) -> list[str]:
+    """Every broken rule under ``root``, one readable line each (empty: all rules hold);
+    ``overrides`` as for :func:`import_edges`."""
+    mods, edges, attrs = import_edges(root, overrides)
     out = []
     for e in edges:
         where = f"{mods[e.source].relative_to(root)}:{e.line}"

@@ -3,12 +3,11 @@ each kind of breach (a reverse import, a private cross-import, a cycle) when one
 
 from __future__ import annotations
 
-import shutil
 from pathlib import Path
 
 import pytest
 
-from tests.import_rules import PACKAGES, violations
+from tests.import_rules import violations
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -17,17 +16,9 @@ def test_the_project_keeps_its_import_rules():
     assert violations(ROOT) == []
 
 
-@pytest.fixture
-def tree(tmp_path):
-    """A copy of the project's packages to break."""
-    for pkg in PACKAGES:
-        shutil.copytree(ROOT / pkg, tmp_path / pkg, ignore=shutil.ignore_patterns("__pycache__"))
-    assert violations(tmp_path) == []
-    return tmp_path
-
-
-def _append(path: Path, text: str) -> None:
-    path.write_text(path.read_text() + "\n" + text + "\n")
+def _appended(file: str, text: str) -> dict[str, str]:
+    """The project with ``text`` appended to ``file`` (read instead of the file)."""
+    return {file: (ROOT / file).read_text() + "\n" + text + "\n"}
 
 
 @pytest.mark.parametrize(
@@ -62,14 +53,11 @@ def _append(path: Path, text: str) -> None:
         ("spaceplane_env/dynamics/layout.py", "from . import plant", "import cycle"),
     ],
 )
-def test_a_broken_rule_is_reported(tree, file, line, expected):
-    _append(tree / file, line)
-    found = violations(tree)
+def test_a_broken_rule_is_reported(file, line, expected):
+    found = violations(ROOT, _appended(file, line))
     assert any(expected in v for v in found), found
 
 
-def test_private_names_inside_one_unit_are_allowed(tree):
-    _append(
-        tree / "spaceplane_env/envs/core.py", "from spaceplane_env.envs._kernels import wrap_pi"
-    )
-    assert violations(tree) == []
+def test_private_names_inside_one_unit_are_allowed():
+    extra = "from spaceplane_env.envs._kernels import wrap_pi"
+    assert violations(ROOT, _appended("spaceplane_env/envs/core.py", extra)) == []
