@@ -18,11 +18,10 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
-import subprocess
-import sys
 import tempfile
 from pathlib import Path
+
+from side_by_side import run_in
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -72,19 +71,9 @@ print(json.dumps({
 def measure(checkout: Path, slosh: bool) -> dict:
     """One cold measurement of ``checkout`` in a fresh interpreter and an empty numba cache."""
     with tempfile.TemporaryDirectory(prefix="numba-cold-") as cache:
-        env = dict(os.environ, NUMBA_CACHE_DIR=cache, PYTHONPATH=str(checkout))
         code = _CHILD.replace("SLOSH", repr(bool(slosh)))
-        out = subprocess.run(
-            [sys.executable, "-c", code],
-            cwd=checkout,
-            env=env,
-            capture_output=True,
-            text=True,
-            check=False,
-        )
-    if out.returncode != 0:
-        raise SystemExit(f"cold run in {checkout} failed:\n{out.stderr[-4000:]}")
-    return json.loads(out.stdout.strip().splitlines()[-1])
+        out = run_in(checkout, ["-c", code], "the cold run", NUMBA_CACHE_DIR=cache)
+    return json.loads(out.strip().splitlines()[-1])
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -22,19 +22,20 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 
 
-def _run(checkout: Path, script: str, args: list[str]) -> str:
-    env = dict(os.environ, PYTHONPATH=str(checkout))
+def run_in(checkout: Path, argv: list[str], what: str, **env_extra: str) -> str:
+    """Stdout of ``python ARGV`` run in ``checkout`` with it first on ``PYTHONPATH`` (and
+    ``env_extra`` in the environment); SystemExit with the tail of stderr if it fails."""
+    env = dict(os.environ, PYTHONPATH=str(checkout), **env_extra)
     out = subprocess.run(
-        [sys.executable, str(checkout / "benchmarks" / script), *args],
-        cwd=checkout,
-        env=env,
-        capture_output=True,
-        text=True,
-        check=False,
+        [sys.executable, *argv], cwd=checkout, env=env, capture_output=True, text=True, check=False
     )
     if out.returncode != 0:
-        raise SystemExit(f"{script} in {checkout} failed:\n{out.stderr[-4000:]}")
+        raise SystemExit(f"{what} in {checkout} failed:\n{out.stderr[-4000:]}")
     return out.stdout
+
+
+def _run(checkout: Path, script: str, args: list[str]) -> str:
+    return run_in(checkout, [str(checkout / "benchmarks" / script), *args], script)
 
 
 def main(argv: list[str] | None = None) -> int:
