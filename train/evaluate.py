@@ -44,6 +44,7 @@ from typing import Any
 
 import numpy as np
 
+from spaceplane_env.envs.episodes import run_episode
 from train.envs import ENV_ID, FixedFaults, suite_scenarios
 
 CLASSIC = ("indi", "ndi", "ndi-tss", "lqr", "mf-lqr")
@@ -306,19 +307,8 @@ def run_episodes(
             # A learned model flies the action mode and allocation it was trained with.
             env = env_for(getattr(pol, "env_overrides", {}))
             for seed in seeds:
-                obs, info = env.reset(seed=int(seed))
                 pol.reset()
-                start = True
-                ret, steps, done = 0.0, 0, False
-                while not done:
-                    action, _ = pol.predict(
-                        obs, episode_start=np.array([start]), deterministic=True
-                    )
-                    start = False
-                    obs, reward, terminated, truncated, info = env.step(action)
-                    ret += float(reward)
-                    steps += 1
-                    done = terminated or truncated
+                _, info, ret, steps = run_episode(env, pol, seed=int(seed))
                 rows.append(_episode_row(spec.label, sc_name, mach, seed, steps, ret, info))
                 if bar is not None:
                     bar.update(1)
