@@ -54,7 +54,6 @@ def run_policy_episode(
     if faults:
         env = FaultScenario(env, list(faults))
     policy = make_policy(controller, env)
-    policy.reset()
     trace, info, total, steps = run_episode(env, policy, seed=seed)
     metrics = dict(info.get("metrics") or env.unwrapped.episode_metrics())
     metrics["return"] = total

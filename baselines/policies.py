@@ -21,7 +21,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from spaceplane_env.envs import layout as Kn
+from spaceplane_env.envs import layout as EL
 
 __all__ = [
     "ClassicPolicy",
@@ -159,7 +159,7 @@ class ClassicPolicy:
         obs = np.asarray(observation, dtype=np.float64)
         single = obs.ndim == 1
         batch = obs[None] if single else obs
-        if batch.ndim != 2 or batch.shape[1] < Kn.N_OBS_BASE:
+        if batch.ndim != 2 or batch.shape[1] < EL.N_OBS_BASE:
             raise ValueError(f"observation must be (n_obs,) or (n_envs, n_obs), got {obs.shape}")
         if not np.all(np.isfinite(batch)):
             raise ValueError("observation contains non-finite values")
@@ -171,13 +171,13 @@ class ClassicPolicy:
         )
         actions = np.zeros((len(batch), n_act), dtype=np.float32)
         for i, o in enumerate(batch):
-            ctrl = self._controller(i, o[Kn.O_MACH])
+            ctrl = self._controller(i, o[EL.O_MACH])
             if starts[i]:
                 ctrl.reset()
                 if self._alloc[i] is not None:
                     self._alloc[i].reset()
-            meas = o[Kn.O_ANGLES : Kn.O_OMEGA_DOT + 3]
-            eta = ctrl.command(meas, o[Kn.O_CMD : Kn.O_CMD + 3])
+            meas = o[EL.O_ANGLES : EL.O_OMEGA_DOT + 3]
+            eta = ctrl.command(meas, o[EL.O_CMD : EL.O_CMD + 3])
             if self.action_mode == "moment_fractions":
                 actions[i] = eta
             else:

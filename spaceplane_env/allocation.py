@@ -205,7 +205,8 @@ def engine_geometry(plant, x: np.ndarray) -> EngineGeometry:
 class ActuatorFaults:
     """What a fault-aware allocator is told: engines out and engines stuck (1-based numbers).
 
-    stuck: mapping engine -> (eps_rad, psi_rad) relative to the gimbal zero.
+    out: engines out, kept sorted (two reports of the same faults compare equal); stuck:
+    mapping engine -> (eps_rad, psi_rad) relative to the gimbal zero.
     """
 
     out: tuple[int, ...] = ()
@@ -215,6 +216,7 @@ class ActuatorFaults:
         for e in tuple(self.out) + tuple(self.stuck):
             if e not in (1, 2, 3):
                 raise ValueError(f"engine must be 1, 2 or 3, got {e}")
+        object.__setattr__(self, "out", tuple(sorted(self.out)))
 
     def thrust_scale(self) -> np.ndarray:
         s = np.ones(3)

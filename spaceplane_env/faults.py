@@ -133,29 +133,23 @@ class FaultSpec:
         return {k: (list(v) if isinstance(v, tuple) else v) for k, v in out.items()}
 
 
-# Text spellings of the fault types (the first of each is the canonical one).
-_KINDS = {
-    "engine_out": ("out", "engine-out", "engine_out"),
-    "stuck_nozzle": ("stuck", "stuck_nozzle"),
-    "thrust_deviation": ("thrust", "thrust_deviation"),
-    "thrust_fluctuation": ("fluct", "fluctuation", "thrust_fluctuation"),
-    "gimbal_dynamics": ("gimbal", "gimbal_dynamics"),
-    "sensor_noise": ("noise", "sensor_noise"),
-    "sensor_bias": ("bias", "sensor_bias"),
-    "sensor_delay": ("delay", "sensor_delay"),
+# The text form of each fault type and its spellings (the form's own word first).
+_TEXT = {
+    "engine_out": ("out:ENGINE", ("out", "engine-out", "engine_out")),
+    "stuck_nozzle": ("stuck:ENGINE:EPS_DEG:PSI_DEG", ("stuck", "stuck_nozzle")),
+    "thrust_deviation": ("thrust:SCALE[:ENGINE]", ("thrust", "thrust_deviation")),
+    "thrust_fluctuation": (
+        "fluct:AMPLITUDE:PERIOD_S[:ENGINE]",
+        ("fluct", "fluctuation", "thrust_fluctuation"),
+    ),
+    "gimbal_dynamics": ("gimbal:RATE_LIMIT_DPS:LAG_S", ("gimbal", "gimbal_dynamics")),
+    "sensor_noise": ("noise:SIGNAL:STD", ("noise", "sensor_noise")),
+    "sensor_bias": ("bias:SIGNAL:BX,BY,BZ", ("bias", "sensor_bias")),
+    "sensor_delay": ("delay:SIGNAL:DELAY_S", ("delay", "sensor_delay")),
 }
-_KIND_OF = {alias: ftype for ftype, aliases in _KINDS.items() for alias in aliases}
+_KIND_OF = {alias: ftype for ftype, (_, aliases) in _TEXT.items() for alias in aliases}
 #: The text forms, for messages and help texts.
-FAULT_FORMS = (
-    "out:ENGINE",
-    "stuck:ENGINE:EPS_DEG:PSI_DEG",
-    "thrust:SCALE[:ENGINE]",
-    "fluct:AMPLITUDE:PERIOD_S[:ENGINE]",
-    "gimbal:RATE_LIMIT_DPS:LAG_S",
-    "noise:SIGNAL:STD",
-    "bias:SIGNAL:BX,BY,BZ",
-    "delay:SIGNAL:DELAY_S",
-)
+FAULT_FORMS = tuple(form for form, _ in _TEXT.values())
 
 
 def _text_number(text: str, what: str, whole: str) -> float:
@@ -201,7 +195,7 @@ def parse_fault_text(text: str) -> dict[str, Any]:
             f"fault {whole!r}: unknown fault {kind!r}; use one of {', '.join(FAULT_FORMS)} "
             "or a JSON spec"
         )
-    form = FAULT_FORMS[list(_KINDS).index(ftype)]
+    form = _TEXT[ftype][0]
     n_min = form.count(":") - form.count("[")
     n_max = form.count(":")
     if not n_min <= len(parts) <= n_max:
@@ -414,7 +408,13 @@ def apply_fault(fi, spec: FaultSpec, index: int = 0, time_s: float = 0.0) -> Non
 
 
 #: Fault types that change the plant (its parameter row); the others corrupt the sensors.
-PLANT_FAULT_TYPES = FAULT_TYPES[:5]
+PLANT_FAULT_TYPES = (
+    "engine_out",
+    "stuck_nozzle",
+    "thrust_deviation",
+    "thrust_fluctuation",
+    "gimbal_dynamics",
+)
 
 
 def apply_to_row(P: np.ndarray, spec: FaultSpec) -> None:

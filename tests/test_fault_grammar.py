@@ -5,7 +5,6 @@ train.evaluate``) accepts every spelling; ``evaluate`` and ``replay`` fly the sa
 from __future__ import annotations
 
 import json
-import math
 
 import pytest
 
@@ -142,20 +141,6 @@ def test_train_evaluate_and_campaign_take_every_spelling(tmp_path, capsys):
     assert "measures angles and rates exactly" in capsys.readouterr().err
 
 
-def _same(a, b):
-    """Metric values equal, reading None / "inf" / "-inf" (the two JSON spellings of a missing
-    or infinite value) alike."""
-
-    def norm(v):
-        if v is None or v in ("inf", "-inf"):
-            return "not finite"
-        if isinstance(v, float) and not math.isfinite(v):
-            return "not finite"
-        return v
-
-    return {k: norm(v) for k, v in a.items()} == {k: norm(b[k]) for k in a}
-
-
 @pytest.mark.parametrize(
     "extra",
     [
@@ -192,4 +177,4 @@ def test_evaluate_and_replay_report_the_same_metrics(extra, capsys):
     assert main(["replay", *argv]) == 0
     rp = _json(capsys)["metrics"]
     metrics = {k: v for k, v in ev.items() if k in rp}
-    assert len(metrics) >= 15 and _same(metrics, rp)
+    assert len(metrics) >= 15 and metrics == rp

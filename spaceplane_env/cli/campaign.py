@@ -25,10 +25,10 @@ def run(args: argparse.Namespace) -> int:
         raise ValueError(f"workers must be >= 1, got {args.workers}")
     specs = campaign_specs(args.name, args.controller, args.runs, args.seed, args.allocation)
     if args.fault:
-        from spaceplane_env.faults import parse_fault
+        from spaceplane_env.faults import parse_fault_text
 
         for f in args.fault:
-            parse_fault(f, 90.0)  # the grammar here; each run checks the angles on its plant
+            parse_fault_text(f)  # a misspelling fails here; each run checks its own ranges
         for spec in specs:
             spec["faults"] = list(spec["faults"]) + list(args.fault)
     t0 = time.perf_counter()

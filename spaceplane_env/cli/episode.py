@@ -45,7 +45,11 @@ def add_episode_arguments(p: argparse.ArgumentParser, *, task_default: str | Non
         metavar="SPEC",
         help="fault, repeatable: " + " | ".join(FAULT_FORMS) + ", @T for the onset, or JSON",
     )
-    p.add_argument("--allocation", default="thesis", choices=("thesis", "roll-tvc"))
+    p.add_argument(
+        "--allocation",
+        choices=("thesis", "roll-tvc"),
+        help="actuator assignment (default: a trained model's own, else thesis)",
+    )
     p.add_argument(
         "--fault-aware",
         action="store_true",
@@ -70,8 +74,8 @@ def add_episode_arguments(p: argparse.ArgumentParser, *, task_default: str | Non
 
 @dataclass
 class Episode:
-    """One flown episode: its trace, last ``info``, return, steps, the policy's name and the
-    faults as specs."""
+    """One flown episode: its trace, last ``info``, return, steps, the policy's name, the
+    faults as specs and the actuator assignment it flew with."""
 
     trace: Any
     info: dict
@@ -79,6 +83,23 @@ class Episode:
     n_steps: int
     name: str
     faults: list
+    allocation: str
+
+
+def json_safe(obj):
+    """A JSON-friendly copy of ``obj`` (what both commands print): numpy arrays and scalars as
+    lists and numbers, dataclasses as dicts, a non-finite number as None."""
+    if isinstance(obj, dict):
+        return {str(k): json_safe(v) for k, v in obj.items()}
+    if isinstance(obj, list | tuple):
+        return [json_safe(v) for v in obj]
+    if hasattr(obj, "tolist"):
+        return json_safe(obj.tolist())
+    if hasattr(obj, "__dataclass_fields__"):
+        return {k: json_safe(getattr(obj, k)) for k in obj.__dataclass_fields__}
+    if isinstance(obj, float) and not math.isfinite(obj):
+        return None
+    return obj
 
 
 def fly(args: argparse.Namespace, progress: bool = False) -> Episode:
@@ -100,7 +121,7 @@ def fly(args: argparse.Namespace, progress: bool = False) -> Episode:
     if args.model is not None:
         # the model first: the env must be built with the action mode it was trained on
         policy, overrides = load_trained(args.model, args.algo)
-    if args.allocation != "thesis" or "allocation" not in overrides:
+    if args.allocation is not None:
         overrides["allocation"] = args.allocation
     if args.fault_aware:
         overrides.update(fault_aware=True, fault_shutdown=not args.no_shutdown)
@@ -112,7 +133,7 @@ def fly(args: argparse.Namespace, progress: bool = False) -> Episode:
     finally:
         env.close()
     name = (args.controller or "indi") if args.model is None else Path(args.model).stem
-    return Episode(trace, info, total, n, name, faults)
+    return Episode(trace, info, total, n, name, faults, env.unwrapped.fleet.allocation)
 
 
 def make_env(
@@ -141,7 +162,7 @@ def make_env(
     if duration_s is not None:
         if not (math.isfinite(duration_s) and duration_s > 0):
             raise ValueError(f"--duration must be a positive number of seconds, got {duration_s}")
-        kwargs["max_episode_steps"] = max(1, round(duration_s / 0.04))
+        kwargs["max_episode_steps"] = max(1, round(duration_s / CONTROL_DT_S))
         kwargs["horizon_steps"] = kwargs["max_episode_steps"]
     env = gym.make(ENV_ID, **kwargs)
     if faults:

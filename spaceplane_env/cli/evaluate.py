@@ -24,7 +24,7 @@ import argparse
 import json
 import math
 
-from spaceplane_env.cli.episode import Episode, add_episode_arguments, fly
+from spaceplane_env.cli.episode import Episode, add_episode_arguments, fly, json_safe
 
 AXES = ("alpha", "beta", "sigma")
 
@@ -41,16 +41,6 @@ def parse_command(text: str) -> tuple[str, float]:
     if not math.isfinite(deg) or deg == 0.0 or abs(deg) > 30.0:
         raise ValueError(f"command must be non-zero and within +-30 deg, got {deg}")
     return name, deg
-
-
-def _json_safe(obj):
-    if isinstance(obj, float):
-        return obj if math.isfinite(obj) else None
-    if isinstance(obj, dict):
-        return {k: _json_safe(v) for k, v in obj.items()}
-    if isinstance(obj, list | tuple):
-        return [_json_safe(v) for v in obj]
-    return obj
 
 
 def evaluate(
@@ -97,14 +87,14 @@ def summarize(args: argparse.Namespace, ep: Episode) -> dict:
         "mach": float(args.mach),
         "command": {"axis": axis, "deg": deg},
         "faults": list(args.fault or []),
-        "allocation": args.allocation,
+        "allocation": ep.allocation,
         "fault_aware": bool(args.fault_aware),
         "shutdown": list(ep.info.get("shutdown", [])),
         "duration_s": args.duration,
         "seed": args.seed,
     }
     out.update(metrics)
-    return _json_safe(out)
+    return json_safe(out)
 
 
 def run(args: argparse.Namespace) -> int:

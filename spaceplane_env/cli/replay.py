@@ -26,47 +26,20 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
 from pathlib import Path
 from typing import Any
 
-from spaceplane_env.cli.episode import (
-    add_episode_arguments,
-    fly,
-)
-
-CONTROLLERS = ("indi", "ndi", "ndi-tss", "lqr", "mf-lqr")
-
-
-def _jsonable(obj):
-    if isinstance(obj, dict):
-        return {str(k): _jsonable(v) for k, v in obj.items()}
-    if isinstance(obj, list | tuple):
-        return [_jsonable(v) for v in obj]
-    if hasattr(obj, "tolist"):
-        return obj.tolist()
-    if hasattr(obj, "__dataclass_fields__"):
-        return {k: _jsonable(getattr(obj, k)) for k in obj.__dataclass_fields__}
-    if isinstance(obj, float) and not math.isfinite(obj):
-        return None if math.isnan(obj) else ("inf" if obj > 0 else "-inf")
-    return obj
+from spaceplane_env.cli.episode import add_episode_arguments, fly, json_safe
 
 
 def run(args: argparse.Namespace) -> int:
     ep = fly(args, progress=True)
-    trace, info, total, n, name, faults = (
-        ep.trace,
-        ep.info,
-        ep.total_reward,
-        ep.n_steps,
-        ep.name,
-        ep.faults,
-    )
+    trace, info, total, n, name = ep.trace, ep.info, ep.total_reward, ep.n_steps, ep.name
     trace.metadata.update(
         {
             "controller": name,
             "seed": args.seed,
-            "faults": faults,
+            "faults": ep.faults,
             "task": args.task or "default",
             "name": f"{name} M{args.mach:g}" + (" " + " ".join(args.fault) if args.fault else ""),
         }
@@ -75,12 +48,12 @@ def run(args: argparse.Namespace) -> int:
         "controller": name,
         "mach": args.mach,
         "seed": args.seed,
-        "faults": faults,
+        "faults": ep.faults,
         "steps": n,
         "duration_s": float(trace.t_s[-1]) if len(trace) else 0.0,
         "return": total,
         "terminated": bool(info.get("lost_control", False)),
-        "metrics": _jsonable(info.get("metrics")),
+        "metrics": json_safe(info.get("metrics")),
     }
     if args.rrd:
         from spaceplane_env.viz.rerun_adapter import write_rrd
@@ -102,7 +75,7 @@ def run(args: argparse.Namespace) -> int:
         )
         summary["png"] = str(args.png)
     if args.json:
-        print(json.dumps(_jsonable(summary), indent=2))
+        print(json.dumps(json_safe(summary), indent=2))
     else:
         print(
             f"{name} at Mach {args.mach:g}: {n} steps ({summary['duration_s']:.2f} s), "

@@ -231,10 +231,6 @@ def parse_task(task: Any, cfg: dict) -> Task:
     raise ValueError(f"task type must be 'step' or 'random', got {ttype!r}")
 
 
-def _fault_key(faults: ActuatorFaults) -> tuple:
-    return tuple(sorted(faults.out)), tuple(sorted(faults.stuck.items()))
-
-
 class Fleet:
     """``n`` vehicles stepped together by one call of the compiled plant kernel.
 
@@ -369,14 +365,14 @@ class Fleet:
         self.episode = np.zeros(n, dtype=np.int64)
         self._all = np.ones(n, dtype=bool)
         # per vehicle: the allocator of the external assignment (roll-tvc, or any fault-aware
-        # one), its nominal geometry and trim moment, what it was told, the engines shut down
+        # one), what it was told, the engines shut down
         self._alloc: list = [None] * n
-        self._geometry: list = [None] * n
-        self._m_trim: list = [None] * n
         self._told: list = [None] * n
         self.shut_down: list[list[int]] = [[] for _ in range(n)]
         # the plant's batch driver for this batch size (the env step itself runs K.step_rows)
         self.lockstep = bool(slosh_lockstep) and nx > L.N_RIGID
+        # the compiled step's switches, None or True (numba prunes a None branch: K.step_rows)
+        self._switches = (True if self.lockstep else None, None if nx == L.N_RIGID else True)
         self.step_fn = step_function(n, nx, self.lockstep)
         # large batches split the compiled step between threads (dynamics/threads.py)
         self.parallel = self.step_fn is drivers.step_batch_threads
@@ -461,8 +457,6 @@ class Fleet:
         self.X0[k] = rows.x0
         if self.mode == K.MODE_EXTERNAL:
             self._alloc[k] = make_allocator(self.allocation, rows.geometry)
-            self._geometry[k] = rows.geometry
-            self._m_trim[k] = rows.trim_moment_b
             self._told[k] = ActuatorFaults()
         self._vehicle_set[k] = True
         self._pnom_dirty[k] = True
@@ -610,16 +604,13 @@ class Fleet:
             if fi.stuck[k, e] and e + 1 not in out
         }
         known = ActuatorFaults(out=out, stuck=stuck)
-        if _fault_key(known) == _fault_key(self._told[k]):
+        if known == self._told[k]:
             return
+        rows = self.vehicle(self.mach[k])
         if self.fault_shutdown and stuck:
             acc = self.cfg["accommodation"]
             plan = plan_shutdowns(
-                self.allocation,
-                self._geometry[k],
-                known,
-                self._m_trim[k],
-                margin=float(acc["margin"]),
+                self.allocation, rows.geometry, known, rows.trim_moment_b, margin=acc["margin"]
             )
             at = self.time_s(k) + float(acc["shutdown_delay_s"])
             cuts = [
@@ -631,7 +622,7 @@ class Fleet:
             if cuts:
                 fi.schedule(cuts, index=k)
         self._told[k] = known
-        self._alloc[k] = make_allocator(self.allocation, self._geometry[k], known)
+        self._alloc[k] = make_allocator(self.allocation, rows.geometry, known)
 
     # ------------------------------------------------------------------ step
     def check_actions(self, a: np.ndarray, active: np.ndarray | None = None) -> None:
@@ -739,8 +730,7 @@ class Fleet:
             fi.noise_std,
             self._noise_z,
             use_delay,
-            True if self.lockstep else None,  # None, not False: see K.step_rows
-            None if self.nx == L.N_RIGID else True,
+            *self._switches,
         )
         if self.parallel:
             run_rows(K.step_rows, self.n, *args)

@@ -22,6 +22,7 @@ from spaceplane_env.allocation import ThesisAllocator, engine_geometry
 from spaceplane_env.dynamics import Plant
 from spaceplane_env.dynamics import layout as L
 from spaceplane_env.envs import layout as O
+from spaceplane_env.envs._kernels import observation_bounds
 from spaceplane_env.envs.core import load_config, parse_task
 from spaceplane_env.faults import apply_to_row, parse_scenario
 
@@ -69,8 +70,6 @@ class ReferenceTVCAttitude:
         self.limits[0:6:2] = self.geometry.eps_max_rad
         self.limits[1:6:2] = self.geometry.psi_max_rad
         self.limits[6] = self.geometry.rcs_max_nm
-        from spaceplane_env.envs._kernels import observation_bounds
-
         lim = float(max(self.geometry.eps_max_rad.max(), self.geometry.psi_max_rad.max()))
         self.obs_low, self.obs_high = observation_bounds(self.n_action, lim)
 
