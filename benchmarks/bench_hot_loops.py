@@ -3,8 +3,8 @@
     .venv/bin/python benchmarks/bench_hot_loops.py
     .venv/bin/python benchmarks/side_by_side.py --reference DIR hot_loops
 
-Prints the best of 7 blocks of: the plant's batch of one (``kernel.step_batch_serial``), a
-serial batch of 256 (``kernel.step_batch_indexed_serial``), ``env.step`` of the registered env
+Prints the best of 7 blocks of: the plant's batch of one (``batch.step_batch_serial``), a
+serial batch of 256 (``batch.step_batch_indexed_serial``), ``env.step`` of the registered env
 with the trace off, and the vector env's step at N = 256 (all at M15, zero or trim commands).
 Only figures of one run (or of one ``side_by_side.py`` run) compare.
 """
@@ -17,8 +17,7 @@ import gymnasium as gym
 import numpy as np
 
 import spaceplane_env  # noqa: F401
-from spaceplane_env.dynamics import Plant
-from spaceplane_env.dynamics import kernel as K
+from spaceplane_env.dynamics import Plant, batch
 from spaceplane_env.dynamics.layout import N_AUX, X_GIMBAL
 from spaceplane_env.envs import ENV_ID
 
@@ -53,8 +52,8 @@ def main() -> int:
     vec = gym.make_vec(ENV_ID, num_envs=n)
     vec.reset(seed=0)
     av = np.zeros((n, 3), np.float32)
-    r1 = best(lambda: K.step_batch_serial(*one, mt, xo, aux), 3000)
-    rb = best(lambda: K.step_batch_indexed_serial(X, U, P, AT, mt, idx, XO, AUX), 20) * n
+    r1 = best(lambda: batch.step_batch_serial(*one, mt, xo, aux), 3000)
+    rb = best(lambda: batch.step_batch_indexed_serial(X, U, P, AT, mt, idx, XO, AUX), 20) * n
     re = best(lambda: env.step(a), 2000)
     rv = best(lambda: vec.step(av), 20) * n
     print(f"plant batch of one          {r1:12,.0f} steps/s")

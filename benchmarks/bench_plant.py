@@ -4,7 +4,7 @@ Run: ``.venv/bin/python benchmarks/bench_plant.py [--batch 256] [--seconds 2] [-
 
 Prints plant steps per second for
 - the single vehicle through the compiled batch-of-one kernel with preallocated arrays
-  (``kernel.step_batch_serial``, what an env's hot loop calls),
+  (``batch.step_batch_serial``, what an env's hot loop calls),
 - the single vehicle through ``Plant.step`` (Python API: copies and checks included),
 - a batch of N vehicles through the parallel driver that ``Plant.step_batch`` uses (the
   calling thread plus persistent workers, ``drivers.step_batch_threads``; on Linux
@@ -18,9 +18,9 @@ line's wall rate approaches 2x the serial per-CPU-second rate.
 Targets (plant issue, Done-when 5): single >= 50,000 steps/s, batch >= 500,000 vehicle-steps/s
 on 2 cores, slosh off and on (slosh issue, Done-when 5). With slosh on, batches of two or more
 run their vehicles in lockstep groups of up to 32 with the coupled slosh kernel vectorized
-across them (``kernel._advance_lanes``, ``slosh.slosh_rhs_lanes``); a batch of one takes the
+across them (``lanes._advance_lanes``, ``slosh_lanes.slosh_rhs_lanes``); a batch of one takes the
 one-vehicle path. The parallel kernel uses numba's
-workqueue threading layer unless NUMBA_THREADING_LAYER says otherwise (see dynamics/kernel.py).
+workqueue threading layer unless NUMBA_THREADING_LAYER says otherwise (see dynamics/batch.py).
 """
 
 from __future__ import annotations
@@ -97,9 +97,8 @@ def main(argv=None) -> None:
 
     import numba
 
-    from spaceplane_env.dynamics import Plant
+    from spaceplane_env.dynamics import Plant, batch
     from spaceplane_env.dynamics import drivers as D
-    from spaceplane_env.dynamics import kernel as K
     from spaceplane_env.dynamics.layout import N_AUX
 
     if args.threads:
@@ -141,7 +140,7 @@ def main(argv=None) -> None:
         AT1, MT1 = p._tables(1)  # MT1: the one shared mass-table row (~2 MB)
 
         def single_kernel():
-            K.step_batch_serial(X1, U1, P1, AT1, MT1, XO1, AUX)
+            batch.step_batch_serial(X1, U1, P1, AT1, MT1, XO1, AUX)
             X1[:] = XO1
             restart(X1, X10)
 
@@ -178,25 +177,25 @@ def main(argv=None) -> None:
         ATn, MTn = p._tables(n)  # per-row aero tables, one shared mass-table row
         XOn = np.empty_like(X)
         X0n = X.copy()
-        K.step_batch_indexed_parallel(X.copy(), U, P, ATn, MTn, IDXn, XOn, AUXn)  # layer up
+        batch.step_batch_indexed_parallel(X.copy(), U, P, ATn, MTn, IDXn, XOn, AUXn)  # layer up
         for fn, how in (
             (
                 D.step_batch_threads,
                 f"parallel ({numba.get_num_threads()} threads: caller + workers, Plant.step_batch)",
             ),
             (
-                K.step_batch_indexed_parallel,
+                batch.step_batch_indexed_parallel,
                 f"numba prange ({numba.get_num_threads()} threads, {numba.threading_layer()})",
             ),
-            (K.step_batch_indexed_serial, "serial kernel (1 thread)"),
+            (batch.step_batch_indexed_serial, "serial kernel (1 thread)"),
         ):
 
-            def batch(fn=fn):
+            def step_all(fn=fn):
                 fn(X, U, P, ATn, MTn, IDXn, XOn, AUXn)
                 X[:] = XOn
                 restart(X, X0n)
 
-            r = _rate(batch, args.seconds, per_call=n)
+            r = _rate(step_all, args.seconds, per_call=n)
             target = "; target 500,000 on 2 cores" if fn is D.step_batch_threads else ""
             print(
                 f"batch of {n}{what}, {how}: {r:,.0f} vehicle-steps/s "

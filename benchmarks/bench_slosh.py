@@ -14,7 +14,8 @@ import argparse
 import numpy as np
 from numba import njit
 
-from spaceplane_env.dynamics.slosh import (
+from spaceplane_env.dynamics.slosh import pack_modes, slosh_coupled_rhs, slosh_rhs_flat
+from spaceplane_env.dynamics.slosh_lanes import (
     LANES,
     LR_FX,
     LR_FY,
@@ -39,9 +40,6 @@ from spaceplane_env.dynamics.slosh import (
     N_LANE_ROWS,
     _ix,
     lane_scratch_size,
-    pack_modes,
-    slosh_coupled_rhs,
-    slosh_rhs_flat,
     slosh_rhs_lanes,
 )
 
@@ -115,7 +113,7 @@ def _bench_loop_lanes(n_calls, n_lanes, w, m, f, mr, cr, jr, mm, pos, dirs, k, c
     for i in range(n_calls):
         # a changing state, so that nothing can be hoisted out of the loop
         A[_ix(LR_WX, i % n_lanes)] = 1e-3 * (i % 7)
-        slosh_rhs_lanes(n, n_lanes, M, S, Q, A, T)
+        slosh_rhs_lanes(n, n_lanes, M, S, Q, A, T, False)
         acc += A[_ix(LR_OY, 0)]
     return acc
 

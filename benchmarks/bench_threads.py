@@ -71,8 +71,7 @@ def main(argv=None) -> None:
 
 
 def _plant_drivers(seconds: float) -> None:
-    from spaceplane_env.dynamics import Plant, native_rows
-    from spaceplane_env.dynamics import kernel as K
+    from spaceplane_env.dynamics import Plant, batch, native_rows
     from spaceplane_env.dynamics.layout import N_AUX
 
     p = Plant.from_config(15.0)
@@ -82,8 +81,8 @@ def _plant_drivers(seconds: float) -> None:
         AT, MT = p._tables(n)
         a = (X, U, p.batch_params(n), AT, MT, np.zeros(n, dtype=np.int64))
         a = (*a, np.empty_like(X), np.empty((n, N_AUX)))
-        t_half = _per_call(lambda a=a, n=n: K.step_rows_indexed(*a, 0, n // 2), seconds)
-        t_py = _per_call(lambda a=a, n=n: run_rows(K.step_rows_indexed, n, *a), seconds)
+        t_half = _per_call(lambda a=a, n=n: batch.step_rows_indexed(*a, 0, n // 2), seconds)
+        t_py = _per_call(lambda a=a, n=n: run_rows(batch.step_rows_indexed, n, *a), seconds)
         line = (
             f"plant batch of {n:3d}: half serially {t_half * 1e6:7.1f} us; Python workers "
             f"{t_py * 1e6:7.1f} us (overhead {(t_py - t_half) * 1e6:5.1f} us)"

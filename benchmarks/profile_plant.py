@@ -31,7 +31,7 @@ import time
 
 
 def _demangle(name: str) -> str:
-    """``spaceplane_env.dynamics.kernel._advance_lanes`` from numba's mangled symbol."""
+    """``spaceplane_env.dynamics.lanes._advance_lanes`` from numba's mangled symbol."""
     m = re.match(r"_ZN(.*?)B\d", name)
     if not m:
         return name
@@ -67,9 +67,8 @@ def main(argv=None) -> int:
     os.environ["NUMBA_CACHE_DIR"] = os.path.join(tmp, "numba")  # before numba is imported
     import numpy as np
 
-    from spaceplane_env.dynamics import Plant
+    from spaceplane_env.dynamics import Plant, batch
     from spaceplane_env.dynamics import drivers as D
-    from spaceplane_env.dynamics import kernel as K
     from spaceplane_env.dynamics.layout import N_AUX
 
     n = args.batch
@@ -83,10 +82,10 @@ def main(argv=None) -> int:
     IDX = np.zeros(n, dtype=np.int64)
     XO = np.empty_like(X)
     AUX = np.empty((n, N_AUX))
-    fn = K.step_batch_indexed_serial if args.driver == "serial" else D.step_batch_threads
+    fn = batch.step_batch_indexed_serial if args.driver == "serial" else D.step_batch_threads
     print(f"compiling the kernel into {tmp} ...", flush=True)
     fn(X, U, P, AT, MT, IDX, XO, AUX)
-    compiled = K.step_rows_indexed if args.driver == "threads" else fn
+    compiled = batch.step_rows_indexed if args.driver == "threads" else fn
     lib = next(iter(compiled.overloads.values())).library
     syms = []
     for f in lib._final_module.functions:

@@ -41,12 +41,12 @@ def _appended(file: str, text: str) -> dict[str, str]:
         ),
         (
             "spaceplane_env/envs/core.py",
-            "from spaceplane_env.dynamics.kernel import _run_chunk",
+            "from spaceplane_env.dynamics.batch import _run_chunk",
             "private name",
         ),
         (
             "train/envs.py",
-            "from spaceplane_env.dynamics import kernel as KK\nKK._run_chunk",
+            "from spaceplane_env.dynamics import batch as KK\nKK._run_chunk",
             "uses the private name",
         ),
         # a cycle between two modules of one subpackage

@@ -13,9 +13,8 @@ import time
 import numpy as np
 import pytest
 
-from spaceplane_env.dynamics import Plant, _sync
+from spaceplane_env.dynamics import Plant, _sync, batch
 from spaceplane_env.dynamics import drivers as D
-from spaceplane_env.dynamics import kernel as K
 from spaceplane_env.dynamics import native_rows as NR
 from spaceplane_env.dynamics.layout import N_AUX
 
@@ -40,7 +39,7 @@ def _serial(X, U, P, AT, MT, idx, steps=3):
     X = X.copy()
     XO, AUX = np.empty_like(X), np.empty((X.shape[0], N_AUX))
     for _ in range(steps):
-        K.step_batch_indexed_serial(X, U, P, AT, MT, idx, XO, AUX)
+        batch.step_batch_indexed_serial(X, U, P, AT, MT, idx, XO, AUX)
         X[:] = XO
     return X, AUX
 
@@ -147,7 +146,7 @@ def test_forked_child_starts_its_own_workers():
 
 _EXIT_SCRIPT = """
 import numpy as np
-from spaceplane_env.dynamics import Plant, drivers as D, kernel as K
+from spaceplane_env.dynamics import Plant, batch, drivers as D
 from spaceplane_env.dynamics.layout import N_AUX
 p = Plant.from_config(15.0)
 n = 16

@@ -3,8 +3,7 @@
 import numpy as np
 import pytest
 
-from spaceplane_env.dynamics import Plant
-from spaceplane_env.dynamics import kernel as K
+from spaceplane_env.dynamics import Plant, equations
 from spaceplane_env.dynamics import params as fault
 from spaceplane_env.dynamics.layout import N_RIGID, P_AERO_ON, X_P, X_R, X_SLOSH
 from spaceplane_env.dynamics.slosh import rigid_part, slosh_angular_momentum
@@ -16,7 +15,7 @@ def splant():
 
 
 def _h_system(plant, x):
-    S = K.slosh_workspace(plant.mass_table, plant.n_x)
+    S = equations.slosh_workspace(plant.mass_table, plant.n_x)
     mm, mp, md = S[0], S[1], S[2]
     n = mm.size
     u = np.zeros(7)
@@ -34,7 +33,7 @@ def test_slosh_state_layout(splant):
     n = (splant.n_x - N_RIGID) // 4
     assert n == 9  # three tanks, three modes each
     assert splant.x_design.size == splant.n_x
-    S = K.slosh_workspace(splant.mass_table, splant.n_x)
+    S = equations.slosh_workspace(splant.mass_table, splant.n_x)
     assert S[0].size == n and np.all(S[0] > 0) and np.all(S[3] > 0)
 
 
@@ -79,25 +78,25 @@ def test_slosh_trimmed_run_stays_bounded(splant):
 def test_kernel_rigid_part_equals_slosh_rigid_part_bit_for_bit(splant):
     """The plant's flat, allocation-free rigid part (once per mass update) is the slosh
     package's rigid_part statement for statement: the same bits for random mass properties."""
-    n = K.slosh_n_modes(splant.n_x)
+    n = equations.slosh_n_modes(splant.n_x)
     rng = np.random.default_rng(3)
     o = 14 * n
     for _ in range(20):
-        W = K.slosh_buffer(splant.n_x)
-        K.slosh_load(splant.mass_table, W, n)
-        H = np.zeros(K.N_HELD)
+        W = equations.slosh_buffer(splant.n_x)
+        equations.slosh_load(splant.mass_table, W, n)
+        H = np.zeros(equations.N_HELD)
         com = rng.normal(0.0, 1.0, 3)
         J = rng.normal(0.0, 1e5, (3, 3))
         J = J @ J.T + 1e7 * np.eye(3)
-        H[K.H_COM : K.H_COM + 3] = com
-        H[K.H_J : K.H_J + 9] = J.ravel()
+        H[equations.H_COM : equations.H_COM + 3] = com
+        H[equations.H_J : equations.H_J + 9] = J.ravel()
         mass = 8e4 + rng.uniform(0.0, 1e4)
-        K._slosh_rigid_part(mass, H, W, n)
+        equations._slosh_rigid_part(mass, H, W, n)
         rc, rj = np.empty(3), np.empty((3, 3))
         mm, mp = W[:n].copy(), W[n : 4 * n].reshape(n, 3).copy()
         mr = rigid_part(mass, com, J, mm, mp, rc, rj)
-        assert mr == H[K.H_RIGID_MASS]
+        assert mr == H[equations.H_RIGID_MASS]
         assert np.array_equal(W[o : o + 3], rc) and np.array_equal(W[o + 3 : o + 12], rj.ravel())
-    H[K.H_COM : K.H_COM + 3] = 0.0
+    H[equations.H_COM : equations.H_COM + 3] = 0.0
     with pytest.raises(ValueError, match="slosh masses must be smaller"):
-        K._slosh_rigid_part(float(np.sum(W[:n])), H, W, n)
+        equations._slosh_rigid_part(float(np.sum(W[:n])), H, W, n)

@@ -13,16 +13,16 @@ import numba
 import numpy as np
 import pytest
 
-from spaceplane_env.dynamics import Plant
-from spaceplane_env.dynamics import kernel as K
+from spaceplane_env.dynamics import Plant, batch, equations, integrator, lanes
 from spaceplane_env.dynamics import slosh as SL
+from spaceplane_env.dynamics import slosh_lanes as SLL
 from spaceplane_env.dynamics.layout import A_STATUS, N_AUX, X_BETA, X_P, X_SLOSH
 from spaceplane_env.mass.slosh import slosh_modes
 
 N_MODES = 9
 
 
-def _lane_problem(seed, n_lanes=SL.LANES):
+def _lane_problem(seed, n_lanes=SLL.LANES):
     """Random vehicles (9 modes of 3 LO2-like tanks, perturbed per lane) in the lane layout,
     with the per-vehicle arrays of slosh_coupled_rhs beside them."""
     rng = np.random.default_rng(seed)
@@ -30,10 +30,10 @@ def _lane_problem(seed, n_lanes=SL.LANES):
     used = 0.3 * 1080.0 * np.pi * 4.0 * 5.2
     modes = SL.pack_modes([slosh_modes(tank, used, (15.0, 0.0, -1.0))] * 3)
     n = modes[0].size
-    L = SL.LANES
+    L = SLL.LANES
     M = np.zeros((14 * n, L))
     S = np.zeros((4 * n, L))
-    A = np.zeros((SL.N_LANE_ROWS, L))
+    A = np.zeros((SLL.N_LANE_ROWS, L))
     cases = []
     for lane in range(n_lanes):
         mm = modes[0] * rng.uniform(0.8, 1.2, n)
@@ -53,27 +53,27 @@ def _lane_problem(seed, n_lanes=SL.LANES):
         M[:, lane] = np.concatenate([mm, mp.ravel(), md.ravel(), mk.ravel(), mc.ravel()])
         S[: 2 * n, lane] = q.ravel()
         S[2 * n :, lane] = qd.ravel()
-        A[SL.LR_WX : SL.LR_WZ + 1, lane] = w
-        A[SL.LR_MX : SL.LR_MZ + 1, lane] = mo
-        A[SL.LR_FX : SL.LR_FZ + 1, lane] = f
-        A[SL.LR_MR, lane] = mr
-        A[SL.LR_RCX : SL.LR_RCZ + 1, lane] = rc
-        A[SL.LR_J00 : SL.LR_J22 + 1, lane] = rj[[0, 0, 0, 1, 1, 2], [0, 1, 2, 1, 2, 2]]
+        A[SLL.LR_WX : SLL.LR_WZ + 1, lane] = w
+        A[SLL.LR_MX : SLL.LR_MZ + 1, lane] = mo
+        A[SLL.LR_FX : SLL.LR_FZ + 1, lane] = f
+        A[SLL.LR_MR, lane] = mr
+        A[SLL.LR_RCX : SLL.LR_RCZ + 1, lane] = rc
+        A[SLL.LR_J00 : SLL.LR_J22 + 1, lane] = rj[[0, 0, 0, 1, 1, 2], [0, 1, 2, 1, 2, 2]]
         cases.append((w, mo, f, mr, rc, rj, mm, mp, md, mk, mc, q, qd))
     return n, M, S, A, cases
 
 
 def run_lanes(n, M, S, A, n_lanes):
     Mf, Sf, Af = M.ravel().copy(), S.ravel().copy(), A.ravel().copy()
-    Qf = np.zeros(2 * n * SL.LANES)
-    SL.slosh_rhs_lanes(n, n_lanes, Mf, Sf, Qf, Af, np.empty(SL.lane_scratch_size(n)))
-    A2 = Af.reshape(SL.N_LANE_ROWS, SL.LANES)
-    return A2[SL.LR_OX : SL.LR_OZ + 1, :n_lanes].copy(), Qf.reshape(2 * n, SL.LANES)[:, :n_lanes]
+    Qf = np.zeros(2 * n * SLL.LANES)
+    SLL.slosh_rhs_lanes(n, n_lanes, Mf, Sf, Qf, Af, np.empty(SLL.lane_scratch_size(n)), False)
+    A2 = Af.reshape(SLL.N_LANE_ROWS, SLL.LANES)
+    return A2[SLL.LR_OX : SLL.LR_OZ + 1, :n_lanes].copy(), Qf.reshape(2 * n, SLL.LANES)[:, :n_lanes]
 
 
 def test_lane_kernel_equals_the_one_vehicle_kernel_to_round_off():
     n, M, S, A, cases = _lane_problem(0)
-    wd_l, qdd_l = run_lanes(n, M, S, A, SL.LANES)
+    wd_l, qdd_l = run_lanes(n, M, S, A, SLL.LANES)
     err_w = err_q = 0.0
     for lane, c in enumerate(cases):
         wd = np.empty(3)
@@ -90,32 +90,32 @@ def test_lane_result_independent_of_column_and_lane_count():
     """The plant's bit-for-bit guarantees rest on this: the vectorized body and the remainder
     loop (lane counts that are not a multiple of the vector width) compute the same bits."""
     n, M, S, A, _ = _lane_problem(1)
-    ref_w, ref_q = run_lanes(n, M, S, A, SL.LANES)
+    ref_w, ref_q = run_lanes(n, M, S, A, SLL.LANES)
     for nl in (1, 3, 8, 13, 31):
         w, q = run_lanes(n, M, S, A, nl)
         assert np.array_equal(w, ref_w[:, :nl]) and np.array_equal(q, ref_q[:, :nl]), nl
-    perm = np.random.default_rng(2).permutation(SL.LANES)
-    w, q = run_lanes(n, M[:, perm], S[:, perm], A[:, perm], SL.LANES)
+    perm = np.random.default_rng(2).permutation(SLL.LANES)
+    w, q = run_lanes(n, M[:, perm], S[:, perm], A[:, perm], SLL.LANES)
     assert np.array_equal(w, ref_w[:, perm]) and np.array_equal(q, ref_q[:, perm])
 
 
 def test_lane_kernel_flags_a_singular_mass_matrix_and_lets_nan_through():
     n, M, S, A, _ = _lane_problem(3, n_lanes=8)
-    A[SL.LR_MR, 1] = 0.0  # C = sum m u u^T has rank <= 3 only with the rigid mass
+    A[SLL.LR_MR, 1] = 0.0  # C = sum m u u^T has rank <= 3 only with the rigid mass
     M[:n, 1] = 0.0
     S[0, 2] = np.nan
     Af = A.ravel().copy()
-    Q, T = np.zeros(2 * n * SL.LANES), np.empty(SL.lane_scratch_size(n))
-    SL.slosh_rhs_lanes(n, 8, M.ravel().copy(), S.ravel().copy(), Q, Af, T)
-    A2 = Af.reshape(SL.N_LANE_ROWS, SL.LANES)
-    assert A2[SL.LR_BADC, 1] == 1.0
+    Q, T = np.zeros(2 * n * SLL.LANES), np.empty(SLL.lane_scratch_size(n))
+    SLL.slosh_rhs_lanes(n, 8, M.ravel().copy(), S.ravel().copy(), Q, Af, T, False)
+    A2 = Af.reshape(SLL.N_LANE_ROWS, SLL.LANES)
+    assert A2[SLL.LR_BADC, 1] == 1.0
     ok = [0, 2, 3, 4, 5, 6, 7]
-    assert np.all(A2[SL.LR_BADC, ok] == 0.0) and np.all(A2[SL.LR_BADA, ok] == 0.0)
-    assert np.all(np.isnan(A2[SL.LR_OX : SL.LR_OZ + 1, 2]))
-    assert np.all(np.isfinite(A2[SL.LR_OX : SL.LR_OZ + 1, [0, 3, 4, 5, 6, 7]]))
+    assert np.all(A2[SLL.LR_BADC, ok] == 0.0) and np.all(A2[SLL.LR_BADA, ok] == 0.0)
+    assert np.all(np.isnan(A2[SLL.LR_OX : SLL.LR_OZ + 1, 2]))
+    assert np.all(np.isfinite(A2[SLL.LR_OX : SLL.LR_OZ + 1, [0, 3, 4, 5, 6, 7]]))
     # fewer lanes than the vector path takes: the one-lane path raises as slosh_coupled_rhs does
     with pytest.raises(ValueError, match="singular"):
-        SL.slosh_rhs_lanes(n, 4, M.ravel().copy(), S.ravel().copy(), Q, A.ravel().copy(), T)
+        SLL.slosh_rhs_lanes(n, 4, M.ravel().copy(), S.ravel().copy(), Q, A.ravel().copy(), T, False)
 
 
 @pytest.fixture(scope="module")
@@ -185,7 +185,12 @@ def test_lockstep_equals_one_vehicle_at_a_time_to_round_off(mass_update):
     X, U = _batch(plant, n, 4)
     nx = plant.n_x
     AT, MT = plant._tables(1)
-    Kw, H, D, W = np.zeros((7, nx)), np.zeros(K.N_HELD), np.zeros(K.N_DIAG), K.slosh_buffer(nx)
+    Kw, H, D, W = (
+        np.zeros((7, nx)),
+        np.zeros(equations.N_HELD),
+        np.zeros(equations.N_DIAG),
+        equations.slosh_buffer(nx),
+    )
     Xl = X.copy()
     Xo = X.copy()
     aux = np.empty(N_AUX)
@@ -194,7 +199,7 @@ def test_lockstep_equals_one_vehicle_at_a_time_to_round_off(mass_update):
         Xl, _ = plant.step_batch(Xl, U, parallel=False)
         for b in range(n):
             xo = np.empty(nx)
-            K._advance_one(Xo[b], U[b], plant.params, AT[0], MT[0], xo, aux, Kw, H, D, W)
+            integrator._advance_one(Xo[b], U[b], plant.params, AT[0], MT[0], xo, aux, Kw, H, D, W)
             assert aux[A_STATUS] == 0
             Xo[b] = xo
         scale = np.maximum(np.abs(Xo), 1e-3)
@@ -219,21 +224,21 @@ def test_frozen_vehicle_in_a_lane_group_leaves_the_others_unchanged(sp):
 
 def _run_lanes_shared(n, M, S, A, n_lanes):
     Mf, Sf, Af = M.ravel().copy(), S.ravel().copy(), A.ravel().copy()
-    Qf = np.zeros(2 * n * SL.LANES)
-    SL.lane_shared_sums(n, n_lanes, Mf, Af)
-    SL.slosh_rhs_lanes_shared(n, n_lanes, Mf, Sf, Qf, Af)
-    A2 = Af.reshape(SL.N_LANE_ROWS, SL.LANES)
-    return A2[SL.LR_OX : SL.LR_OZ + 1, :n_lanes].copy(), Qf.reshape(2 * n, SL.LANES)[:, :n_lanes]
+    Qf = np.zeros(2 * n * SLL.LANES)
+    SLL.lane_shared_sums(n, n_lanes, Mf, Af)
+    SLL.slosh_rhs_lanes(n, n_lanes, Mf, Sf, Qf, Af, np.empty(SLL.lane_scratch_size(n)), True)
+    A2 = Af.reshape(SLL.N_LANE_ROWS, SLL.LANES)
+    return A2[SLL.LR_OX : SLL.LR_OZ + 1, :n_lanes].copy(), Qf.reshape(2 * n, SLL.LANES)[:, :n_lanes]
 
 
 def test_shared_plane_kernel_equals_the_general_one_to_round_off():
     """Every mode of the test vehicles moves in the same two directions (one settled-liquid
     plane): the shared-plane kernel's 18 sums give what the general kernel's 33 give."""
     n, M, S, A, _ = _lane_problem(7)
-    for lane in range(SL.LANES):
-        assert SL.modes_share_plane(n, M[4 * n : 10 * n, lane].copy())
-    ref_w, ref_q = run_lanes(n, M, S, A, SL.LANES)
-    w, q = _run_lanes_shared(n, M, S, A, SL.LANES)
+    for lane in range(SLL.LANES):
+        assert SLL.modes_share_plane(n, M[4 * n : 10 * n, lane].copy())
+    ref_w, ref_q = run_lanes(n, M, S, A, SLL.LANES)
+    w, q = _run_lanes_shared(n, M, S, A, SLL.LANES)
     err_w = np.max(np.abs(w - ref_w)) / np.max(np.abs(ref_w))
     err_q = np.max(np.abs(q - ref_q)) / np.max(np.abs(ref_q))
     # measured (05:20 UTC): 1.3e-15 and 2.4e-16 relative to the largest entry
@@ -242,29 +247,29 @@ def test_shared_plane_kernel_equals_the_general_one_to_round_off():
 
 def test_shared_plane_kernel_independent_of_column_and_lane_count():
     n, M, S, A, _ = _lane_problem(8)
-    ref_w, ref_q = _run_lanes_shared(n, M, S, A, SL.LANES)
+    ref_w, ref_q = _run_lanes_shared(n, M, S, A, SLL.LANES)
     for nl in (1, 3, 8, 13, 31):
         w, q = _run_lanes_shared(n, M, S, A, nl)
         assert np.array_equal(w, ref_w[:, :nl]) and np.array_equal(q, ref_q[:, :nl]), nl
-    perm = np.random.default_rng(9).permutation(SL.LANES)
-    w, q = _run_lanes_shared(n, M[:, perm], S[:, perm], A[:, perm], SL.LANES)
+    perm = np.random.default_rng(9).permutation(SLL.LANES)
+    w, q = _run_lanes_shared(n, M[:, perm], S[:, perm], A[:, perm], SLL.LANES)
     assert np.array_equal(w, ref_w[:, perm]) and np.array_equal(q, ref_q[:, perm])
 
 
 def test_modes_share_plane_needs_every_direction_bit_for_bit():
     n, M, _, _, _ = _lane_problem(10, n_lanes=1)
     d = M[4 * n : 10 * n, 0].copy()
-    assert SL.modes_share_plane(n, d)
+    assert SLL.modes_share_plane(n, d)
     d[6 * 5 + 4] = np.nextafter(d[6 * 5 + 4], 2.0)  # mode 5's e2_y, one ulp
-    assert not SL.modes_share_plane(n, d)
-    assert SL.modes_share_plane(1, d[:6])
+    assert not SLL.modes_share_plane(n, d)
+    assert SLL.modes_share_plane(1, d[:6])
 
 
 def _tilted_mass_table(plant, angle):
     """The plant's mass-table row with modes 3-5 (the second tank) turned by ``angle`` [rad]
     about body x: their directions no longer match the others (the general kernel's case)."""
     MT = plant._MT1.copy()
-    nm = K.slosh_n_modes(plant.n_x)
+    nm = equations.slosh_n_modes(plant.n_x)
     o = 2 + int(MT[0, 0]) + int(MT[0, 1]) + 1 + 4 * nm
     c, s = np.cos(angle), np.sin(angle)
     R = np.array([[1.0, 0.0, 0.0], [0.0, c, -s], [0.0, s, c]])
@@ -279,8 +284,8 @@ def test_batches_mixing_shared_and_tilted_slosh_planes(sp):
     one, each in its own lockstep groups: every row's result is independent of the batch (bit
     for bit) and equals the one-vehicle path to round-off."""
     MT = np.concatenate([sp._MT1, _tilted_mass_table(sp, 0.3)])
-    nm = K.slosh_n_modes(sp.n_x)
-    assert K._mt_shares_plane(MT, 0, nm) and not K._mt_shares_plane(MT, 1, nm)
+    nm = equations.slosh_n_modes(sp.n_x)
+    assert lanes._mt_shares_plane(MT, 0, nm) and not lanes._mt_shares_plane(MT, 1, nm)
     n = 45
     X, U = _batch(sp, n, 11)
     IDX = (np.arange(n) % 3 == 0).astype(np.int64)  # every third vehicle tilted
@@ -291,7 +296,7 @@ def test_batches_mixing_shared_and_tilted_slosh_planes(sp):
         Xr = X[rows].copy()
         XO, AUX = np.empty_like(Xr), np.empty((len(rows), N_AUX))
         for _ in range(k):
-            K.step_batch_indexed_serial(Xr, U[rows], P[rows], AT[rows], MT, IDX[rows], XO, AUX)
+            batch.step_batch_indexed_serial(Xr, U[rows], P[rows], AT[rows], MT, IDX[rows], XO, AUX)
             Xr = XO.copy()
         return Xr, AUX
 
@@ -304,13 +309,18 @@ def test_batches_mixing_shared_and_tilted_slosh_planes(sp):
         xb, ab = run(np.array(rows))
         assert np.array_equal(xb, ref[rows]) and np.array_equal(ab, aref[rows])
     nx = sp.n_x
-    Kw, H, D, W = np.zeros((7, nx)), np.zeros(K.N_HELD), np.zeros(K.N_DIAG), K.slosh_buffer(nx)
+    Kw, H, D, W = (
+        np.zeros((7, nx)),
+        np.zeros(equations.N_HELD),
+        np.zeros(equations.N_DIAG),
+        equations.slosh_buffer(nx),
+    )
     aux = np.empty(N_AUX)
     for b in (0, 1, 2, 3):
         x = X[b].copy()
         for _ in range(4):
             xo = np.empty(nx)
-            K._advance_one(x, U[b], P[b], AT[b], MT[IDX[b]], xo, aux, Kw, H, D, W)
+            integrator._advance_one(x, U[b], P[b], AT[b], MT[IDX[b]], xo, aux, Kw, H, D, W)
             x = xo
         scale = np.maximum(np.abs(x), 1e-3)
         # measured (05:20 UTC): 3e-14 at most

@@ -10,9 +10,8 @@ import numpy as np
 import pytest
 from numba import njit
 
-from spaceplane_env.dynamics import Plant
+from spaceplane_env.dynamics import Plant, batch
 from spaceplane_env.dynamics import drivers as D
-from spaceplane_env.dynamics import kernel as K
 from spaceplane_env.dynamics.layout import N_AUX
 from spaceplane_env.dynamics.threads import RowRunner, run_rows
 
@@ -34,7 +33,7 @@ def test_threads_equal_serial_bit_for_bit(n):
     X, U, P, AT, MT, idx = _batch(n)
     XO_s, AUX_s = np.empty_like(X), np.empty((n, N_AUX))
     XO_t, AUX_t = np.empty_like(X), np.empty((n, N_AUX))
-    K.step_batch_indexed_serial(X, U, P, AT, MT, idx, XO_s, AUX_s)
+    batch.step_batch_indexed_serial(X, U, P, AT, MT, idx, XO_s, AUX_s)
     old = numba.get_num_threads()
     try:
         numba.set_num_threads(min(2, numba.config.NUMBA_NUM_THREADS))

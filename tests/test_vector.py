@@ -128,10 +128,10 @@ def test_vector_equals_single_envs_with_slosh_and_distinct_mass_tables():
 
 def test_env_batch_driver_equals_the_plant_kernel():
     """The env's batch driver (shared mass table) steps exactly as the plant's own batch step."""
-    from spaceplane_env.dynamics import kernel
+    from spaceplane_env.dynamics import batch
     from spaceplane_env.envs._vehicle import build_vehicle, step_function
 
-    assert step_function(3) is kernel.step_batch_indexed_serial
+    assert step_function(3) is batch.step_batch_indexed_serial
 
     r = build_vehicle(15.0)
     rng = np.random.default_rng(0)
@@ -145,8 +145,8 @@ def test_env_batch_driver_equals_the_plant_kernel():
     mask = np.array([1, 1, 1, 1, 1, 1, 0])
     for _ in range(30):
         u = np.tile(r.u_trim, (n, 1)) + rng.uniform(-0.02, 0.02, (n, 7)) * mask
-        kernel.step_batch_serial(x1, u, p, at, mt_rows, xo1, a1)
-        kernel.step_batch_indexed_serial(x2, u, p, at, mt_one, idx, xo2, a2)
+        batch.step_batch_serial(x1, u, p, at, mt_rows, xo1, a1)
+        batch.step_batch_indexed_serial(x2, u, p, at, mt_one, idx, xo2, a2)
         x1[:], x2[:] = xo1, xo2
     assert np.array_equal(x1, x2) and np.array_equal(a1, a2)
 

@@ -1,7 +1,8 @@
 """Parallel batch drivers of the plant: which driver steps a batch, and on which threads.
 
-The physics lives in :mod:`.kernel`, where every vehicle's step is independent of the others;
-this module only decides how rows are spread over cores:
+The physics lives in :mod:`.integrator` (one vehicle) and :mod:`.lanes` (lockstep groups),
+where every vehicle's step is independent of the others, and the compiled batch entry points
+in :mod:`.batch`; this module only decides how rows are spread over cores:
 
 - :func:`step_batch_threads` splits the rows between the calling thread and persistent
   workers, ``numba.get_num_threads()`` threads in all. On Linux x86-64 the workers never take
@@ -20,7 +21,7 @@ import functools
 
 import numba
 
-from . import kernel
+from . import batch
 from .layout import N_RIGID
 from .threads import run_rows
 
@@ -28,7 +29,7 @@ from .threads import run_rows
 PARALLEL_MIN_BATCH = 96
 #: Slosh on, vehicle by vehicle (the env's rows; a slosh vehicle-step costs several rigid ones).
 PARALLEL_MIN_BATCH_SLOSH = 16
-#: Slosh on in lockstep groups of up to 32 vehicles (:func:`.kernel.run_lanes`): a thread's
+#: Slosh on in lockstep groups of up to 32 vehicles (:func:`.lanes.run_lanes`): a thread's
 #: share must fill its groups.
 PARALLEL_MIN_BATCH_SLOSH_LOCKSTEP = 64
 #: The same two with the GIL-free workers, whose wake-up costs a tenth of a Python worker's.
@@ -52,7 +53,7 @@ def parallel_min_batch(n_x: int, lockstep: bool = False, native: bool = False) -
 
 
 def step_batch_threads(X, U, P, AT, MT, MT_index, XO, AUX):
-    """As :func:`.kernel.step_batch_indexed_parallel`, with the rows split between the calling
+    """As :func:`.batch.step_batch_indexed_parallel`, with the rows split between the calling
     thread and persistent workers (see the module docstring). Same results as the serial
     driver bit for bit (the vehicles are independent)."""
     k = min(numba.get_num_threads(), X.shape[0])
@@ -60,7 +61,7 @@ def step_batch_threads(X, U, P, AT, MT, MT_index, XO, AUX):
     if k >= 2 and native is not None:
         native.step_batch_native(X, U, P, AT, MT, MT_index, XO, AUX, k)
     else:
-        run_rows(kernel.step_rows_indexed, X.shape[0], X, U, P, AT, MT, MT_index, XO, AUX)
+        run_rows(batch.step_rows_indexed, X.shape[0], X, U, P, AT, MT, MT_index, XO, AUX)
 
 
 @functools.cache

@@ -6,7 +6,7 @@ the GIL back and forth, which costs a sizeable part of a rigid batch step
 worker thread enters one compiled, ``nogil`` loop (:func:`_worker_loop`) once and stays in it: it
 waits for a job on its control row (atomic loads; ``pause`` while spinning, then a Linux futex
 sleep), runs the rows of the job through the same compiled batch code as the serial driver
-(``kernel._run_chunk``) and posts completion on the same row. The calling thread publishes the
+(``batch._run_chunk``) and posts completion on the same row. The calling thread publishes the
 jobs, runs the first range of rows itself and waits, all inside one compiled call
 (:func:`_run_all`), so no Python code runs between the rows of a call. Rows are independent:
 results equal the serial driver bit for bit (``tests/test_native_rows.py``).
@@ -38,7 +38,7 @@ from numba import carray, njit, types
 from numba.extending import intrinsic
 
 from . import _sync as S
-from . import kernel as K
+from . import batch
 from ._sync import C_DONE, C_ERR, C_JOB0, C_JOB1, N_CTRL, SEQ_EXIT, available
 from .layout import N_CONTROL
 
@@ -102,9 +102,9 @@ def _job(C):
     XO = carray(_fptr(C[C_XO]), (nb, C[C_NX]))
     AUX = carray(_fptr(C[C_AUX]), (nb, C[C_NAUX]))
     if C[C_IDX] != 0:
-        K._run_chunk(X, U, P, AT, MT, carray(_iptr(C[C_IDX]), nb), XO, AUX, b0, b1)
+        batch._run_chunk(X, U, P, AT, MT, carray(_iptr(C[C_IDX]), nb), XO, AUX, b0, b1)
     else:
-        K._run_chunk(X, U, P, AT, MT, None, XO, AUX, b0, b1)
+        batch._run_chunk(X, U, P, AT, MT, None, XO, AUX, b0, b1)
 
 
 @njit(cache=True, nogil=True)
@@ -168,9 +168,9 @@ def _run_all(CC, seq, X, U, P, AT, MT, IDX, has_idx, XO, AUX, sysc):
     bad = False
     try:
         if has_idx:
-            K._run_chunk(X, U, P, AT, MT, IDX, XO, AUX, 0, b1)
+            batch._run_chunk(X, U, P, AT, MT, IDX, XO, AUX, 0, b1)
         else:
-            K._run_chunk(X, U, P, AT, MT, None, XO, AUX, 0, b1)
+            batch._run_chunk(X, U, P, AT, MT, None, XO, AUX, 0, b1)
     except Exception:
         bad = True
     return S.wait_all(CC, seq, sysc) or bad
@@ -241,7 +241,7 @@ class NativeRows:
         return self.CC[: k - 1]
 
     def step(self, X, U, P, AT, MT, MT_index, XO, AUX, k: int) -> None:
-        """``kernel.step_batch_indexed_serial`` over k threads (k >= 2)."""
+        """``batch.step_batch_indexed_serial`` over k threads (k >= 2)."""
         has = MT_index is not None
         idx = MT_index if has else _NO_INDEX
         for a in (X, U, P, AT, MT, XO, AUX):
@@ -256,7 +256,7 @@ class NativeRows:
             bad = _run_all(CC, self._seq, X, U, P, AT, MT, idx, has, XO, AUX, S.syscall)
         if bad:
             # raises the worker's (or this thread's) error with its message
-            K.step_batch_indexed_serial(X, U, P, AT, MT, MT_index, XO, AUX)
+            batch.step_batch_indexed_serial(X, U, P, AT, MT, MT_index, XO, AUX)
 
     def run_test(self, out: np.ndarray, bad_row: int, k: int) -> None:
         """The test job over k threads: ``out[r] = r``, ValueError("bad row") at ``bad_row``."""

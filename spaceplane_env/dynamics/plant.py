@@ -24,8 +24,7 @@ from pathlib import Path
 
 import numpy as np
 
-from . import drivers
-from . import kernel as K
+from . import batch, drivers, equations, integrator
 from .build import build_from_config
 from .layout import (
     AT_COLS,
@@ -171,11 +170,11 @@ def _diag(plant, x, u, P=None):
     u = _check_vector(np.zeros(N_CONTROL) if u is None else u, "u", N_CONTROL, _CONTROL_NAMES)
     P = plant.params if P is None else _check_vector(P, "params", N_PARAM)
     dx = np.empty(plant.n_x)
-    D = np.empty(K.N_DIAG)
-    H = np.empty(K.N_HELD)
+    D = np.empty(equations.N_DIAG)
+    H = np.empty(equations.N_HELD)
     ideal = P[P_LAG_GAIN] == 1.0 and P[P_RATE_LIMIT] <= 0.0
     slosh = None if x.shape[0] == N_RIGID else True
-    K.evaluate(x, u, P, plant.aero_table, plant.mass_table, ideal, dx, D, H, slosh)
+    equations.evaluate(x, u, P, plant.aero_table, plant.mass_table, ideal, dx, D, H, slosh)
     return dx, D, H
 
 
@@ -311,7 +310,7 @@ class Plant:
                 _check_vector(P[0], "params", N_PARAM)
         if check:
             _check_propellant(self._X1[0], P[0])
-        K.step_batch_serial(self._X1, self._U1, P, self._AT1, self._MT1, self._XO1, self._AUX1)
+        batch.step_batch_serial(self._X1, self._U1, P, self._AT1, self._MT1, self._XO1, self._AUX1)
         if check and self.last_aux[0] != STATUS_OK:
             # the cause, named: a bad input, or the state leaving the valid set within the step
             _check_vector(self._X1[0], "x", self.n_x, _STATE_NAMES)
@@ -393,7 +392,7 @@ class Plant:
         if parallel is None:
             native = drivers.native_driver() is not None
             parallel = n >= drivers.parallel_min_batch(X.shape[1], lockstep=True, native=native)
-        fn = drivers.step_batch_threads if parallel else K.step_batch_indexed_serial
+        fn = drivers.step_batch_threads if parallel else batch.step_batch_indexed_serial
         fn(X, U, P, AT, MT, MT_index, out, aux)
         return out, aux
 
@@ -416,7 +415,7 @@ class Plant:
         _check_propellant(x0, P)
         XS = np.empty((U.shape[0] + 1, self.n_x))
         AUX = np.empty((U.shape[0], N_AUX))
-        K.rollout(
+        integrator.rollout(
             x0,
             U,
             P,
@@ -437,23 +436,23 @@ class Plant:
     # specific force that sets the liquid's inclination in the tanks (mass mode 1).
     def mass(self, x) -> float:
         """Vehicle mass [kg]."""
-        return float(_diag(self, x, None)[1][K.D_MASS])
+        return float(_diag(self, x, None)[1][equations.D_MASS])
 
     def com_b(self, x, u=None) -> np.ndarray:
         """COM in the body frame [m] (3,)."""
-        return _diag(self, x, u)[2][K.H_COM : K.H_COM + 3].copy()
+        return _diag(self, x, u)[2][equations.H_COM : equations.H_COM + 3].copy()
 
     def inertia_b(self, x, u=None) -> np.ndarray:
         """Inertia tensor about the COM, body axes [kg m^2] (3, 3)."""
-        return _diag(self, x, u)[2][K.H_J : K.H_J + 9].reshape(3, 3).copy()
+        return _diag(self, x, u)[2][equations.H_J : equations.H_J + 9].reshape(3, 3).copy()
 
     def aero_force_b(self, x) -> np.ndarray:
         """Aerodynamic force, body frame [N] (3,)."""
-        return _diag(self, x, None)[1][K.D_F_AERO : K.D_F_AERO + 3].copy()
+        return _diag(self, x, None)[1][equations.D_F_AERO : equations.D_F_AERO + 3].copy()
 
     def aero_moment_b(self, x, u=None) -> np.ndarray:
         """Aerodynamic moment about the current COM, body frame [N m] (3,) (eqs. 5.2-5.7)."""
-        return _diag(self, x, u)[1][K.D_M_AERO : K.D_M_AERO + 3].copy()
+        return _diag(self, x, u)[1][equations.D_M_AERO : equations.D_M_AERO + 3].copy()
 
     def _with_scale(self, thrust_scale):
         if thrust_scale is None:
@@ -467,7 +466,7 @@ class Plant:
     def thrust_force_b(self, x, u=None, thrust_scale=None) -> np.ndarray:
         """Total thrust force, body frame [N] (3,) (eq. 5.8)."""
         D = _diag(self, x, u, self._with_scale(thrust_scale))[1]
-        return D[K.D_F_THRUST : K.D_F_THRUST + 3].copy()
+        return D[equations.D_F_THRUST : equations.D_F_THRUST + 3].copy()
 
     def thrust_moment_b(self, x, u=None, thrust_scale=None) -> np.ndarray:
         """Thrust moment of all engines about the current COM [N m] (3,) (eqs. 5.12-5.13).
@@ -475,11 +474,11 @@ class Plant:
         ``thrust_scale`` (scalar or (3,)) replaces the row's per-engine scales.
         """
         D = _diag(self, x, u, self._with_scale(thrust_scale))[1]
-        return D[K.D_M_THRUST : K.D_M_THRUST + 3].copy()
+        return D[equations.D_M_THRUST : equations.D_M_THRUST + 3].copy()
 
     def specific_force_b(self, x, u=None) -> np.ndarray:
         """(thrust + aerodynamic force) / mass, body frame [m/s^2] (3,)."""
-        return _diag(self, x, u)[1][K.D_FSPEC : K.D_FSPEC + 3].copy()
+        return _diag(self, x, u)[1][equations.D_FSPEC : equations.D_FSPEC + 3].copy()
 
     def applied_gimbal(self, x, u) -> np.ndarray:
         """Gimbal angles (6,) [rad] that act at ``x`` under command ``u`` (see derivative)."""
@@ -490,7 +489,7 @@ class Plant:
             u = np.ascontiguousarray(u, dtype=np.float64)
             for i in range(N_ENGINES):
                 for k in range(2):
-                    g[2 * i + k] = K.gimbal_target(u, P, i, k)
+                    g[2 * i + k] = equations.gimbal_target(u, P, i, k)
         else:
             for i in range(N_ENGINES):
                 b = P_ENG + i * ENG_STRIDE

@@ -13,10 +13,10 @@ import math
 import numpy as np
 from numba import njit
 
-from spaceplane_env.dynamics.kernel import (
+from spaceplane_env.dynamics.batch import run_lanes
+from spaceplane_env.dynamics.integrator import (
     advance_row,
     keep_alive,
-    run_lanes,
     ws_size,
     ws_views,
 )
@@ -511,7 +511,7 @@ def step_rows(
 
     ``lockstep`` (the vector env's ``slosh_lockstep``; None: off): every row's action and
     command first, then the plant step of all rows through the plant's lockstep slosh driver
-    (``kernel.run_lanes``: groups of up to 32 vehicles, the coupled slosh kernel vectorised
+    (``lanes.run_lanes``: groups of up to 32 vehicles, the coupled slosh kernel vectorised
     across them; a row's result does not depend on its group), then the rest row by row. The
     plant results then equal the one-vehicle path (the single env's) to round-off, not bit for
     bit. ``slosh``: None for rigid vehicles, True with slosh states.

@@ -134,9 +134,9 @@ def step_function(n: int, n_x: int = L.N_RIGID, lockstep: bool = False):
     """The batch driver of the plant kernel for ``n`` vehicles with ``n_x`` states: serial for
     small batches, parallel from the plant's ``parallel_min_batch(n_x, lockstep)`` on
     (``lockstep``: slosh rows stepped in lockstep groups, whose threads must fill them). Both
-    call the plant's per-vehicle :func:`~spaceplane_env.dynamics.kernel.advance`."""
-    from spaceplane_env.dynamics import drivers, kernel
+    call the plant's per-vehicle :func:`~spaceplane_env.dynamics.integrator.advance`."""
+    from spaceplane_env.dynamics import batch, drivers
 
     if n >= drivers.parallel_min_batch(n_x, lockstep=lockstep):
         return drivers.step_batch_threads
-    return kernel.step_batch_indexed_serial
+    return batch.step_batch_indexed_serial
