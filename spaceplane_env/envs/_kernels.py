@@ -9,17 +9,18 @@ and the vector env run the same code and give the same numbers bit for bit.
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 import numpy as np
 from numba import njit
 
-from spaceplane_env.dynamics.batch import run_lanes
 from spaceplane_env.dynamics.integrator import (
     advance_row,
     keep_alive,
     ws_size,
     ws_views,
 )
+from spaceplane_env.dynamics.lanes import run_lanes
 from spaceplane_env.dynamics.layout import (
     A_OMEGA_DOT,
     A_STATUS,
@@ -69,6 +70,82 @@ from spaceplane_env.envs.layout import (
     RC_W_EFFORT,
     RC_W_TRACK,
 )
+
+
+# The compiled step's arguments, in named bundles. The env holds each bundle as a plain tuple in
+# the field order below (numba types a plain tuple of arrays at the cost of its arrays; a
+# NamedTuple instance takes numba's slow typing path, several microseconds per call) and the
+# compiled functions unpack them by position, so the order here is the one place it is defined.
+class PlantRows(NamedTuple):
+    """The plant's batch arrays, one row per vehicle (layouts in
+    :mod:`spaceplane_env.dynamics.layout`)."""
+
+    x: np.ndarray  #: (n, n_x) state: before the step, after it the new state
+    u: np.ndarray  #: (n, 7) plant command: six gimbal angles [rad], roll torque [N m]
+    p: np.ndarray  #: (n, N_PARAM) parameter rows
+    at: np.ndarray  #: (n, n_alpha, AT_COLS) aero tables
+    mt: np.ndarray  #: (m, n_mt) mass-model tables
+    mt_index: np.ndarray  #: (n,) int64 row of ``mt`` per vehicle
+    xo: np.ndarray  #: (n, n_x) the plant step's output state
+    aux: np.ndarray  #: (n, N_AUX) the plant step's diagnostics
+
+
+class ActionRows(NamedTuple):
+    """From action to plant command."""
+
+    mode: int  #: MODE_THESIS, MODE_GIMBAL or MODE_EXTERNAL
+    ac: np.ndarray  #: (n, N_AC) assignment constants (layout AC_*)
+    action: np.ndarray  #: (n, n_action) the clipped action of the step
+    eta: np.ndarray  #: (n, 3) commanded moment fractions (thesis mode)
+
+
+class ClockRows(NamedTuple):
+    """Episode clock and attitude command."""
+
+    steps: np.ndarray  #: (n,) int64 control steps taken
+    task_static: bool  #: the command never changes within an episode
+    cmd_times: np.ndarray  #: (n, MAX_SEGMENTS) start of each command segment [s]
+    cmd_vals: np.ndarray  #: (n, MAX_SEGMENTS, 3) commanded angles of each segment [rad]
+    dt: float  #: control step [s]
+    cmd: np.ndarray  #: (n, 3) command in force [rad]
+
+
+class Readings(NamedTuple):
+    """Sensors and what the step returns."""
+
+    rates_meas: np.ndarray  #: (n, 3) rate gyro [rad/s]
+    acc_meas: np.ndarray  #: (n, 3) angular acceleration sensor [rad/s^2]
+    flight: np.ndarray  #: (n, 2) Mach and dynamic pressure [Pa]
+    obs: np.ndarray  #: (n, n_obs) float32 observation
+    reward: np.ndarray  #: (n,) reward
+    lost: np.ndarray  #: (n,) bool loss of control
+
+
+class RewardConfig(NamedTuple):
+    """Reward and termination constants and the observation bounds."""
+
+    rc: np.ndarray  #: (N_RC,) reward constants (layout RC_*)
+    lo: np.ndarray  #: (n_obs,) float32 observation lower bounds
+    hi: np.ndarray  #: (n_obs,) float32 observation upper bounds
+
+
+class TraceRows(NamedTuple):
+    """The per-step trace buffer."""
+
+    record: bool  #: write trace rows
+    tbuf: np.ndarray  #: (n, capacity, N_T + n_slosh_q) trace rows (layout T_*)
+
+
+class SensorFaultRows(NamedTuple):
+    """Sensor faults: delay, bias, noise on the gyro and the angular acceleration sensor."""
+
+    corrupt: bool  #: some row has a sensor fault
+    history: np.ndarray  #: (n, H, 2, 3) delay ring buffer (any array when no row has a delay)
+    delay_steps: np.ndarray  #: (n, 2) int64 delay of each signal [control steps]
+    bias: np.ndarray  #: (n, 2, 3) bias [rad/s, rad/s^2]
+    noise_std: np.ndarray  #: (n, 2, 3) noise standard deviation [rad/s, rad/s^2]
+    noise_z: np.ndarray  #: (n, 2, 3) this step's standard normal draws
+    use_delay: bool  #: some row has a delay (the ring buffer is written)
 
 
 @njit(cache=True)
@@ -261,9 +338,10 @@ def record_row(k, row, x, cmd, acc_meas, eta, u, P, reward, tbuf):
 
 
 @njit(cache=True, inline="always")
-def _pre_row(k, a_in, mode, ac, active, action, eta, u):
+def _pre_row(k, a_in, active, actions, u):
     """Row ``k`` before the plant: the clipped action (active rows) and the plant command ``u``
     from it (thesis assignment or gimbal mode; the external assignment wrote ``u`` already)."""
+    mode, ac, action, eta = actions
     if active[k]:
         for j in range(action.shape[1]):
             action[k, j] = min(1.0, max(-1.0, a_in[k, j]))
@@ -277,11 +355,12 @@ def _pre_row(k, a_in, mode, ac, active, action, eta, u):
 
 
 @njit(cache=True, inline="always")
-def _post_row(
-    k, x, xo, aux, active, steps, task_static, cmd_times, cmd_vals, dt, cmd, rates_meas, acc_meas
-):
+def _post_row(k, active, plant, clock, readings):
     """Row ``k`` after the plant: adopt its new state (active rows) and advance its clock, update
     its command and read the exact sensors."""
+    x, u, p, at, mt, mt_index, xo, aux = plant
+    steps, task_static, cmd_times, cmd_vals, dt, cmd = clock
+    rates_meas, acc_meas = readings[0], readings[1]
     if active[k]:
         for i in range(x.shape[1]):
             x[k, i] = xo[k, i]
@@ -303,31 +382,15 @@ def clip_actions(a_in, active, action):
 
 
 @njit(cache=True, inline="always")
-def _finish_row(
-    k,
-    x,
-    aux,
-    cmd,
-    rates_meas,
-    acc_meas,
-    flight,
-    u,
-    action,
-    ac,
-    rc,
-    lo,
-    hi,
-    obs,
-    reward,
-    lost,
-    record,
-    steps,
-    eta,
-    p,
-    tbuf,
-):
+def _finish_row(k, plant, actions, clock, readings, config, trace):
     """Observation, reward and loss-of-control flag of row ``k``; its trace row with
-    ``record``."""
+    ``trace.record``."""
+    x, u, p, aux = plant[0], plant[1], plant[2], plant[7]
+    ac, action, eta = actions[1], actions[2], actions[3]
+    steps, cmd = clock[0], clock[5]
+    rates_meas, acc_meas, flight, obs, reward, lost = readings
+    rc, lo, hi = config
+    record, tbuf = trace
     _observe_row(
         k, x, aux, cmd, rates_meas, acc_meas, flight, u, action, ac, rc, lo, hi, obs, reward, lost
     )
@@ -336,56 +399,12 @@ def _finish_row(
 
 
 @njit(cache=True)
-def finish_step(
-    x,
-    aux,
-    cmd,
-    rates_meas,
-    acc_meas,
-    flight,
-    u,
-    action,
-    ac,
-    rc,
-    lo,
-    hi,
-    active,
-    obs,
-    reward,
-    lost,
-    record,
-    steps,
-    eta,
-    p,
-    tbuf,
-):
-    """Observations, rewards, loss-of-control flags and trace rows of the active rows."""
-    n = x.shape[0]
-    for k in range(n):
+def finish_step(active, plant, actions, clock, readings, config, trace):
+    """Observations, rewards, loss-of-control flags and trace rows of the active rows (the
+    bundles of :func:`step_rows`)."""
+    for k in range(active.shape[0]):
         if active[k]:
-            _finish_row(
-                k,
-                x,
-                aux,
-                cmd,
-                rates_meas,
-                acc_meas,
-                flight,
-                u,
-                action,
-                ac,
-                rc,
-                lo,
-                hi,
-                obs,
-                reward,
-                lost,
-                record,
-                steps,
-                eta,
-                p,
-                tbuf,
-            )
+            _finish_row(k, plant, actions, clock, readings, config, trace)
 
 
 @njit(cache=True)
@@ -419,12 +438,12 @@ def sync_params(
 
 
 @njit(cache=True, inline="always")
-def _corrupt_row(
-    k, active_k, use_delay, steps, history, delay_steps, bias, noise_std, z, rates_meas, acc_meas
-):
+def _corrupt_row(k, active_k, steps, faults, readings):
     """Sensor delay, bias and noise of row ``k`` on top of its exact readings: the arithmetic
     for one row (delay ring buffer written for every row when any row has a delay, read where
     this row's delay > 0; noise on active rows only)."""
+    _, history, delay_steps, bias, noise_std, z, use_delay = faults
+    rates_meas, acc_meas = readings[0], readings[1]
     nh = history.shape[1]
     if use_delay:
         slot = steps[k] % nh
@@ -459,55 +478,18 @@ def _corrupt_row(
 
 @njit(cache=True, nogil=True)
 def step_rows(
-    a_in,
-    mode,
-    ac,
-    active,
-    action,
-    eta,
-    u,
-    x,
-    p,
-    at,
-    mt,
-    mt_index,
-    xo,
-    aux,
-    steps,
-    task_static,
-    cmd_times,
-    cmd_vals,
-    dt,
-    cmd,
-    rates_meas,
-    acc_meas,
-    flight,
-    rc,
-    lo,
-    hi,
-    obs,
-    reward,
-    lost,
-    record,
-    tbuf,
-    corrupt,
-    history,
-    delay_steps,
-    bias,
-    noise_std,
-    noise_z,
-    use_delay,
-    lockstep,
-    slosh,
-    b0,
-    b1,
+    a_in, active, plant, actions, clock, readings, config, trace, faults, lockstep, slosh, b0, b1
 ):
     """One env step of rows b0 <= k < b1, without the GIL: action and plant command, the plant
     step, clock, command and exact sensors, the sensor faults, observation, reward and trace row,
     row by row. The single env calls it for its one row, the vector env for all rows or, in
     large batches, once per thread (:mod:`spaceplane_env.dynamics.threads`), so both run the
-    same arithmetic. The actions must have passed :func:`actions_finite`; with the external
-    assignment ``u`` and ``eta`` are already written.
+    same arithmetic. ``a_in`` (n, n_action) the actions, which must have passed
+    :func:`actions_finite`; ``active`` (n,) bool the rows that step; the other arguments are
+    the bundles :class:`PlantRows`, :class:`ActionRows`, :class:`ClockRows`,
+    :class:`Readings`, :class:`RewardConfig`, :class:`TraceRows` and
+    :class:`SensorFaultRows` as plain tuples. With the external assignment ``plant.u`` and
+    ``actions.eta`` are already written.
 
     ``lockstep`` (the vector env's ``slosh_lockstep``; None: off): every row's action and
     command first, then the plant step of all rows through the plant's lockstep slosh driver
@@ -519,13 +501,8 @@ def step_rows(
     Both switches are None or True, not False: numba drops the branches of a None argument
     before it compiles, so an env without lockstep never compiles the lane code and a rigid
     env never compiles the plant's slosh code.
-
-    Sensor faults (``corrupt``): ``history`` (n, H, 2, 3) the delay ring buffer (written only
-    when ``use_delay``, i.e. ``delay_steps`` (n, 2) has an entry > 0; any array otherwise),
-    ``bias`` and ``noise_std`` (n, 2, 3) [rad/s, rad/s^2], ``noise_z`` (n, 2, 3) the standard
-    normal draws of this step for the active rows with noise (drawn by the caller from each
-    row's generator, as the separate path does after the plant step).
     """
+    x, u, p, at, mt, mt_index, xo, aux = plant
     nx = x.shape[1]
     WS = np.zeros(ws_size(nx))
     K, H, D, Ws = ws_views(WS, nx)
@@ -535,65 +512,18 @@ def step_rows(
         W = Ws
     if lockstep is not None:
         for k in range(b0, b1):
-            _pre_row(k, a_in, mode, ac, active, action, eta, u)
+            _pre_row(k, a_in, active, actions, u)
         run_lanes(x, u, p, at, mt, mt_index, xo, aux, b0, b1)
+    corrupt = faults[0]
     for k in range(b0, b1):
         if lockstep is None:
-            _pre_row(k, a_in, mode, ac, active, action, eta, u)
+            _pre_row(k, a_in, active, actions, u)
             advance_row(x, u, p, at, mt, mt_index[k], xo, aux, k, K, H, D, W)
-        _post_row(
-            k,
-            x,
-            xo,
-            aux,
-            active,
-            steps,
-            task_static,
-            cmd_times,
-            cmd_vals,
-            dt,
-            cmd,
-            rates_meas,
-            acc_meas,
-        )
+        _post_row(k, active, plant, clock, readings)
         if corrupt:
-            _corrupt_row(
-                k,
-                active[k],
-                use_delay,
-                steps,
-                history,
-                delay_steps,
-                bias,
-                noise_std,
-                noise_z,
-                rates_meas,
-                acc_meas,
-            )
+            _corrupt_row(k, active[k], clock[0], faults, readings)
         if active[k]:
-            _finish_row(
-                k,
-                x,
-                aux,
-                cmd,
-                rates_meas,
-                acc_meas,
-                flight,
-                u,
-                action,
-                ac,
-                rc,
-                lo,
-                hi,
-                obs,
-                reward,
-                lost,
-                record,
-                steps,
-                eta,
-                p,
-                tbuf,
-            )
+            _finish_row(k, plant, actions, clock, readings, config, trace)
     return keep_alive(WS)
 
 

@@ -356,6 +356,7 @@ class Fleet:
         self._pnom_dirty = np.ones(n, dtype=bool)
         self._pnom_any = True
         self.history = None  # sensor-delay ring buffer, allocated on first use
+        self._bundle_cache = None  # the compiled step's bundles (_bundles)
         # Trace rows are written by the compiled step into tbuf; EpisodeTrace objects are built
         # from it only when asked for (self.trace(k)), so recording costs almost nothing.
         self.n_slosh_q = (nx - L.N_RIGID) // 2  # slosh displacement entries per vehicle
@@ -406,6 +407,7 @@ class Fleet:
             grown[:, : self.AT.shape[1]] = self.AT
             grown[:, self.AT.shape[1] :] = self.AT[:, -1:]
             self.AT = grown
+            self._bundle_cache = None
 
     def _mass_table_row(self, rows: VehicleRows) -> int:
         j = self._mt_rows.get(id(rows.mass_table))
@@ -421,6 +423,7 @@ class Fleet:
         grown[:-1, : self.MT.shape[1]] = self.MT
         grown[-1, : mt.size] = mt
         self.MT = grown
+        self._bundle_cache = None
         j = self.MT.shape[0] - 1
         self._mt_rows[id(mt)] = j
         return j
@@ -691,47 +694,12 @@ class Fleet:
                 self._noise_z[k] = self.rngs[k].standard_normal(6).reshape(2, 3)
         history = self.history if self.history is not None else self._no_history
         use_delay = bool(corrupt and K.any_delay(fi.delay_steps))
-        args = (
-            a,
-            self.mode,
-            self.AC,
-            act,
-            self.action,
-            self.eta,
-            self.U,
-            self.X,
-            self.P,
-            self.AT,
-            self.MT,
-            self.MT_index,
-            self.XO,
-            self.AUX,
-            self.steps,
-            self.task_static,
-            self.cmd_times,
-            self.cmd_vals,
-            self.dt_s,
-            self.cmd,
-            self.rates_meas,
-            self.acc_meas,
-            self.flight,
-            self.RC,
-            self.obs_low,
-            self.obs_high,
-            self.obs,
-            self.reward,
-            self.lost,
-            self.record_trace,
-            self.tbuf,
-            corrupt,
-            history,
-            fi.delay_steps,
-            fi.bias,
-            fi.noise_std,
-            self._noise_z,
-            use_delay,
-            *self._switches,
+        faults = tuple(
+            K.SensorFaultRows(
+                corrupt, history, fi.delay_steps, fi.bias, fi.noise_std, self._noise_z, use_delay
+            )
         )
+        args = (a, act, *self._bundles(), (self.record_trace, self.tbuf), faults, *self._switches)
         if self.parallel:
             run_rows(K.step_rows, self.n, *args)
         else:
@@ -740,29 +708,43 @@ class Fleet:
     def _finish(self, active: np.ndarray, record: bool) -> None:
         """Observations, rewards and loss-of-control flags of the ``active`` rows (compiled);
         with ``record``, their trace rows."""
-        K.finish_step(
-            self.X,
-            self.AUX,
-            self.cmd,
-            self.rates_meas,
-            self.acc_meas,
-            self.flight,
-            self.U,
-            self.action,
-            self.AC,
-            self.RC,
-            self.obs_low,
-            self.obs_high,
-            active,
-            self.obs,
-            self.reward,
-            self.lost,
-            record,
-            self.steps,
-            self.eta,
-            self.P,
-            self.tbuf,
-        )
+        K.finish_step(active, *self._bundles(), (record, self.tbuf))
+
+    def _bundles(self) -> tuple:
+        """The compiled step's bundles (:class:`~spaceplane_env.envs._kernels.PlantRows`,
+        ``ActionRows``, ``ClockRows``, ``Readings``, ``RewardConfig``) as plain tuples, built
+        once and again after an array in them is replaced (the tables grow)."""
+        if self._bundle_cache is None:
+            self._bundle_cache = (
+                tuple(
+                    K.PlantRows(
+                        self.X, self.U, self.P, self.AT, self.MT, self.MT_index, self.XO, self.AUX
+                    )
+                ),
+                tuple(K.ActionRows(self.mode, self.AC, self.action, self.eta)),
+                tuple(
+                    K.ClockRows(
+                        self.steps,
+                        self.task_static,
+                        self.cmd_times,
+                        self.cmd_vals,
+                        self.dt_s,
+                        self.cmd,
+                    )
+                ),
+                tuple(
+                    K.Readings(
+                        self.rates_meas,
+                        self.acc_meas,
+                        self.flight,
+                        self.obs,
+                        self.reward,
+                        self.lost,
+                    )
+                ),
+                tuple(K.RewardConfig(self.RC, self.obs_low, self.obs_high)),
+            )
+        return self._bundle_cache
 
     # ------------------------------------------------------------------ traces
     def trace_columns(self, k: int) -> np.ndarray:
