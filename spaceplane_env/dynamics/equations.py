@@ -97,6 +97,7 @@ from .layout import (
 from .slosh import (
     slosh_rhs_flat,
 )
+from .vec3 import put3, sym_adjugate
 
 # Fast-math flags that keep IEEE NaN / inf semantics (the status checks rely on them).
 _FAST = {"contract", "arcp", "nsz", "reassoc", "afn"}
@@ -190,16 +191,7 @@ def _trig_base(x, H):
 @njit(cache=True)
 def invert_inertia(J, Jinv):
     """Inverse of the symmetric 3x3 inertia tensor ``J`` (row-major, 9) into ``Jinv`` (5.18)."""
-    a, b, c = J[0], J[1], J[2]
-    d, e, f = J[4], J[5], J[8]
-    # cofactors of the symmetric matrix [[a b c] [b d e] [c e f]]
-    c00 = d * f - e * e
-    c01 = c * e - b * f
-    c02 = b * e - c * d
-    c11 = a * f - c * c
-    c12 = b * c - a * e
-    c22 = a * d - b * b
-    det = a * c00 + b * c01 + c * c02
+    (c00, c01, c02, c11, c12, c22), det = sym_adjugate((J[0], J[1], J[2], J[4], J[5], J[8]))
     inv = 1.0 / det
     Jinv[0] = c00 * inv
     Jinv[1] = c01 * inv
@@ -331,12 +323,8 @@ def engine_forces(x, P, H):
             my += rz * gx - rx * gz
             mz += rx * gy - ry * gx
             mdot += P[e + E_MDOT] * k
-    H[H_FT] = fx
-    H[H_FT + 1] = fy
-    H[H_FT + 2] = fz
-    H[H_MT0] = mx
-    H[H_MT0 + 1] = my
-    H[H_MT0 + 2] = mz
+    put3(H, H_FT, (fx, fy, fz))
+    put3(H, H_MT0, (mx, my, mz))
     H[H_MDOT] = mdot
 
 
@@ -609,26 +597,14 @@ def rhs(x, u, P, AT, MT, H, update_mass, K, kr, D, W, diag, defer):
 
     if not diag:
         return
-    D[D_FSPEC] = (fax + ftx) / mass
-    D[D_FSPEC + 1] = (fay + fty) / mass
-    D[D_FSPEC + 2] = (faz + ftz) / mass
-    D[D_MOMENT] = mx
-    D[D_MOMENT + 1] = my
-    D[D_MOMENT + 2] = mz
+    put3(D, D_FSPEC, ((fax + ftx) / mass, (fay + fty) / mass, (faz + ftz) / mass))
+    put3(D, D_MOMENT, (mx, my, mz))
     D[D_MASS] = mass
     D[D_OOR] = oor
-    D[D_F_AERO] = fax
-    D[D_F_AERO + 1] = fay
-    D[D_F_AERO + 2] = faz
-    D[D_M_AERO] = max_
-    D[D_M_AERO + 1] = may
-    D[D_M_AERO + 2] = maz
-    D[D_F_THRUST] = ftx
-    D[D_F_THRUST + 1] = fty
-    D[D_F_THRUST + 2] = ftz
-    D[D_M_THRUST] = mtx
-    D[D_M_THRUST + 1] = mty
-    D[D_M_THRUST + 2] = mtz
+    put3(D, D_F_AERO, (fax, fay, faz))
+    put3(D, D_M_AERO, (max_, may, maz))
+    put3(D, D_F_THRUST, (ftx, fty, ftz))
+    put3(D, D_M_THRUST, (mtx, mty, mtz))
     D[D_M_RCS] = m_rcs
 
 

@@ -139,6 +139,7 @@ from .slosh_lanes import (
     LR_WZ,
     N_LANE_ROWS,
     _ix,
+    lane3,
     lane_scratch_size,
     lane_shared_sums,
     modes_share_plane,
@@ -363,18 +364,12 @@ def _lanes_moments_body(l0, l1, o, LS, LB, LA, KS):
     aero moments about the COM and the roll thrusters (into LA for the slosh kernel), the
     kinematics and the propellant flow into stage rows ``o`` of KS."""
     for l in range(l0, l1):
-        cx = LB[_ix(LB_COMX, l)]
-        cy = LB[_ix(LB_COMY, l)]
-        cz = LB[_ix(LB_COMZ, l)]
-        ftx = LB[_ix(LB_FTX, l)]
-        fty = LB[_ix(LB_FTY, l)]
-        ftz = LB[_ix(LB_FTZ, l)]
+        cx, cy, cz = lane3(LB, LB_COMX, l)
+        ftx, fty, ftz = lane3(LB, LB_FTX, l)
         mtx = LB[_ix(LB_M0X, l)] - (cy * ftz - cz * fty)
         mty = LB[_ix(LB_M0Y, l)] - (cz * ftx - cx * ftz)
         mtz = LB[_ix(LB_M0Z, l)] - (cx * fty - cy * ftx)
-        fax = LB[_ix(LB_FAX, l)]
-        fay = LB[_ix(LB_FAY, l)]
-        faz = LB[_ix(LB_FAZ, l)]
+        fax, fay, faz = lane3(LB, LB_FAX, l)
         rax = LB[_ix(LB_MRPX, l)] - cx
         ray = LB[_ix(LB_MRPY, l)] - cy
         raz = LB[_ix(LB_MRPZ, l)] - cz

@@ -501,22 +501,8 @@ class Plant:
         """Jacobians A = df/dx (n_x, n_x), B = df/du (n_x, 7) by central differences."""
         x = np.asarray(x, dtype=float)
         u = np.zeros(N_CONTROL) if u is None else np.asarray(u, dtype=float)
-        A = np.zeros((self.n_x, self.n_x))
-        B = np.zeros((self.n_x, N_CONTROL))
-        for j in range(self.n_x):
-            h = eps * max(1.0, abs(x[j]))
-            xp = x.copy()
-            xm = x.copy()
-            xp[j] += h
-            xm[j] -= h
-            A[:, j] = (self.derivative(xp, u) - self.derivative(xm, u)) / (2 * h)
-        for j in range(N_CONTROL):
-            h = eps * max(1.0, abs(u[j]))
-            up = u.copy()
-            um = u.copy()
-            up[j] += h
-            um[j] -= h
-            B[:, j] = (self.derivative(x, up) - self.derivative(x, um)) / (2 * h)
+        A = _central_differences(lambda xv: self.derivative(xv, u), x, eps)
+        B = _central_differences(lambda uv: self.derivative(x, uv), u, eps)
         return A, B
 
     def control_effectiveness(self, x, u=None, grid: int = 81) -> ControlEffectiveness:
@@ -651,3 +637,16 @@ __all__ = [
     "build_param_row",
     "stack_plants",
 ]
+
+
+def _central_differences(f, v: np.ndarray, eps: float) -> np.ndarray:
+    """df/dv (len f, len v) by central differences with the step eps max(1, |v_j|)."""
+    cols = []
+    for j in range(v.size):
+        h = eps * max(1.0, abs(v[j]))
+        vp = v.copy()
+        vm = v.copy()
+        vp[j] += h
+        vm[j] -= h
+        cols.append((f(vp) - f(vm)) / (2 * h))
+    return np.stack(cols, axis=1)

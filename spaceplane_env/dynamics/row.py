@@ -13,46 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .layout import (
-    AT_COLS,
-    E_EPS0,
-    E_EPS_MAX,
-    E_MDOT,
-    E_POS,
-    E_PSI0,
-    E_PSI_MAX,
-    E_SCALE,
-    E_THRUST,
-    ENG_STRIDE,
-    N_AERO_COEF,
-    N_ENGINES,
-    N_PARAM,
-    P_AERO_ON,
-    P_BETA_LIMIT,
-    P_BREF,
-    P_COM,
-    P_CREF,
-    P_DT,
-    P_ENG,
-    P_INCL_MODE,
-    P_J,
-    P_MACH,
-    P_MASS_FULL,
-    P_MASS_MODE,
-    P_MASS_UPDATE,
-    P_MRP,
-    P_N_ALPHA,
-    P_NSUB,
-    P_OF,
-    P_PA,
-    P_QBAR,
-    P_RCS_MAX,
-    P_SLOSH_ON,
-    P_SREF,
-    P_USED_FUEL_MAX,
-    P_USED_OX_MAX,
-    P_VEL,
-)
+from . import layout as L
 from .params import set_gimbal_dynamics
 
 #: |beta| beyond which the kinematics (eq. 5.22, 1/cos beta) are declared singular [rad].
@@ -119,7 +80,7 @@ class EngineSpec:
 class AeroSpec:
     """Aerodynamics at one Mach number: reference geometry and the alpha table.
 
-    ``table`` (n_alpha, AT_COLS): alpha knots [rad] in column 0, then per coefficient (CD, CL, Cm,
+    ``table`` (n_alpha, L.AT_COLS): alpha knots [rad] in column 0, then per coefficient (CD, CL, Cm,
     CS_beta, Cl_beta, Cn_beta, CS0, Cl0, Cn0) its value and its alpha-slope (cubic Hermite
     interpolation): the layout of ``AeroDatabase.kernel_arrays(mach).table``.
     """
@@ -139,8 +100,8 @@ class AeroSpec:
         if not math.isfinite(self.qbar_pa) or self.qbar_pa < 0.0:
             raise ValueError(f"qbar_pa must be >= 0 Pa, got {self.qbar_pa}")
         t = np.asarray(self.table)
-        if t.ndim != 2 or t.shape[1] != AT_COLS or t.shape[0] < 2:
-            raise ValueError(f"aero table must be (n_alpha >= 2, {AT_COLS}), got {t.shape}")
+        if t.ndim != 2 or t.shape[1] != L.AT_COLS or t.shape[0] < 2:
+            raise ValueError(f"aero table must be (n_alpha >= 2, {L.AT_COLS}), got {t.shape}")
         if not np.all(np.diff(t[:, 0]) > 0.0):
             raise ValueError("aero table alpha knots must be strictly increasing")
 
@@ -155,14 +116,14 @@ def aero_table(alpha_rad, values, slopes=None) -> np.ndarray:
     """
     a = np.asarray(alpha_rad, dtype=float)
     v = np.asarray(values, dtype=float)
-    if v.ndim != 2 or v.shape[0] != a.size or v.shape[1] not in (6, N_AERO_COEF):
-        raise ValueError(f"values must be (n_alpha, 6 or {N_AERO_COEF}), got {v.shape}")
+    if v.ndim != 2 or v.shape[0] != a.size or v.shape[1] not in (6, L.N_AERO_COEF):
+        raise ValueError(f"values must be (n_alpha, 6 or {L.N_AERO_COEF}), got {v.shape}")
     if slopes is None:
         from scipy.interpolate import PchipInterpolator
 
         slopes = PchipInterpolator(a, v, axis=0).derivative()(a)
     s = np.asarray(slopes, dtype=float)
-    t = np.zeros((a.size, AT_COLS))
+    t = np.zeros((a.size, L.AT_COLS))
     t[:, 0] = a
     k = v.shape[1]
     t[:, 1 : 1 + 2 * k : 2] = v
@@ -189,8 +150,8 @@ def build_param_row(
     inclination_mode: str = "specific_force",
 ) -> np.ndarray:
     """Assemble one parameter row (N_PARAM,) from explicit pieces, validating each."""
-    if len(engines) != N_ENGINES:
-        raise ValueError(f"engines must hold {N_ENGINES} EngineSpec, got {len(engines)}")
+    if len(engines) != L.N_ENGINES:
+        raise ValueError(f"engines must hold {L.N_ENGINES} EngineSpec, got {len(engines)}")
     if not math.isfinite(of_ratio) or of_ratio <= 0.0:
         raise ValueError(f"of_ratio must be > 0, got {of_ratio}")
     if not math.isfinite(rcs_max_nm) or rcs_max_nm < 0.0:
@@ -201,41 +162,41 @@ def build_param_row(
         )
     if inclination_mode not in ("specific_force", "angle_of_attack"):
         raise ValueError("inclination_mode must be 'specific_force' or 'angle_of_attack'")
-    P = np.zeros(N_PARAM)
-    P[P_MACH] = mach
-    P[P_QBAR] = aero.qbar_pa
-    P[P_VEL] = velocity_mps
-    P[P_PA] = pressure_pa
-    P[P_SREF] = aero.s_ref_m2
-    P[P_BREF] = aero.b_ref_m
-    P[P_CREF] = aero.c_ref_m
-    P[P_MRP : P_MRP + 3] = aero.r_mrp_b
-    P[P_AERO_ON] = 1.0 if aero_on else 0.0
-    P[P_N_ALPHA] = aero.table.shape[0]
-    P[P_OF] = of_ratio
-    P[P_RCS_MAX] = rcs_max_nm
-    P[P_DT] = dt_s
-    P[P_NSUB] = substeps
-    P[P_MASS_MODE] = 0.0
-    P[P_MASS_UPDATE] = MASS_UPDATE_MODES[mass_update]
-    P[P_MASS_FULL] = mass.mass_full_kg
-    P[P_COM : P_COM + 3] = mass.com_b
+    P = np.zeros(L.N_PARAM)
+    P[L.P_MACH] = mach
+    P[L.P_QBAR] = aero.qbar_pa
+    P[L.P_VEL] = velocity_mps
+    P[L.P_PA] = pressure_pa
+    P[L.P_SREF] = aero.s_ref_m2
+    P[L.P_BREF] = aero.b_ref_m
+    P[L.P_CREF] = aero.c_ref_m
+    P[L.P_MRP : L.P_MRP + 3] = aero.r_mrp_b
+    P[L.P_AERO_ON] = 1.0 if aero_on else 0.0
+    P[L.P_N_ALPHA] = aero.table.shape[0]
+    P[L.P_OF] = of_ratio
+    P[L.P_RCS_MAX] = rcs_max_nm
+    P[L.P_DT] = dt_s
+    P[L.P_NSUB] = substeps
+    P[L.P_MASS_MODE] = 0.0
+    P[L.P_MASS_UPDATE] = MASS_UPDATE_MODES[mass_update]
+    P[L.P_MASS_FULL] = mass.mass_full_kg
+    P[L.P_COM : L.P_COM + 3] = mass.com_b
     J = np.asarray(mass.inertia_b, dtype=float)
-    P[P_J : P_J + 6] = (J[0, 0], J[1, 1], J[2, 2], J[0, 1], J[0, 2], J[1, 2])
-    P[P_USED_OX_MAX] = min(mass.used_ox_max_kg, 1.0e300)
-    P[P_USED_FUEL_MAX] = min(mass.used_fuel_max_kg, 1.0e300)
-    P[P_SLOSH_ON] = 0.0
-    P[P_INCL_MODE] = 0.0 if inclination_mode == "specific_force" else 1.0
-    P[P_BETA_LIMIT] = BETA_LIMIT_RAD
+    P[L.P_J : L.P_J + 6] = (J[0, 0], J[1, 1], J[2, 2], J[0, 1], J[0, 2], J[1, 2])
+    P[L.P_USED_OX_MAX] = min(mass.used_ox_max_kg, 1.0e300)
+    P[L.P_USED_FUEL_MAX] = min(mass.used_fuel_max_kg, 1.0e300)
+    P[L.P_SLOSH_ON] = 0.0
+    P[L.P_INCL_MODE] = 0.0 if inclination_mode == "specific_force" else 1.0
+    P[L.P_BETA_LIMIT] = BETA_LIMIT_RAD
     for i, e in enumerate(engines):
-        b = P_ENG + i * ENG_STRIDE
-        P[b + E_POS : b + E_POS + 3] = e.position_b
-        P[b + E_EPS0] = e.gimbal_zero_rad[0]
-        P[b + E_PSI0] = e.gimbal_zero_rad[1]
-        P[b + E_THRUST] = e.thrust_n
-        P[b + E_MDOT] = e.mass_flow_kgps
-        P[b + E_SCALE] = 1.0
-        P[b + E_EPS_MAX] = e.eps_limit_rad
-        P[b + E_PSI_MAX] = e.psi_limit_rad
+        b = L.P_ENG + i * L.ENG_STRIDE
+        P[b + L.E_POS : b + L.E_POS + 3] = e.position_b
+        P[b + L.E_EPS0] = e.gimbal_zero_rad[0]
+        P[b + L.E_PSI0] = e.gimbal_zero_rad[1]
+        P[b + L.E_THRUST] = e.thrust_n
+        P[b + L.E_MDOT] = e.mass_flow_kgps
+        P[b + L.E_SCALE] = 1.0
+        P[b + L.E_EPS_MAX] = e.eps_limit_rad
+        P[b + L.E_PSI_MAX] = e.psi_limit_rad
     set_gimbal_dynamics(P, rate_limit_rps, lag_s)
     return P

@@ -37,8 +37,12 @@ create; that is physics, not an error.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from numba import njit
+
+from .vec3 import add_sym, cross3, sub_outer, sym_adjugate
 
 # The fast-math flags of dynamics/equations.py (which imports this module, so the set is repeated
 # here): no nnan / ninf, so NaN and inf propagate through the arithmetic; math.isfinite is
@@ -89,25 +93,17 @@ def system_com(rigid_mass, rigid_com_b, mode_mass, mode_pos_b, mode_dir_b, q, ou
 
 @njit(cache=True)
 def _kinematics(
-    rigid_mass,
-    rigid_com_b,
-    rigid_inertia_b,
-    mode_mass,
-    mode_pos_b,
-    mode_dir_b,
-    q,
-    qdot,
-    r,
-    v,
-    sig,
-    sigdot,
-    j_sys,
-    rr,
+    rigid_mass, rigid_com_b, rigid_inertia_b, mode_mass, mode_pos_b, mode_dir_b, q, qdot
 ):
-    """Fills r (n,3) rel. COM, v (n,3) body-rel. velocities, sigma, sigma_dot, J_sys; returns M.
-
-    ``rr`` (3,) is scratch."""
+    """Levers r (n, 3) of the modes about the system COM, their body-relative velocities v
+    (n, 3), sigma, sigma_dot, J_sys (3, 3) and the total mass M (for the invariants)."""
     n_modes = mode_mass.size
+    r = np.empty((n_modes, 3))
+    v = np.empty((n_modes, 3))
+    sig = np.empty(3)
+    sigdot = np.empty(3)
+    j_sys = np.empty((3, 3))
+    rr = np.empty(3)
     total = system_com(rigid_mass, rigid_com_b, mode_mass, mode_pos_b, mode_dir_b, q, sig)
     for a in range(3):
         sigdot[a] = 0.0
@@ -125,7 +121,7 @@ def _kinematics(
     _add_point_inertia(j_sys, rigid_mass, rr)
     for n in range(n_modes):
         _add_point_inertia(j_sys, mode_mass[n], r[n])
-    return total
+    return r, v, sig, sigdot, j_sys, total
 
 
 @njit(cache=True, fastmath=_FAST)
@@ -187,6 +183,172 @@ def slosh_coupled_rhs(
         qddot_out.flat,
         0,
     )
+
+
+@njit(cache=True, inline="always")
+def mode_terms(m, q, qd, e1, e2, r, u, omega, sd, ff, kq, cq):
+    """Mode n's share of the coupled system (pass 2 of :func:`_coupled_core`, and of the lane
+    kernel): mass m [kg], displacements q and rates qd (2-tuples), directions e1, e2, lever r
+    [m], normal u = e1 x e2, body rates omega [rad/s], sigma_dot sd [m/s], specific force ff
+    [m/s^2], stiffness kq [N/m] and damping cq [N s/m] (2-tuples).
+
+    Returns w = r x u (A gains m w w^T, B loses m w u^T), m r x (omega x r) (J_sys omega's share),
+    the generalized forces b2 = (f1, f2) [N], the force E b2 (r2's share) and the moment
+    r x (E b2 + 2 m omega x v) (r1 loses it). The acceleration of the mass in the COM frame is
+    the field f plus the Coriolis term with the velocity relative to the COM and the
+    centripetal term: f / M + omega x (2 (v - sigma_dot) + omega x r)."""
+    q1, q2 = q
+    u1, u2 = qd
+    v = (u1 * e1[0] + u2 * e2[0], u1 * e1[1] + u2 * e2[1], u1 * e1[2] + u2 * e2[2])
+    w = cross3(r, u)
+    p = cross3(omega, r)
+    rp = cross3(r, p)
+    t = (
+        2.0 * (v[0] - sd[0]) + p[0],
+        2.0 * (v[1] - sd[1]) + p[1],
+        2.0 * (v[2] - sd[2]) + p[2],
+    )
+    wt = cross3(omega, t)
+    a = (ff[0] + wt[0], ff[1] + wt[1], ff[2] + wt[2])
+    f1 = -kq[0] * q1 - cq[0] * u1 - m * (e1[0] * a[0] + e1[1] * a[1] + e1[2] * a[2])
+    f2 = -kq[1] * q2 - cq[1] * u2 - m * (e2[0] * a[0] + e2[1] * a[1] + e2[2] * a[2])
+    eb = (f1 * e1[0] + f2 * e2[0], f1 * e1[1] + f2 * e2[1], f1 * e1[2] + f2 * e2[2])
+    wv = cross3(omega, v)
+    m2 = 2.0 * m
+    ec = (eb[0] + m2 * wv[0], eb[1] + m2 * wv[1], eb[2] + m2 * wv[2])
+    return w, (m * rp[0], m * rp[1], m * rp[2]), (f1, f2), eb, cross3(r, ec)
+
+
+@njit(cache=True, inline="always")
+def mode_qddot(b2, m, e1, e2, r, omega_dot, sigma_ddot):
+    """Mode n's accelerations q_ddot = b2 / m + e . (sigma_ddot - omega_dot x r) (2-tuple
+    [m/s^2]) from its generalized forces b2 [N], mass m, directions, lever r, and the solved
+    omega_dot and sigma_ddot."""
+    p = cross3(omega_dot, r)
+    a = (sigma_ddot[0] - p[0], sigma_ddot[1] - p[1], sigma_ddot[2] - p[2])
+    inv = 1.0 / m
+    return (
+        b2[0] * inv + (e1[0] * a[0] + e1[1] * a[1] + e1[2] * a[2]),
+        b2[1] * inv + (e2[0] * a[0] + e2[1] * a[1] + e2[2] * a[2]),
+    )
+
+
+@njit(cache=True, inline="always")
+def close_system(rigid, sums, loads):
+    """Pass 3 of the coupled solve: the blocks A, B and the moment r1 of :func:`solve_coupled`
+    from the mode sums. ``rigid`` = (m_r [kg], its COM (3), inertia about it (xx, xy, xz, yy,
+    yz, zz) [kg m^2], sigma (3) [m], omega (3) [rad/s]); ``sums`` = (sum m r x (omega x r),
+    sum m w w^T (6), B's mode part (9), S = sum m r (3), sum m E q (3), 1 / M); ``loads`` =
+    (external moment about sigma0 (3) [N m], force (3) [N], r1's mode part (3)).
+
+    The rigid part's inertia about the current COM (parallel axes) joins A and J_sys omega, B
+    gains [S]x, and r1 the external moment about the current COM (F's arm sigma0 - sigma =
+    -sum m E q / M) less the gyroscopic term omega x J_sys omega."""
+    mr, rc, rj, sg, omega = rigid
+    h, a, b, s, dq, inv_m = sums
+    moment, force, r1 = loads
+    wx, wy, wz = omega
+    dx = rc[0] - sg[0]
+    dy = rc[1] - sg[1]
+    dz = rc[2] - sg[2]
+    dd = dx * dx + dy * dy + dz * dz
+    j00 = rj[0] + mr * (dd - dx * dx)
+    j01 = rj[1] - mr * dx * dy
+    j02 = rj[2] - mr * dx * dz
+    j11 = rj[3] + mr * (dd - dy * dy)
+    j12 = rj[4] - mr * dy * dz
+    j22 = rj[5] + mr * (dd - dz * dz)
+    hx = h[0] + (j00 * wx + j01 * wy + j02 * wz)
+    hy = h[1] + (j01 * wx + j11 * wy + j12 * wz)
+    hz = h[2] + (j02 * wx + j12 * wy + j22 * wz)
+    s0, s1, s2 = s
+    shx = -dq[0] * inv_m
+    shy = -dq[1] * inv_m
+    shz = -dq[2] * inv_m
+    mx, my, mz = moment
+    fx, fy, fz = force
+    return (
+        (a[0] + j00, a[1] + j01, a[2] + j02, a[3] + j11, a[4] + j12, a[5] + j22),
+        (b[0], b[1] - s2, b[2] + s1, b[3] + s2, b[4], b[5] - s0, b[6] - s1, b[7] + s0, b[8]),
+        (
+            r1[0] + (mx + (shy * fz - shz * fy) - (wy * hz - wz * hy)),
+            r1[1] + (my + (shz * fx - shx * fz) - (wz * hx - wx * hz)),
+            r1[2] + (mz + (shx * fy - shy * fx) - (wx * hy - wy * hx)),
+        ),
+    )
+
+
+@njit(cache=True, inline="always")
+def solve_coupled(a, b, c, r1, r2):
+    """The 6x6 system [[A, B], [B^T, C]] (omega_dot, sigma_ddot) = (r1, r2) of the coupled
+    kernel through the Schur complement onto omega_dot: (A - B C^-1 B^T) omega_dot =
+    r1 - B C^-1 r2, then sigma_ddot = C^-1 (r2 - B^T omega_dot). ``a``, ``c``: the symmetric
+    blocks as (xx, xy, xz, yy, yz, zz); ``b`` row-major; ``r1``, ``r2`` 3-tuples. Returns
+    (omega_dot, sigma_ddot, det C, det of the complement); the results are NaN where a
+    determinant is <= 0 (singular: the callers raise, or flag the lane)."""
+    a00, a01, a02, a11, a12, a22 = a
+    b00, b01, b02, b10, b11, b12, b20, b21, b22 = b
+    r1x, r1y, r1z = r1
+    r2x, r2y, r2z = r2
+    # C^-1 (adjugate; C is symmetric positive definite)
+    (i00, i01, i02, i11, i12, i22), det_c = sym_adjugate(c)
+    k = 1.0 / det_c if det_c > 0.0 else math.nan
+    i00 *= k
+    i01 *= k
+    i02 *= k
+    i11 *= k
+    i12 *= k
+    i22 *= k
+    x00 = b00 * i00 + b01 * i01 + b02 * i02
+    x01 = b00 * i01 + b01 * i11 + b02 * i12
+    x02 = b00 * i02 + b01 * i12 + b02 * i22
+    x10 = b10 * i00 + b11 * i01 + b12 * i02
+    x11 = b10 * i01 + b11 * i11 + b12 * i12
+    x12 = b10 * i02 + b11 * i12 + b12 * i22
+    x20 = b20 * i00 + b21 * i01 + b22 * i02
+    x21 = b20 * i01 + b21 * i11 + b22 * i12
+    x22 = b20 * i02 + b21 * i12 + b22 * i22
+    a00 -= x00 * b00 + x01 * b01 + x02 * b02
+    a01 -= x00 * b10 + x01 * b11 + x02 * b12
+    a02 -= x00 * b20 + x01 * b21 + x02 * b22
+    a11 -= x10 * b10 + x11 * b11 + x12 * b12
+    a12 -= x10 * b20 + x11 * b21 + x12 * b22
+    a22 -= x20 * b20 + x21 * b21 + x22 * b22
+    g0 = r1x - (x00 * r2x + x01 * r2y + x02 * r2z)
+    g1 = r1y - (x10 * r2x + x11 * r2y + x12 * r2z)
+    g2 = r1z - (x20 * r2x + x21 * r2y + x22 * r2z)
+    (y00, y01, y02, y11, y12, y22), det_a = sym_adjugate((a00, a01, a02, a11, a12, a22))
+    k = 1.0 / det_a if det_a > 0.0 else math.nan
+    ox = (y00 * g0 + y01 * g1 + y02 * g2) * k
+    oy = (y01 * g0 + y11 * g1 + y12 * g2) * k
+    oz = (y02 * g0 + y12 * g1 + y22 * g2) * k
+    tx = r2x - (b00 * ox + b10 * oy + b20 * oz)
+    ty = r2y - (b01 * ox + b11 * oy + b21 * oz)
+    tz = r2z - (b02 * ox + b12 * oy + b22 * oz)
+    sx = i00 * tx + i01 * ty + i02 * tz
+    sy = i01 * tx + i11 * ty + i12 * tz
+    sz = i02 * tx + i12 * ty + i22 * tz
+    return (ox, oy, oz), (sx, sy, sz), det_c, det_a
+
+
+@njit(cache=True, inline="always")
+def mode_lever(s, e1, e2, q1, q2, sg):
+    """Mode n's lever r = s_n - sigma = a_n + q_1 e_1 + q_2 e_2 - sigma (3-tuples; q [m])."""
+    return (
+        s[0] + q1 * e1[0] + q2 * e2[0] - sg[0],
+        s[1] + q1 * e1[1] + q2 * e2[1] - sg[1],
+        s[2] + q1 * e1[2] + q2 * e2[2] - sg[2],
+    )
+
+
+@njit(cache=True, inline="always")
+def _mode_at(mp, p, md, d, qa, j, sg):
+    """Mode n of the flat arrays of :func:`_coupled_core` (position at mp[p], directions at
+    md[d], displacements at qa[j]): (q_1, q_2), e_1, e_2 and its lever (:func:`mode_lever`)."""
+    q = (qa[j], qa[j + 1])
+    e1 = (md[d], md[d + 1], md[d + 2])
+    e2 = (md[d + 3], md[d + 4], md[d + 5])
+    return q, e1, e2, mode_lever((mp[p], mp[p + 1], mp[p + 2]), e1, e2, q[0], q[1], sg)
 
 
 @njit(cache=True, fastmath=_FAST, inline="always")
@@ -271,32 +433,18 @@ def _coupled_core(
     ffx = fx * inv_m
     ffy = fy * inv_m
     ffz = fz * inv_m
+    omega = (wx, wy, wz)
+    sg = (sgx, sgy, sgz)
+    sd = (sdx, sdy, sdz)
+    ff = (ffx, ffy, ffz)
     # Pass 2, per mode: lever r = s - sigma and the mode's normal u = e_1 x e_2. Eliminating
     # q_ddot (E^T E = I) leaves a 6x6 system in (omega_dot, sigma_ddot) whose blocks, with
     # I - E E^T = u u^T, are A = J_rigid(sigma) + sum m w w^T (w = r x u), B = [S]x - sum m w u^T
     # (S = sum m r) and C = m_r I + sum m u u^T; the right-hand sides are r1 (moments) and
     # r2 = sum E b2 (forces).
-    a00 = 0.0
-    a01 = 0.0
-    a02 = 0.0
-    a11 = 0.0
-    a12 = 0.0
-    a22 = 0.0
-    b00 = 0.0
-    b01 = 0.0
-    b02 = 0.0
-    b10 = 0.0
-    b11 = 0.0
-    b12 = 0.0
-    b20 = 0.0
-    b21 = 0.0
-    b22 = 0.0
-    c00 = rigid_mass
-    c01 = 0.0
-    c02 = 0.0
-    c11 = rigid_mass
-    c12 = 0.0
-    c22 = rigid_mass
+    asum = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+    bsum = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+    csum = (rigid_mass, 0.0, 0.0, rigid_mass, 0.0, rigid_mass)
     s0 = 0.0
     s1 = 0.0
     s2 = 0.0
@@ -315,210 +463,58 @@ def _coupled_core(
         d = od + 6 * n
         j = oq + 2 * n
         jd = oqd + 2 * n
-        q1 = qa[j]
-        q2 = qa[j + 1]
-        u1 = qda[jd]
-        u2 = qda[jd + 1]
-        e1x = md[d]
-        e1y = md[d + 1]
-        e1z = md[d + 2]
-        e2x = md[d + 3]
-        e2y = md[d + 4]
-        e2z = md[d + 5]
-        rx = mp[p] + q1 * e1x + q2 * e2x - sgx
-        ry = mp[p + 1] + q1 * e1y + q2 * e2y - sgy
-        rz = mp[p + 2] + q1 * e1z + q2 * e2z - sgz
-        vx = u1 * e1x + u2 * e2x
-        vy = u1 * e1y + u2 * e2y
-        vz = u1 * e1z + u2 * e2z
-        nx = e1y * e2z - e1z * e2y
-        ny = e1z * e2x - e1x * e2z
-        nz = e1x * e2y - e1y * e2x
-        wvx = ry * nz - rz * ny
-        wvy = rz * nx - rx * nz
-        wvz = rx * ny - ry * nx
-        gx = m * wvx
-        gy = m * wvy
-        gz = m * wvz
-        a00 += gx * wvx
-        a01 += gx * wvy
-        a02 += gx * wvz
-        a11 += gy * wvy
-        a12 += gy * wvz
-        a22 += gz * wvz
-        b00 -= gx * nx
-        b01 -= gx * ny
-        b02 -= gx * nz
-        b10 -= gy * nx
-        b11 -= gy * ny
-        b12 -= gy * nz
-        b20 -= gz * nx
-        b21 -= gz * ny
-        b22 -= gz * nz
-        mnx = m * nx
-        mny = m * ny
-        mnz = m * nz
-        c00 += mnx * nx
-        c01 += mnx * ny
-        c02 += mnx * nz
-        c11 += mny * ny
-        c12 += mny * nz
-        c22 += mnz * nz
-        s0 += m * rx
-        s1 += m * ry
-        s2 += m * rz
-        # p = omega x r; J_sys omega gains m r x p
-        px = wy * rz - wz * ry
-        py = wz * rx - wx * rz
-        pz = wx * ry - wy * rx
-        hx += m * (ry * pz - rz * py)
-        hy += m * (rz * px - rx * pz)
-        hz += m * (rx * py - ry * px)
-        # acceleration of mass n in the COM frame: field f, Coriolis with the velocity relative
-        # to the COM and centripetal, f / M + omega x (2 (v - sigma_dot) + p)
-        tx = 2.0 * (vx - sdx) + px
-        ty = 2.0 * (vy - sdy) + py
-        tz = 2.0 * (vz - sdz) + pz
-        ax = ffx + (wy * tz - wz * ty)
-        ay = ffy + (wz * tx - wx * tz)
-        az = ffz + (wx * ty - wy * tx)
+        q, e1, e2, r = _mode_at(mp, p, md, d, qa, j, sg)
+        u = cross3(e1, e2)
         k = ok + 2 * n
         c = oc + 2 * n
-        f1 = -mk[k] * q1 - mc[c] * u1 - m * (e1x * ax + e1y * ay + e1z * az)
-        f2 = -mk[k + 1] * q2 - mc[c + 1] * u2 - m * (e2x * ax + e2y * ay + e2z * az)
-        qdd_out[oqdd + 2 * n] = f1
-        qdd_out[oqdd + 2 * n + 1] = f2
-        ex = f1 * e1x + f2 * e2x
-        ey = f1 * e1y + f2 * e2y
-        ez = f1 * e1z + f2 * e2z
-        r2x += ex
-        r2y += ey
-        r2z += ez
-        # moment of the generalized forces and the Coriolis moment, r x (E b2 + 2 m omega x v)
-        m2 = 2.0 * m
-        ex += m2 * (wy * vz - wz * vy)
-        ey += m2 * (wz * vx - wx * vz)
-        ez += m2 * (wx * vy - wy * vx)
-        r1x -= ry * ez - rz * ey
-        r1y -= rz * ex - rx * ez
-        r1z -= rx * ey - ry * ex
-    # rigid part's inertia about the current COM
-    dx = rc[orc] - sgx
-    dy = rc[orc + 1] - sgy
-    dz = rc[orc + 2] - sgz
-    dd = dx * dx + dy * dy + dz * dz
-    j00 = rj[orj] + rigid_mass * (dd - dx * dx)
-    j01 = rj[orj + 1] - rigid_mass * dx * dy
-    j02 = rj[orj + 2] - rigid_mass * dx * dz
-    j11 = rj[orj + 4] + rigid_mass * (dd - dy * dy)
-    j12 = rj[orj + 5] - rigid_mass * dy * dz
-    j22 = rj[orj + 8] + rigid_mass * (dd - dz * dz)
-    hx += j00 * wx + j01 * wy + j02 * wz
-    hy += j01 * wx + j11 * wy + j12 * wz
-    hz += j02 * wx + j12 * wy + j22 * wz
-    a00 += j00
-    a01 += j01
-    a02 += j02
-    a11 += j11
-    a12 += j12
-    a22 += j22
-    b01 -= s2
-    b02 += s1
-    b10 += s2
-    b12 -= s0
-    b20 -= s1
-    b21 += s0
-    # external moment about the current COM (F's arm sigma0 - sigma = -sum m E q / M), less
-    # the gyroscopic term omega x J_sys omega
-    shx = -dqx * inv_m
-    shy = -dqy * inv_m
-    shz = -dqz * inv_m
-    r1x += mx + (shy * fz - shz * fy) - (wy * hz - wz * hy)
-    r1y += my + (shz * fx - shx * fz) - (wz * hx - wx * hz)
-    r1z += mz + (shx * fy - shy * fx) - (wx * hy - wy * hx)
-    # C^-1 (adjugate; C is symmetric positive definite)
-    i00 = c11 * c22 - c12 * c12
-    i01 = c02 * c12 - c01 * c22
-    i02 = c01 * c12 - c02 * c11
-    i11 = c00 * c22 - c02 * c02
-    i12 = c01 * c02 - c00 * c12
-    i22 = c00 * c11 - c01 * c01
-    det_c = c00 * i00 + c01 * i01 + c02 * i02
+        kq, cq = (mk[k], mk[k + 1]), (mc[c], mc[c + 1])
+        w, dh, b2, eb, mr1 = mode_terms(
+            m, q, (qda[jd], qda[jd + 1]), e1, e2, r, u, omega, sd, ff, kq, cq
+        )
+        g = (m * w[0], m * w[1], m * w[2])
+        asum = add_sym(asum, g, w)
+        bsum = sub_outer(bsum, g, u)
+        csum = add_sym(csum, (m * u[0], m * u[1], m * u[2]), u)
+        s0 += m * r[0]
+        s1 += m * r[1]
+        s2 += m * r[2]
+        hx += dh[0]
+        hy += dh[1]
+        hz += dh[2]
+        qdd_out[oqdd + 2 * n] = b2[0]
+        qdd_out[oqdd + 2 * n + 1] = b2[1]
+        r2x += eb[0]
+        r2y += eb[1]
+        r2z += eb[2]
+        r1x -= mr1[0]
+        r1y -= mr1[1]
+        r1z -= mr1[2]
+    rc_t = (rc[orc], rc[orc + 1], rc[orc + 2])
+    rj_t = (rj[orj], rj[orj + 1], rj[orj + 2], rj[orj + 4], rj[orj + 5], rj[orj + 8])
+    a, b, r1 = close_system(
+        (rigid_mass, rc_t, rj_t, sg, omega),
+        ((hx, hy, hz), asum, bsum, (s0, s1, s2), (dqx, dqy, dqz), inv_m),
+        ((mx, my, mz), (fx, fy, fz), (r1x, r1y, r1z)),
+    )
+    (ox, oy, oz), (sx, sy, sz), det_c, det_a = solve_coupled(a, b, csum, r1, (r2x, r2y, r2z))
     # '<=' lets a NaN state through to NaN derivatives (the plant flags and freezes such a
     # vehicle); math.isfinite is not reliable under these fast-math flags.
     if det_c <= 0.0:
         raise ValueError("slosh mass matrix is singular (check rigid_mass and mode_mass)")
-    k = 1.0 / det_c
-    i00 *= k
-    i01 *= k
-    i02 *= k
-    i11 *= k
-    i12 *= k
-    i22 *= k
-    # Schur complement onto omega_dot: (A - B C^-1 B^T) omega_dot = r1 - B C^-1 r2
-    x00 = b00 * i00 + b01 * i01 + b02 * i02
-    x01 = b00 * i01 + b01 * i11 + b02 * i12
-    x02 = b00 * i02 + b01 * i12 + b02 * i22
-    x10 = b10 * i00 + b11 * i01 + b12 * i02
-    x11 = b10 * i01 + b11 * i11 + b12 * i12
-    x12 = b10 * i02 + b11 * i12 + b12 * i22
-    x20 = b20 * i00 + b21 * i01 + b22 * i02
-    x21 = b20 * i01 + b21 * i11 + b22 * i12
-    x22 = b20 * i02 + b21 * i12 + b22 * i22
-    a00 -= x00 * b00 + x01 * b01 + x02 * b02
-    a01 -= x00 * b10 + x01 * b11 + x02 * b12
-    a02 -= x00 * b20 + x01 * b21 + x02 * b22
-    a11 -= x10 * b10 + x11 * b11 + x12 * b12
-    a12 -= x10 * b20 + x11 * b21 + x12 * b22
-    a22 -= x20 * b20 + x21 * b21 + x22 * b22
-    g0 = r1x - (x00 * r2x + x01 * r2y + x02 * r2z)
-    g1 = r1y - (x10 * r2x + x11 * r2y + x12 * r2z)
-    g2 = r1z - (x20 * r2x + x21 * r2y + x22 * r2z)
-    y00 = a11 * a22 - a12 * a12
-    y01 = a02 * a12 - a01 * a22
-    y02 = a01 * a12 - a02 * a11
-    y11 = a00 * a22 - a02 * a02
-    y12 = a01 * a02 - a00 * a12
-    y22 = a00 * a11 - a01 * a01
-    det_a = a00 * y00 + a01 * y01 + a02 * y02
     if det_a <= 0.0:
         raise ValueError("slosh mass matrix is singular (check masses and inertia)")
-    k = 1.0 / det_a
-    ox = (y00 * g0 + y01 * g1 + y02 * g2) * k
-    oy = (y01 * g0 + y11 * g1 + y12 * g2) * k
-    oz = (y02 * g0 + y12 * g1 + y22 * g2) * k
     wd_out[owd] = ox
     wd_out[owd + 1] = oy
     wd_out[owd + 2] = oz
-    # sigma_ddot = C^-1 (r2 - B^T omega_dot); q_ddot = b2 / m + e . (sigma_ddot - omega_dot x r)
-    tx = r2x - (b00 * ox + b10 * oy + b20 * oz)
-    ty = r2y - (b01 * ox + b11 * oy + b21 * oz)
-    tz = r2z - (b02 * ox + b12 * oy + b22 * oz)
-    sx = i00 * tx + i01 * ty + i02 * tz
-    sy = i01 * tx + i11 * ty + i12 * tz
-    sz = i02 * tx + i12 * ty + i22 * tz
     for n in range(n_modes):
         p = op + 3 * n
         d = od + 6 * n
         j = oq + 2 * n
-        q1 = qa[j]
-        q2 = qa[j + 1]
-        e1x = md[d]
-        e1y = md[d + 1]
-        e1z = md[d + 2]
-        e2x = md[d + 3]
-        e2y = md[d + 4]
-        e2z = md[d + 5]
-        rx = mp[p] + q1 * e1x + q2 * e2x - sgx
-        ry = mp[p + 1] + q1 * e1y + q2 * e2y - sgy
-        rz = mp[p + 2] + q1 * e1z + q2 * e2z - sgz
-        px = sx - (oy * rz - oz * ry)
-        py = sy - (oz * rx - ox * rz)
-        pz = sz - (ox * ry - oy * rx)
-        inv = 1.0 / mm[om + n]
+        _, e1, e2, r = _mode_at(mp, p, md, d, qa, j, sg)
         o = oqdd + 2 * n
-        qdd_out[o] = qdd_out[o] * inv + (e1x * px + e1y * py + e1z * pz)
-        qdd_out[o + 1] = qdd_out[o + 1] * inv + (e2x * px + e2y * py + e2z * pz)
+        qdd_out[o], qdd_out[o + 1] = mode_qddot(
+            (qdd_out[o], qdd_out[o + 1]), mm[om + n], e1, e2, r, (ox, oy, oz), (sx, sy, sz)
+        )
 
 
 @njit(cache=True, fastmath=_FAST)
@@ -598,27 +594,8 @@ def slosh_energy(
     inertially fixed force ``force_ext_b`` [N] applied at body point ``r_force_b`` [m]; pass a zero
     force for the purely mechanical energy.
     """
-    n_modes = mode_mass.size
-    r = np.empty((n_modes, 3))
-    v = np.empty((n_modes, 3))
-    sig = np.empty(3)
-    sigdot = np.empty(3)
-    j_sys = np.empty((3, 3))
-    total = _kinematics(
-        rigid_mass,
-        rigid_com_b,
-        rigid_inertia_b,
-        mode_mass,
-        mode_pos_b,
-        mode_dir_b,
-        q,
-        qdot,
-        r,
-        v,
-        sig,
-        sigdot,
-        j_sys,
-        np.empty(3),
+    r, v, sig, sigdot, j_sys, total = _kinematics(
+        rigid_mass, rigid_com_b, rigid_inertia_b, mode_mass, mode_pos_b, mode_dir_b, q, qdot
     )
     kin = 0.0
     for a in range(3):
@@ -626,7 +603,7 @@ def slosh_energy(
             kin += 0.5 * omega_b[a] * j_sys[a, b] * omega_b[b]
     tmp = np.empty(3)
     spring = 0.0
-    for n in range(n_modes):
+    for n in range(mode_mass.size):
         _cross(r[n], v[n], tmp)
         for a in range(3):
             kin += mode_mass[n] * (omega_b[a] * tmp[a] + 0.5 * v[n, a] * v[n, a])
@@ -656,32 +633,13 @@ def slosh_angular_momentum(
     out_h,
 ):
     """Angular momentum about the system COM (3,) body frame [kg m^2/s] into ``out_h``."""
-    n_modes = mode_mass.size
-    r = np.empty((n_modes, 3))
-    v = np.empty((n_modes, 3))
-    sig = np.empty(3)
-    sigdot = np.empty(3)
-    j_sys = np.empty((3, 3))
-    _kinematics(
-        rigid_mass,
-        rigid_com_b,
-        rigid_inertia_b,
-        mode_mass,
-        mode_pos_b,
-        mode_dir_b,
-        q,
-        qdot,
-        r,
-        v,
-        sig,
-        sigdot,
-        j_sys,
-        np.empty(3),
+    r, v, _, _, j_sys, _ = _kinematics(
+        rigid_mass, rigid_com_b, rigid_inertia_b, mode_mass, mode_pos_b, mode_dir_b, q, qdot
     )
     tmp = np.empty(3)
     for a in range(3):
         out_h[a] = j_sys[a, 0] * omega_b[0] + j_sys[a, 1] * omega_b[1] + j_sys[a, 2] * omega_b[2]
-    for n in range(n_modes):
+    for n in range(mode_mass.size):
         _cross(r[n], v[n], tmp)
         for a in range(3):
             out_h[a] += mode_mass[n] * tmp[a]
@@ -689,7 +647,13 @@ def slosh_angular_momentum(
 
 @njit(cache=True)
 def rigid_part(
-    total_mass, total_com_b, total_inertia_b, mode_mass, mode_pos_b, out_com, out_inertia
+    total_mass,
+    total_com_b,
+    total_inertia_b,
+    mode_mass,
+    mode_pos_b,
+    out_com,
+    out_inertia,
 ):
     """Removes the slosh point masses (at q = 0) from a vehicle's mass properties.
 

@@ -14,7 +14,15 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from .slosh import _coupled_core
+from .slosh import (
+    _coupled_core,
+    close_system,
+    mode_lever,
+    mode_qddot,
+    mode_terms,
+    solve_coupled,
+)
+from .vec3 import add_sym, cross3, sub_outer
 
 # The lane kernel's flags: no "reassoc", so that the sums over the modes keep their order
 # whichever way the compiler arranges the loops (vectorized across lanes, or one lane with the
@@ -101,10 +109,8 @@ def lane_shared_sums(n_modes, n_lanes, M, A):
     ``LR_MSUM`` (sum m [kg]) and ``LR_SA0X`` .. ``LR_SA0Z`` (sum m s, s the attachment points
     [kg m]) of A, lanes 0 <= l < n_lanes: once per set of modes (the plant: once per step)."""
     for l in range(n_lanes):
-        A[_ix(LR_MSUM, l)] = 0.0
-        A[_ix(LR_SA0X, l)] = 0.0
-        A[_ix(LR_SA0Y, l)] = 0.0
-        A[_ix(LR_SA0Z, l)] = 0.0
+        for r in range(LR_MSUM, LR_SA0Z + 1):
+            A[_ix(r, l)] = 0.0
     for n in range(n_modes):
         p = n_modes + 3 * n
         for l in range(n_lanes):
@@ -158,9 +164,9 @@ def _lane_core_one(n, l, M, S, Q, A, T):
     _coupled_core(
         n, T, 0, T, n, T, 4 * n, T, 10 * n, T, 12 * n,
         A[_ix(LR_MR, l)], T, o, T, o + 3,
-        (A[_ix(LR_WX, l)], A[_ix(LR_WY, l)], A[_ix(LR_WZ, l)]),
-        (A[_ix(LR_MX, l)], A[_ix(LR_MY, l)], A[_ix(LR_MZ, l)]),
-        (A[_ix(LR_FX, l)], A[_ix(LR_FY, l)], A[_ix(LR_FZ, l)]),
+        lane3(A, LR_WX, l),
+        lane3(A, LR_MX, l),
+        lane3(A, LR_FX, l),
         T, 14 * n, T, 16 * n, T, ow, T, ow + 3,
     )  # fmt: skip
     A[_ix(LR_OX, l)] = T[ow]
@@ -170,6 +176,59 @@ def _lane_core_one(n, l, M, S, Q, A, T):
     A[_ix(LR_BADA, l)] = 0.0
     for i in range(2 * n):
         Q[_ix(i, l)] = T[ow + 3 + i]
+
+
+@njit(cache=True, inline="always")
+def lane3(A, r0, l):
+    """Rows r0, r0 + 1, r0 + 2 of lane ``l`` of the lane array ``A``, as a 3-tuple."""
+    return A[_ix(r0, l)], A[_ix(r0 + 1, l)], A[_ix(r0 + 2, l)]
+
+
+@njit(cache=True, inline="always")
+def lane6(A, r0, l):
+    """Rows r0 .. r0 + 5 of lane ``l`` (a symmetric block: xx, xy, xz, yy, yz, zz)."""
+    return (*lane3(A, r0, l), *lane3(A, r0 + 3, l))
+
+
+@njit(cache=True, inline="always")
+def lane9(A, r0, l):
+    """Rows r0 .. r0 + 8 of lane ``l`` (a 3x3 block, row-major)."""
+    return (*lane3(A, r0, l), *lane3(A, r0 + 3, l), *lane3(A, r0 + 6, l))
+
+
+@njit(cache=True, inline="always")
+def _lanes_add3(A, r0, l, v):
+    """Rows r0 .. r0 + 2 of lane l += the 3-tuple v."""
+    A[_ix(r0, l)] += v[0]
+    A[_ix(r0 + 1, l)] += v[1]
+    A[_ix(r0 + 2, l)] += v[2]
+
+
+@njit(cache=True, inline="always")
+def _lanes_add_sym(A, r0, l, g, w):
+    """Rows r0 .. r0 + 5 of lane l (a symmetric block: xx, xy, xz, yy, yz, zz) += g w^T."""
+    _lanes_add3(A, r0, l, (g[0] * w[0], g[0] * w[1], g[0] * w[2]))
+    A[_ix(r0 + 3, l)] += g[1] * w[1]
+    A[_ix(r0 + 4, l)] += g[1] * w[2]
+    A[_ix(r0 + 5, l)] += g[2] * w[2]
+
+
+@njit(cache=True, inline="always")
+def _lanes_sub_outer(A, r0, l, g, u):
+    """Rows r0 .. r0 + 8 of lane l (a 3x3 block, row-major) -= g u^T."""
+    _lanes_add3(A, r0, l, (-(g[0] * u[0]), -(g[0] * u[1]), -(g[0] * u[2])))
+    _lanes_add3(A, r0 + 3, l, (-(g[1] * u[0]), -(g[1] * u[1]), -(g[1] * u[2])))
+    _lanes_add3(A, r0 + 6, l, (-(g[2] * u[0]), -(g[2] * u[1]), -(g[2] * u[2])))
+
+
+@njit(cache=True, inline="always")
+def _lane_mode_at(M, S, p, d, j, l, sg):
+    """Mode n of lane ``l`` (position at row p of M, directions at row d, displacements at row j
+    of S): (q_1, q_2), e_1, e_2 and its lever (:func:`.slosh.mode_lever`)."""
+    q = (S[_ix(j, l)], S[_ix(j + 1, l)])
+    e1 = lane3(M, d, l)
+    e2 = lane3(M, d + 3, l)
+    return q, e1, e2, mode_lever(lane3(M, p, l), e1, e2, q[0], q[1], sg)
 
 
 @njit(cache=True, fastmath=_FAST_LANES, error_model="numpy", inline="always")
@@ -182,26 +241,16 @@ def _lanes_qddot(n_modes, l0, l1, M, S, Q, A):
         d = 4 * n_modes + 6 * n
         j = 2 * n
         for l in range(l0, l1):
-            ox = A[_ix(LR_OX, l)]
-            oy = A[_ix(LR_OY, l)]
-            oz = A[_ix(LR_OZ, l)]
-            q1 = S[_ix(j, l)]
-            q2 = S[_ix(j + 1, l)]
-            e1x = M[_ix(d, l)]
-            e1y = M[_ix(d + 1, l)]
-            e1z = M[_ix(d + 2, l)]
-            e2x = M[_ix(d + 3, l)]
-            e2y = M[_ix(d + 4, l)]
-            e2z = M[_ix(d + 5, l)]
-            rx = M[_ix(p, l)] + q1 * e1x + q2 * e2x - A[_ix(LR_SGX, l)]
-            ry = M[_ix(p + 1, l)] + q1 * e1y + q2 * e2y - A[_ix(LR_SGY, l)]
-            rz = M[_ix(p + 2, l)] + q1 * e1z + q2 * e2z - A[_ix(LR_SGZ, l)]
-            px = A[_ix(LR_PX, l)] - (oy * rz - oz * ry)
-            py = A[_ix(LR_PY, l)] - (oz * rx - ox * rz)
-            pz = A[_ix(LR_PZ, l)] - (ox * ry - oy * rx)
-            inv = 1.0 / M[_ix(n, l)]
-            Q[_ix(j, l)] = Q[_ix(j, l)] * inv + (e1x * px + e1y * py + e1z * pz)
-            Q[_ix(j + 1, l)] = Q[_ix(j + 1, l)] * inv + (e2x * px + e2y * py + e2z * pz)
+            _, e1, e2, r = _lane_mode_at(M, S, p, d, j, l, lane3(A, LR_SGX, l))
+            Q[_ix(j, l)], Q[_ix(j + 1, l)] = mode_qddot(
+                (Q[_ix(j, l)], Q[_ix(j + 1, l)]),
+                M[_ix(n, l)],
+                e1,
+                e2,
+                r,
+                lane3(A, LR_OX, l),
+                lane3(A, LR_PX, l),
+            )
 
 
 @njit(cache=True, fastmath=_FAST_LANES, error_model="numpy", inline="always")
@@ -224,15 +273,8 @@ def _lanes_body(n_modes, l0, l1, M, S, Q, A, shared):
     if shared is None:
         for l in range(l0, l1):
             A[_ix(LR_TOT, l)] = A[_ix(LR_MR, l)]
-            A[_ix(LR_SAX, l)] = 0.0
-            A[_ix(LR_SAY, l)] = 0.0
-            A[_ix(LR_SAZ, l)] = 0.0
-            A[_ix(LR_DQX, l)] = 0.0
-            A[_ix(LR_DQY, l)] = 0.0
-            A[_ix(LR_DQZ, l)] = 0.0
-            A[_ix(LR_DVX, l)] = 0.0
-            A[_ix(LR_DVY, l)] = 0.0
-            A[_ix(LR_DVZ, l)] = 0.0
+            for r in range(LR_SAX, LR_DVZ + 1):
+                A[_ix(r, l)] = 0.0
         for n in range(n_modes):
             p = n_modes + 3 * n
             d = 4 * n_modes + 6 * n
@@ -271,12 +313,8 @@ def _lanes_body(n_modes, l0, l1, M, S, Q, A, shared):
                 A[_ix(LR_V2S, l)] += m * S[_ix(jd + 1, l)]
         d = 4 * n_modes
         for l in range(l0, l1):
-            e1x = M[_ix(d, l)]
-            e1y = M[_ix(d + 1, l)]
-            e1z = M[_ix(d + 2, l)]
-            e2x = M[_ix(d + 3, l)]
-            e2y = M[_ix(d + 4, l)]
-            e2z = M[_ix(d + 5, l)]
+            e1x, e1y, e1z = lane3(M, d, l)
+            e2x, e2y, e2z = lane3(M, d + 3, l)
             q1 = A[_ix(LR_Q1S, l)]
             q2 = A[_ix(LR_Q2S, l)]
             v1 = A[_ix(LR_V1S, l)]
@@ -315,15 +353,10 @@ def _lanes_body(n_modes, l0, l1, M, S, Q, A, shared):
             A[_ix(k, l)] = 0.0
         if shared is not None:
             d = 4 * n_modes
-            e1x = M[_ix(d, l)]
-            e1y = M[_ix(d + 1, l)]
-            e1z = M[_ix(d + 2, l)]
-            e2x = M[_ix(d + 3, l)]
-            e2y = M[_ix(d + 4, l)]
-            e2z = M[_ix(d + 5, l)]
-            A[_ix(LR_UX, l)] = e1y * e2z - e1z * e2y
-            A[_ix(LR_UY, l)] = e1z * e2x - e1x * e2z
-            A[_ix(LR_UZ, l)] = e1x * e2y - e1y * e2x
+            u = cross3(lane3(M, d, l), lane3(M, d + 3, l))
+            A[_ix(LR_UX, l)] = u[0]
+            A[_ix(LR_UY, l)] = u[1]
+            A[_ix(LR_UZ, l)] = u[2]
     for n in range(n_modes):
         p = n_modes + 3 * n
         d = 4 * n_modes + 6 * n
@@ -332,242 +365,58 @@ def _lanes_body(n_modes, l0, l1, M, S, Q, A, shared):
         k0 = 10 * n_modes + 2 * n
         c0 = 12 * n_modes + 2 * n
         for l in range(l0, l1):
-            wx = A[_ix(LR_WX, l)]
-            wy = A[_ix(LR_WY, l)]
-            wz = A[_ix(LR_WZ, l)]
-            sgx = A[_ix(LR_SGX, l)]
-            sgy = A[_ix(LR_SGY, l)]
-            sgz = A[_ix(LR_SGZ, l)]
             m = M[_ix(n, l)]
-            q1 = S[_ix(j, l)]
-            q2 = S[_ix(j + 1, l)]
-            u1 = S[_ix(jd, l)]
-            u2 = S[_ix(jd + 1, l)]
-            e1x = M[_ix(d, l)]
-            e1y = M[_ix(d + 1, l)]
-            e1z = M[_ix(d + 2, l)]
-            e2x = M[_ix(d + 3, l)]
-            e2y = M[_ix(d + 4, l)]
-            e2z = M[_ix(d + 5, l)]
-            rx = M[_ix(p, l)] + q1 * e1x + q2 * e2x - sgx
-            ry = M[_ix(p + 1, l)] + q1 * e1y + q2 * e2y - sgy
-            rz = M[_ix(p + 2, l)] + q1 * e1z + q2 * e2z - sgz
-            vx = u1 * e1x + u2 * e2x
-            vy = u1 * e1y + u2 * e2y
-            vz = u1 * e1z + u2 * e2z
+            q, e1, e2, r = _lane_mode_at(M, S, p, d, j, l, lane3(A, LR_SGX, l))
             if shared is None:
-                nx = e1y * e2z - e1z * e2y
-                ny = e1z * e2x - e1x * e2z
-                nz = e1x * e2y - e1y * e2x
+                u = cross3(e1, e2)
             else:
-                nx = A[_ix(LR_UX, l)]
-                ny = A[_ix(LR_UY, l)]
-                nz = A[_ix(LR_UZ, l)]
-            wvx = ry * nz - rz * ny
-            wvy = rz * nx - rx * nz
-            wvz = rx * ny - ry * nx
-            gx = m * wvx
-            gy = m * wvy
-            gz = m * wvz
-            A[_ix(LR_A00, l)] += gx * wvx
-            A[_ix(LR_A01, l)] += gx * wvy
-            A[_ix(LR_A02, l)] += gx * wvz
-            A[_ix(LR_A11, l)] += gy * wvy
-            A[_ix(LR_A12, l)] += gy * wvz
-            A[_ix(LR_A22, l)] += gz * wvz
+                u = lane3(A, LR_UX, l)
+            kq = (M[_ix(k0, l)], M[_ix(k0 + 1, l)])
+            cq = (M[_ix(c0, l)], M[_ix(c0 + 1, l)])
+            sd = lane3(A, LR_SDX, l)
+            ff = lane3(A, LR_FFX, l)
+            qd = (S[_ix(jd, l)], S[_ix(jd + 1, l)])
+            w, dh, b2, eb, mr1 = mode_terms(
+                m, q, qd, e1, e2, r, u, lane3(A, LR_WX, l), sd, ff, kq, cq
+            )
+            g = (m * w[0], m * w[1], m * w[2])
+            _lanes_add_sym(A, LR_A00, l, g, w)
             if shared is None:
-                A[_ix(LR_B00, l)] -= gx * nx
-                A[_ix(LR_B01, l)] -= gx * ny
-                A[_ix(LR_B02, l)] -= gx * nz
-                A[_ix(LR_B10, l)] -= gy * nx
-                A[_ix(LR_B11, l)] -= gy * ny
-                A[_ix(LR_B12, l)] -= gy * nz
-                A[_ix(LR_B20, l)] -= gz * nx
-                A[_ix(LR_B21, l)] -= gz * ny
-                A[_ix(LR_B22, l)] -= gz * nz
-                mnx = m * nx
-                mny = m * ny
-                mnz = m * nz
-                A[_ix(LR_C00, l)] += mnx * nx
-                A[_ix(LR_C01, l)] += mnx * ny
-                A[_ix(LR_C02, l)] += mnx * nz
-                A[_ix(LR_C11, l)] += mny * ny
-                A[_ix(LR_C12, l)] += mny * nz
-                A[_ix(LR_C22, l)] += mnz * nz
-            A[_ix(LR_S0, l)] += m * rx
-            A[_ix(LR_S1, l)] += m * ry
-            A[_ix(LR_S2, l)] += m * rz
-            px = wy * rz - wz * ry
-            py = wz * rx - wx * rz
-            pz = wx * ry - wy * rx
-            A[_ix(LR_HX, l)] += m * (ry * pz - rz * py)
-            A[_ix(LR_HY, l)] += m * (rz * px - rx * pz)
-            A[_ix(LR_HZ, l)] += m * (rx * py - ry * px)
-            tx = 2.0 * (vx - A[_ix(LR_SDX, l)]) + px
-            ty = 2.0 * (vy - A[_ix(LR_SDY, l)]) + py
-            tz = 2.0 * (vz - A[_ix(LR_SDZ, l)]) + pz
-            ax = A[_ix(LR_FFX, l)] + (wy * tz - wz * ty)
-            ay = A[_ix(LR_FFY, l)] + (wz * tx - wx * tz)
-            az = A[_ix(LR_FFZ, l)] + (wx * ty - wy * tx)
-            f1 = -M[_ix(k0, l)] * q1 - M[_ix(c0, l)] * u1
-            f1 -= m * (e1x * ax + e1y * ay + e1z * az)
-            f2 = -M[_ix(k0 + 1, l)] * q2 - M[_ix(c0 + 1, l)] * u2
-            f2 -= m * (e2x * ax + e2y * ay + e2z * az)
-            Q[_ix(j, l)] = f1
-            Q[_ix(j + 1, l)] = f2
-            ex = f1 * e1x + f2 * e2x
-            ey = f1 * e1y + f2 * e2y
-            ez = f1 * e1z + f2 * e2z
-            A[_ix(LR_R2X, l)] += ex
-            A[_ix(LR_R2Y, l)] += ey
-            A[_ix(LR_R2Z, l)] += ez
-            m2 = 2.0 * m
-            ex += m2 * (wy * vz - wz * vy)
-            ey += m2 * (wz * vx - wx * vz)
-            ez += m2 * (wx * vy - wy * vx)
-            A[_ix(LR_R1X, l)] -= ry * ez - rz * ey
-            A[_ix(LR_R1Y, l)] -= rz * ex - rx * ez
-            A[_ix(LR_R1Z, l)] -= rx * ey - ry * ex
+                _lanes_sub_outer(A, LR_B00, l, g, u)
+                _lanes_add_sym(A, LR_C00, l, (m * u[0], m * u[1], m * u[2]), u)
+            _lanes_add3(A, LR_S0, l, (m * r[0], m * r[1], m * r[2]))
+            _lanes_add3(A, LR_HX, l, dh)
+            Q[_ix(j, l)] = b2[0]
+            Q[_ix(j + 1, l)] = b2[1]
+            _lanes_add3(A, LR_R2X, l, eb)
+            _lanes_add3(A, LR_R1X, l, (-mr1[0], -mr1[1], -mr1[2]))
     for l in range(l0, l1):
-        wx = A[_ix(LR_WX, l)]
-        wy = A[_ix(LR_WY, l)]
-        wz = A[_ix(LR_WZ, l)]
+        omega = lane3(A, LR_WX, l)
         mr = A[_ix(LR_MR, l)]
         inv_m = 1.0 / A[_ix(LR_TOT, l)]
-        sgx = A[_ix(LR_SGX, l)]
-        sgy = A[_ix(LR_SGY, l)]
-        sgz = A[_ix(LR_SGZ, l)]
-        dx = A[_ix(LR_RCX, l)] - sgx
-        dy = A[_ix(LR_RCY, l)] - sgy
-        dz = A[_ix(LR_RCZ, l)] - sgz
-        dd = dx * dx + dy * dy + dz * dz
-        j00 = A[_ix(LR_J00, l)] + mr * (dd - dx * dx)
-        j01 = A[_ix(LR_J01, l)] - mr * dx * dy
-        j02 = A[_ix(LR_J02, l)] - mr * dx * dz
-        j11 = A[_ix(LR_J11, l)] + mr * (dd - dy * dy)
-        j12 = A[_ix(LR_J12, l)] - mr * dy * dz
-        j22 = A[_ix(LR_J22, l)] + mr * (dd - dz * dz)
-        hx = A[_ix(LR_HX, l)] + (j00 * wx + j01 * wy + j02 * wz)
-        hy = A[_ix(LR_HY, l)] + (j01 * wx + j11 * wy + j12 * wz)
-        hz = A[_ix(LR_HZ, l)] + (j02 * wx + j12 * wy + j22 * wz)
-        a00 = A[_ix(LR_A00, l)] + j00
-        a01 = A[_ix(LR_A01, l)] + j01
-        a02 = A[_ix(LR_A02, l)] + j02
-        a11 = A[_ix(LR_A11, l)] + j11
-        a12 = A[_ix(LR_A12, l)] + j12
-        a22 = A[_ix(LR_A22, l)] + j22
-        s0 = A[_ix(LR_S0, l)]
-        s1 = A[_ix(LR_S1, l)]
-        s2 = A[_ix(LR_S2, l)]
+        s = lane3(A, LR_S0, l)
         if shared is None:
-            b00 = A[_ix(LR_B00, l)]
-            b01 = A[_ix(LR_B01, l)] - s2
-            b02 = A[_ix(LR_B02, l)] + s1
-            b10 = A[_ix(LR_B10, l)] + s2
-            b11 = A[_ix(LR_B11, l)]
-            b12 = A[_ix(LR_B12, l)] - s0
-            b20 = A[_ix(LR_B20, l)] - s1
-            b21 = A[_ix(LR_B21, l)] + s0
-            b22 = A[_ix(LR_B22, l)]
+            b = lane9(A, LR_B00, l)
+            c = lane6(A, LR_C00, l)
         else:
-            ux = A[_ix(LR_UX, l)]
-            uy = A[_ix(LR_UY, l)]
-            uz = A[_ix(LR_UZ, l)]
-            # sum m w = S x u
-            gx = s1 * uz - s2 * uy
-            gy = s2 * ux - s0 * uz
-            gz = s0 * uy - s1 * ux
-            b00 = -gx * ux
-            b01 = -gx * uy - s2
-            b02 = -gx * uz + s1
-            b10 = -gy * ux + s2
-            b11 = -gy * uy
-            b12 = -gy * uz - s0
-            b20 = -gz * ux - s1
-            b21 = -gz * uy + s0
-            b22 = -gz * uz
-        fx = A[_ix(LR_FX, l)]
-        fy = A[_ix(LR_FY, l)]
-        fz = A[_ix(LR_FZ, l)]
-        shx = -A[_ix(LR_DQX, l)] * inv_m
-        shy = -A[_ix(LR_DQY, l)] * inv_m
-        shz = -A[_ix(LR_DQZ, l)] * inv_m
-        r1x = A[_ix(LR_R1X, l)] + (A[_ix(LR_MX, l)] + (shy * fz - shz * fy) - (wy * hz - wz * hy))
-        r1y = A[_ix(LR_R1Y, l)] + (A[_ix(LR_MY, l)] + (shz * fx - shx * fz) - (wz * hx - wx * hz))
-        r1z = A[_ix(LR_R1Z, l)] + (A[_ix(LR_MZ, l)] + (shx * fy - shy * fx) - (wx * hy - wy * hx))
-        r2x = A[_ix(LR_R2X, l)]
-        r2y = A[_ix(LR_R2Y, l)]
-        r2z = A[_ix(LR_R2Z, l)]
-        if shared is None:
-            c00 = A[_ix(LR_C00, l)]
-            c01 = A[_ix(LR_C01, l)]
-            c02 = A[_ix(LR_C02, l)]
-            c11 = A[_ix(LR_C11, l)]
-            c12 = A[_ix(LR_C12, l)]
-            c22 = A[_ix(LR_C22, l)]
-        else:
+            # sum m w = S x u: B = -(S x u) u^T (+ [S]x), C = m_r I + (sum m) u u^T (adding 0.0
+            # changes no bit under nsz)
+            u = lane3(A, LR_UX, l)
+            g = cross3(s, u)
+            b = sub_outer((0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0), g, u)
             ms = A[_ix(LR_MSUM, l)]
-            mux = ms * ux
-            muy = ms * uy
-            muz = ms * uz
-            c00 = mr + mux * ux
-            c01 = mux * uy
-            c02 = mux * uz
-            c11 = mr + muy * uy
-            c12 = muy * uz
-            c22 = mr + muz * uz
-        i00 = c11 * c22 - c12 * c12
-        i01 = c02 * c12 - c01 * c22
-        i02 = c01 * c12 - c02 * c11
-        i11 = c00 * c22 - c02 * c02
-        i12 = c01 * c02 - c00 * c12
-        i22 = c00 * c11 - c01 * c01
-        det_c = c00 * i00 + c01 * i01 + c02 * i02
-        k = 1.0 / det_c
-        i00 *= k
-        i01 *= k
-        i02 *= k
-        i11 *= k
-        i12 *= k
-        i22 *= k
-        x00 = b00 * i00 + b01 * i01 + b02 * i02
-        x01 = b00 * i01 + b01 * i11 + b02 * i12
-        x02 = b00 * i02 + b01 * i12 + b02 * i22
-        x10 = b10 * i00 + b11 * i01 + b12 * i02
-        x11 = b10 * i01 + b11 * i11 + b12 * i12
-        x12 = b10 * i02 + b11 * i12 + b12 * i22
-        x20 = b20 * i00 + b21 * i01 + b22 * i02
-        x21 = b20 * i01 + b21 * i11 + b22 * i12
-        x22 = b20 * i02 + b21 * i12 + b22 * i22
-        a00 -= x00 * b00 + x01 * b01 + x02 * b02
-        a01 -= x00 * b10 + x01 * b11 + x02 * b12
-        a02 -= x00 * b20 + x01 * b21 + x02 * b22
-        a11 -= x10 * b10 + x11 * b11 + x12 * b12
-        a12 -= x10 * b20 + x11 * b21 + x12 * b22
-        a22 -= x20 * b20 + x21 * b21 + x22 * b22
-        g0 = r1x - (x00 * r2x + x01 * r2y + x02 * r2z)
-        g1 = r1y - (x10 * r2x + x11 * r2y + x12 * r2z)
-        g2 = r1z - (x20 * r2x + x21 * r2y + x22 * r2z)
-        y00 = a11 * a22 - a12 * a12
-        y01 = a02 * a12 - a01 * a22
-        y02 = a01 * a12 - a02 * a11
-        y11 = a00 * a22 - a02 * a02
-        y12 = a01 * a02 - a00 * a12
-        y22 = a00 * a11 - a01 * a01
-        det_a = a00 * y00 + a01 * y01 + a02 * y02
+            c = add_sym((mr, 0.0, 0.0, mr, 0.0, mr), (ms * u[0], ms * u[1], ms * u[2]), u)
+        rigid = (mr, lane3(A, LR_RCX, l), lane6(A, LR_J00, l), lane3(A, LR_SGX, l), omega)
+        sums = (lane3(A, LR_HX, l), lane6(A, LR_A00, l), b, s, lane3(A, LR_DQX, l), inv_m)
+        loads = (lane3(A, LR_MX, l), lane3(A, LR_FX, l), lane3(A, LR_R1X, l))
+        a, b, r1 = close_system(rigid, sums, loads)
+        (ox, oy, oz), (sx, sy, sz), det_c, det_a = solve_coupled(a, b, c, r1, lane3(A, LR_R2X, l))
         A[_ix(LR_BADC, l)] = 1.0 if det_c <= 0.0 else 0.0
         A[_ix(LR_BADA, l)] = 1.0 if det_a <= 0.0 else 0.0
-        k = 1.0 / det_a
-        ox = (y00 * g0 + y01 * g1 + y02 * g2) * k
-        oy = (y01 * g0 + y11 * g1 + y12 * g2) * k
-        oz = (y02 * g0 + y12 * g1 + y22 * g2) * k
         A[_ix(LR_OX, l)] = ox
         A[_ix(LR_OY, l)] = oy
         A[_ix(LR_OZ, l)] = oz
-        tx = r2x - (b00 * ox + b10 * oy + b20 * oz)
-        ty = r2y - (b01 * ox + b11 * oy + b21 * oz)
-        tz = r2z - (b02 * ox + b12 * oy + b22 * oz)
-        A[_ix(LR_PX, l)] = i00 * tx + i01 * ty + i02 * tz
-        A[_ix(LR_PY, l)] = i01 * tx + i11 * ty + i12 * tz
-        A[_ix(LR_PZ, l)] = i02 * tx + i12 * ty + i22 * tz
+        A[_ix(LR_PX, l)] = sx
+        A[_ix(LR_PY, l)] = sy
+        A[_ix(LR_PZ, l)] = sz
     _lanes_qddot(n_modes, l0, l1, M, S, Q, A)
