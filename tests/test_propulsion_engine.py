@@ -5,6 +5,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+import yaml
 
 from spaceplane_env.cli import main
 from spaceplane_env.propulsion import (
@@ -14,6 +15,7 @@ from spaceplane_env.propulsion import (
     thrust_table_eval,
     thrust_table_from_yaml,
 )
+from spaceplane_env.propulsion.engine import CARD_SUFFIX, card_path
 
 CONFIG = Path(__file__).resolve().parents[1] / "configs" / "engine_fssc12.yaml"
 
@@ -163,3 +165,62 @@ def test_thrust_names_pc_scale_and_warns_where_the_nozzle_gives_no_thrust(engine
         engine.thrust(0.0, pc_scale=0.0)
     with pytest.warns(RuntimeWarning, match="gives no thrust"):
         assert engine.thrust(2.0e7) < 0.0
+
+
+# The performance card: the nominal vacuum performance stored beside an engine YAML, so that
+# building an env does not compile the equilibrium solver.
+CONFIGS = CONFIG.parent
+
+
+@pytest.mark.parametrize("card", sorted(CONFIGS.glob("*" + CARD_SUFFIX)), ids=lambda p: p.name)
+def test_shipped_cards_equal_a_fresh_computation_bit_for_bit(card):
+    yaml_path = card.with_name(card.name[: -len(CARD_SUFFIX)] + ".yaml")
+    assert yaml_path.is_file(), f"{card.name} has no engine YAML beside it"
+    stored = json.loads(card.read_text())
+    fresh = Engine.from_yaml(yaml_path).card()
+    assert stored["inputs"] == fresh["inputs"]
+    assert stored["performance"] == fresh["performance"]  # exact floats (JSON round-trips them)
+
+
+def _uncarded(e: Engine) -> Engine:
+    """The same engine built without its card (nothing cached)."""
+    return Engine(e.fuel, e.oxidizer, e.of, e.pc, e.area_ratio, exit_area=e.exit_area)
+
+
+def test_the_card_changes_no_bit_of_thrust_or_mass_flow():
+    with_card = Engine.from_yaml(CONFIG)
+    assert card_path(CONFIG).is_file() and with_card._cache, "the shipped card was not read"
+    fresh = _uncarded(with_card)
+    for pa in (0.0, 1234.5, 12111.0, 40000.0):
+        assert with_card.thrust(pa) == fresh.thrust(pa)
+    assert with_card.mass_flow() == fresh.mass_flow()
+    assert with_card.vacuum_thrust() == fresh.vacuum_thrust()
+
+
+def test_a_card_from_other_inputs_or_malformed_is_ignored(tmp_path):
+    base = yaml.safe_load(CONFIG.read_text())
+    base["engine"]["of"] = 7.0  # the card beside it was written for O/F 7.2
+    path = tmp_path / "engine.yaml"
+    path.write_text(yaml.safe_dump(base))
+    card = json.loads(card_path(CONFIG).read_text())
+    card_path(path).write_text(json.dumps(card))
+    eng = Engine.from_yaml(path)
+    assert not eng._cache  # not seeded: computed when asked
+    fresh = Engine("LH2", of=7.0, pc=eng.pc, area_ratio=eng.area_ratio, exit_area=eng.exit_area)
+    assert eng.mass_flow() == fresh.mass_flow()
+    good = Engine.from_yaml(CONFIG)
+    assert not _uncarded(good).seed_from_card(
+        {"inputs": card["inputs"], "performance": {"isp_vac": 1.0}}
+    )
+
+
+def test_cli_writes_the_card_and_refuses_overrides(tmp_path, capsys):
+    path = tmp_path / "engine.yaml"
+    path.write_text(CONFIG.read_text())
+    assert main(["engine", "--config", str(path), "--write-card"]) == 0
+    assert (
+        json.loads(card_path(path).read_text())["performance"]
+        == json.loads(card_path(CONFIG).read_text())["performance"]
+    )
+    assert main(["engine", "--config", str(path), "--of", "7.0", "--write-card"]) != 0
+    assert "needs --config and no other engine flags (got --of)" in capsys.readouterr().err

@@ -35,6 +35,12 @@ def register(subparsers) -> None:
         help=f"ambient pressure [Pa] (default: 0 with --json; 0 and {PA_15KM:g} Pa in the table)",
     )
     p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.add_argument(
+        "--write-card",
+        action="store_true",
+        help="write the --config engine's nominal performance card beside its YAML "
+        "(NAME.performance.json: what the env reads instead of compiling the solver)",
+    )
     p.set_defaults(func=run)
 
 
@@ -142,7 +148,29 @@ def _table(results: list[dict]) -> str:
     return "\n".join(lines)
 
 
+def write_card(args: argparse.Namespace) -> int:
+    from spaceplane_env.propulsion import Engine
+    from spaceplane_env.propulsion.engine import card_path
+
+    overrides = [
+        "--" + k.replace("_", "-")
+        for k in ("fuel", "oxidizer", "of", "pc", "area_ratio", "exit_area", "throat_area", "pa")
+        if getattr(args, k) is not None
+    ]
+    if not args.config or overrides:
+        raise ValueError(
+            "--write-card needs --config and no other engine flags"
+            + (f" (got {', '.join(overrides)})" if overrides else "")
+        )
+    out = card_path(args.config)
+    out.write_text(json.dumps(Engine.from_yaml(args.config).card(), indent=2) + "\n")
+    print(f"wrote {out}")
+    return 0
+
+
 def run(args: argparse.Namespace) -> int:
+    if args.write_card:
+        return write_card(args)
     results = evaluate(args)
     if args.json:
         print(json.dumps(results[0], default=lambda o: np.asarray(o).tolist()))

@@ -8,6 +8,7 @@ modelled (the thesis does not either).
 
 from __future__ import annotations
 
+import json
 import math
 import warnings
 from dataclasses import dataclass, field
@@ -35,6 +36,19 @@ def _positive(name: str, value) -> float:
     if not math.isfinite(v) or v <= 0.0:
         raise ValueError(f"{name} must be a finite number > 0, got {value!r}")
     return v
+
+
+#: The nominal performance card of an engine YAML lives beside it: ``NAME.performance.json``.
+CARD_SUFFIX = ".performance.json"
+#: What a card records: the inputs it was computed from, and the vacuum performance at them.
+CARD_INPUTS = ("fuel", "oxidizer", "of", "pc", "area_ratio")
+CARD_VALUES = ("mass_flux_throat", "isp_vac", "pe")
+
+
+def card_path(yaml_path: str | Path) -> Path:
+    """Where the performance card of the engine YAML ``yaml_path`` lives."""
+    path = Path(yaml_path)
+    return path.with_name(path.stem + CARD_SUFFIX)
 
 
 @dataclass(frozen=True)
@@ -138,7 +152,7 @@ class Engine:
                 )
             return float(v)
 
-        return cls(
+        engine = cls(
             fuel=str(cfg["fuel"]),
             oxidizer=str(cfg.get("oxidizer", "LOX")),
             of=num("of"),
@@ -148,6 +162,42 @@ class Engine:
             throat_area=num("throat_area_m2"),
             name=str(cfg.get("name", "engine")),
         )
+        card = card_path(path)
+        if card.is_file():
+            engine.seed_from_card(json.loads(card.read_text()))
+        return engine
+
+    # -- the performance card ----------------------------------------------------------------
+    # The nominal vacuum performance is what an env needs of the engine (thrust at each design
+    # point's ambient pressure follows from it); computing it compiles the equilibrium solver,
+    # most of a first run's set-up time. A card stores it beside the YAML, with the inputs it
+    # came from: a card whose inputs differ from the engine's is ignored, and
+    # tests/test_propulsion_engine.py recomputes every shipped card bit for bit.
+    def card(self) -> dict:
+        """The nominal performance card: the inputs and the vacuum performance at them,
+        computed afresh (never read back from a card)."""
+        perf = self.performance(0.0, 1.0, self.of)
+        return {
+            "inputs": {k: getattr(self, k) for k in CARD_INPUTS},
+            "performance": {k: float(getattr(perf, k)) for k in CARD_VALUES},
+            "written_by": "spaceplane engine --config ENGINE_YAML --write-card",
+        }
+
+    def seed_from_card(self, card: dict) -> bool:
+        """Use ``card`` (see :meth:`card`) for the nominal performance if it was computed
+        from this engine's inputs; returns whether it was."""
+        if not isinstance(card, dict) or card.get("inputs") != {
+            k: getattr(self, k) for k in CARD_INPUTS
+        }:
+            return False
+        perf = card.get("performance", {})
+        try:
+            flux, isp_vac, pe = (float(perf[k]) for k in CARD_VALUES)
+        except (KeyError, TypeError, ValueError):
+            return False
+        mdot = self.throat_area * flux
+        self._cache[(1.0, float(self.of))] = (mdot, mdot * isp_vac, pe)
+        return True
 
     # -- direct evaluation ---------------------------------------------------------------
     def performance(self, pa=0.0, pc_scale=1.0, of=None) -> RocketPerformance:
