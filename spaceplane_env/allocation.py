@@ -118,28 +118,26 @@ class EngineGeometry:
     def u_upper(self) -> np.ndarray:
         return -self.u_lower
 
-    def moment_b(self, u: np.ndarray, thrust_scale: np.ndarray | None = None) -> np.ndarray:
-        """Exact control moment about the COM, body frame [N m] (eq. 5.9 summed, plus RCS)."""
+    def _angles_thrust(self, u, thrust_scale):
+        """Each engine's gimbal angles (eps, psi) [rad] and thrust [N] at command ``u``."""
         u = np.asarray(u, dtype=float)
         scale = np.ones(3) if thrust_scale is None else np.asarray(thrust_scale, dtype=float)
-        eps = self.eps0_rad + u[0:6:2]
-        psi = self.psi0_rad + u[1:6:2]
-        t = self.thrust_n * scale
+        return self.eps0_rad + u[0:6:2], self.psi0_rad + u[1:6:2], self.thrust_n * scale
+
+    def moment_b(self, u: np.ndarray, thrust_scale: np.ndarray | None = None) -> np.ndarray:
+        """Exact control moment about the COM, body frame [N m] (eq. 5.9 summed, plus RCS)."""
+        eps, psi, t = self._angles_thrust(u, thrust_scale)
         f = np.stack(
             [t * np.cos(psi) * np.cos(eps), t * np.sin(psi) * np.cos(eps), -t * np.sin(eps)],
             axis=1,
         )
         m = _cross(self.r_com_b, f).sum(axis=0)
-        m[0] += u[6]
+        m[0] += float(u[6])
         return m
 
     def jacobian(self, u: np.ndarray, thrust_scale: np.ndarray | None = None) -> np.ndarray:
         """(3, 7) d moment_b / d u at u (exact trigonometry)."""
-        u = np.asarray(u, dtype=float)
-        scale = np.ones(3) if thrust_scale is None else np.asarray(thrust_scale, dtype=float)
-        eps = self.eps0_rad + u[0:6:2]
-        psi = self.psi0_rad + u[1:6:2]
-        t = self.thrust_n * scale
+        eps, psi, t = self._angles_thrust(u, thrust_scale)
         se, ce, sp, cp = np.sin(eps), np.cos(eps), np.sin(psi), np.cos(psi)
         df_de = t[:, None] * np.stack([-cp * se, -sp * se, -ce], axis=1)
         df_dp = t[:, None] * np.stack([-sp * ce, cp * ce, np.zeros(3)], axis=1)
