@@ -45,6 +45,9 @@ from pathlib import Path
 
 import numpy as np
 
+from spaceplane_env.extras import require
+from spaceplane_env.resources import config_path
+
 __all__ = ["BACKENDS", "CAMPAIGNS", "campaign_specs", "run_campaign", "run_spec", "write_outputs"]
 
 CAMPAIGNS = (
@@ -271,7 +274,7 @@ def _mass_variant(mach: float, mass: dict):
     last = _CACHE.get("mass_last")
     if last is not None and last[0] == key:  # consecutive specs of one Monte Carlo draw
         return last[1]
-    src_path = Path(__file__).resolve().parents[1] / "configs" / "vehicle_fssc12.yaml"
+    src_path = config_path("vehicle_fssc12.yaml")
     with open(src_path) as fh:
         cfg = yaml.safe_load(fh)
     if "tank_shift_m" in mass:
@@ -415,10 +418,7 @@ def run_campaign(
 
 
 def _run_ray(specs: list[dict], workers: int | None, address: str | None, bar) -> list[dict]:
-    try:
-        import ray
-    except ImportError as exc:  # pragma: no cover - depends on the installation
-        raise ImportError("backend 'ray' needs Ray: pip install 'spaceplane_env[cluster]'") from exc
+    ray = require("ray", "the campaign backend 'ray'")
     started = False
     if not ray.is_initialized():
         if address in (None, "", "local"):

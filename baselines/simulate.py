@@ -44,6 +44,7 @@ from spaceplane_env.dynamics.layout import (
 from spaceplane_env.dynamics.params import set_thrust_scale
 from spaceplane_env.faults import PLANT_FAULT_TYPES, FaultSpec, apply_to_row, parse_scenario
 from spaceplane_env.metrics import SuccessEnvelope, episode_metrics
+from spaceplane_env.resources import config_path, resolve
 
 __all__ = [
     "CONTROLLERS",
@@ -64,11 +65,10 @@ AXES = ("alpha", "beta", "sigma")
 
 def load_controller_config(path=None) -> dict:
     """``configs/controllers.yaml`` (or ``path``) as a dict."""
-    from pathlib import Path
 
     import yaml
 
-    p = Path(path) if path else Path(__file__).resolve().parents[1] / "configs/controllers.yaml"
+    p = resolve(path) if path else config_path("controllers.yaml")
     with open(p) as fh:
         return yaml.safe_load(fh)
 

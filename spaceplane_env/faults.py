@@ -51,6 +51,8 @@ from typing import Any
 
 import numpy as np
 
+from spaceplane_env.resources import config_path
+
 N_ENGINES = 3
 SENSOR_SIGNALS = ("rates", "angular_acceleration")
 FAULT_TYPES = (
@@ -63,7 +65,6 @@ FAULT_TYPES = (
     "sensor_bias",
     "sensor_delay",
 )
-CONFIG_DIR = Path(__file__).resolve().parents[1] / "configs" / "faults"
 
 _ALLOWED_KEYS = {
     "engine_out": {"engine"},
@@ -492,9 +493,9 @@ def load_suite(name_or_path: str | Path, gimbal_limit_deg: float = 4.0) -> Fault
         raise ValueError(f"suite must be a suite name or a YAML path, got {name_or_path!r}")
     path = Path(name_or_path)
     if path.suffix not in (".yaml", ".yml"):
-        path = CONFIG_DIR / f"{name_or_path}.yaml"
+        path = config_path("faults", f"{name_or_path}.yaml")
     if not path.is_file():
-        known = sorted(p.stem for p in CONFIG_DIR.glob("*.yaml"))
+        known = sorted(p.stem for p in config_path("faults").glob("*.yaml"))
         raise ValueError(f"fault suite {name_or_path!r} not found; known suites: {known}")
     data = yaml.safe_load(path.read_text())
     entries = data.get("scenarios") if isinstance(data, Mapping) else None

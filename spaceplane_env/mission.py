@@ -39,13 +39,13 @@ from scipy.interpolate import PchipInterpolator
 from scipy.optimize import brentq
 
 from spaceplane_env.atmosphere import GAMMA_AIR, H_MAX_M, H_MIN_M, gravity, us76
+from spaceplane_env.resources import config_path, resolve
 
 #: The design range of Table 2.3: every Mach number the models and envs accept.
 MACH_MIN = 5.0
 MACH_MAX = 20.0
 DESIGN_MACHS = tuple(range(5, 21))
 DRIVING_COLUMNS = ("mach", "qbar_pa", "alpha_deg")
-DEFAULT_CONFIG = Path(__file__).resolve().parents[1] / "configs" / "mission_fssc12.yaml"
 _COLUMNS = (
     "mach",
     "altitude_km",
@@ -91,7 +91,7 @@ class MissionTable:
 
 def load_table(path: str | Path | None = None) -> MissionTable:
     """Read the design-point table from YAML (default ``configs/mission_fssc12.yaml``)."""
-    path = Path(path) if path is not None else DEFAULT_CONFIG
+    path = resolve(path) if path is not None else config_path("mission_fssc12.yaml")
     with open(path) as f:
         cfg = yaml.safe_load(f)
     if tuple(cfg.get("columns", ())) != _COLUMNS:

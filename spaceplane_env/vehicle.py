@@ -18,8 +18,8 @@ from pathlib import Path
 
 import yaml
 
-REPO_ROOT = Path(__file__).resolve().parents[1]
-DEFAULT_ACTUATOR_CONFIG = REPO_ROOT / "configs" / "vehicle_fssc12_actuators.yaml"
+from spaceplane_env.resources import config_path, configs_dir, resolve
+
 N_ENGINES = 3
 
 
@@ -181,8 +181,8 @@ class VehicleConfig:
             raise ValueError(f"slosh must be True or False, got {self.slosh!r}")
         for name in ("engine_config", "mass_config", "mission_config"):
             path = Path(getattr(self, name))
-            # the loaders also look relative to the repository root
-            if not (path.is_file() or (REPO_ROOT / path).is_file()):
+            # the loaders also accept the configs/... spelling from any directory
+            if not resolve(path).is_file():
                 raise ValueError(f"{name}: file not found: {path}")
         if len(self.engines) != N_ENGINES:
             raise ValueError(
@@ -198,7 +198,7 @@ class VehicleConfig:
     @classmethod
     def from_yaml(cls, path: str | Path | None = None, **overrides) -> VehicleConfig:
         """Load and validate the actuator configuration; ``overrides`` replace top-level fields."""
-        path = Path(path) if path is not None else DEFAULT_ACTUATOR_CONFIG
+        path = resolve(path) if path is not None else config_path("vehicle_fssc12_actuators.yaml")
         with open(path) as fh:
             raw = yaml.safe_load(fh)
         if not isinstance(raw, dict):
@@ -210,7 +210,7 @@ class VehicleConfig:
         cls, raw: dict, base_dir: Path | None = None, source: Path | None = None, **overrides
     ) -> VehicleConfig:
         """Build from a parsed YAML mapping (degrees for angles, as in the file)."""
-        base_dir = Path(base_dir) if base_dir is not None else REPO_ROOT / "configs"
+        base_dir = Path(base_dir) if base_dir is not None else configs_dir()
         for key in ("engines", "gimbal", "rcs", "files"):
             if key not in raw:
                 raise ValueError(f"vehicle config is missing the field {key!r}")

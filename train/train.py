@@ -37,6 +37,7 @@ from typing import Any
 
 import yaml
 
+from spaceplane_env.resources import config_path, resolve
 from train.config import (
     ALGOS,
     algo_class,
@@ -47,8 +48,6 @@ from train.config import (
     split_hyperparams,
 )
 from train.envs import ENV_ID, make_vec_env
-
-REPO_ROOT = Path(__file__).resolve().parents[1]
 
 
 def _parse_set(items: list[str]) -> dict[str, Any]:
@@ -170,9 +169,7 @@ def train(
     cls = algo_class(algo)
     if not isinstance(seed, int) or seed < 0:
         raise ValueError(f"seed must be an integer >= 0, got {seed!r}")
-    config = (
-        Path(config) if config is not None else REPO_ROOT / "configs" / "train" / f"{algo}.yaml"
-    )
+    config = resolve(config) if config is not None else config_path("train", f"{algo}.yaml")
     hp = load_hyperparams(config, env_id)
     hp.update(overrides or {})
     if total_timesteps is not None:
@@ -194,7 +191,7 @@ def train(
     check_eval_selection(meta["eval_selection"])
     if int(meta["eval_freq"]) > 0:
         check_eval_suite(meta["eval_faults"])
-    out = Path(out) if out is not None else REPO_ROOT / "runs" / algo / f"seed{seed}"
+    out = Path(out) if out is not None else Path("runs") / algo / f"seed{seed}"
     out.mkdir(parents=True, exist_ok=True)
 
     torch.set_num_threads(int(meta["torch_threads"]))

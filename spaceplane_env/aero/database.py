@@ -51,8 +51,9 @@ import numpy as np
 import yaml
 from scipy.interpolate import PchipInterpolator
 
+from spaceplane_env.resources import config_path, resolve
+
 DATA_DIR = Path(__file__).resolve().parent / "data"
-DEFAULT_CONFIG = Path(__file__).resolve().parents[2] / "configs" / "aero_fssc12.yaml"
 
 COEFFS_2D = ("CD0", "CL0", "Cm0", "CS_beta", "Cl_beta", "Cn_beta")
 COEFFS_ELEVON = ("dCD_el", "dCS_el", "dCL_el", "dCl_el", "dCm_el", "dCn_el", "dCSbeta_el")
@@ -295,7 +296,7 @@ class AeroReference:
 
     @classmethod
     def from_yaml(cls, path: str | Path | None = None) -> AeroReference:
-        path = Path(path) if path is not None else DEFAULT_CONFIG
+        path = resolve(path) if path is not None else config_path("aero_fssc12.yaml")
         with open(path) as fh:
             raw = yaml.safe_load(fh)
         ref = raw.get("reference") if isinstance(raw, dict) else None

@@ -16,7 +16,7 @@ import numpy as np
 import yaml
 
 from spaceplane_env.aero import newtonian as nt
-from spaceplane_env.aero.database import DEFAULT_CONFIG
+from spaceplane_env.resources import config_path
 
 PUBLIC_CSV = (
     Path(__file__).resolve().parents[2] / "tools" / "aero_newtonian" / "horus2b_clean_cl_cd.csv"
@@ -59,7 +59,7 @@ DEFLECTION_NOTE = {
 
 
 def load_settings(config: str | Path | None = None) -> dict:
-    path = Path(config) if config is not None else DEFAULT_CONFIG
+    path = Path(config) if config is not None else config_path("aero_fssc12.yaml")
     with open(path) as fh:
         raw = yaml.safe_load(fh)
     est = raw["newtonian_estimate"]

@@ -21,6 +21,9 @@ def build_parser() -> argparse.ArgumentParser:
         prog="spaceplane",
         description="FSSC-12 spaceplane TVC attitude-control environment and tools.",
     )
+    from spaceplane_env import __version__
+
+    parser.add_argument("--version", action="version", version=f"spaceplane_env {__version__}")
     # dest is not "command": ``evaluate`` has a --command option of its own
     sub = parser.add_subparsers(dest="subcommand", metavar="COMMAND")
     sub.required = True

@@ -28,9 +28,8 @@ from spaceplane_env.envs._vehicle import VehicleRows, build_vehicle, step_functi
 from spaceplane_env.envs.fault_interface import FaultInterface
 from spaceplane_env.faults import FaultSpec, parse_fault
 from spaceplane_env.mission import MACH_MAX, MACH_MIN
+from spaceplane_env.resources import config_path
 
-REPO_ROOT = Path(__file__).resolve().parents[2]
-DEFAULT_CONFIG = REPO_ROOT / "configs" / "env_default.yaml"
 MACH_RANGE = (MACH_MIN, MACH_MAX)
 AXES = ("alpha", "beta", "sigma")
 _AXIS_ALIASES = {"alpha": 0, "beta": 1, "sigma": 2, "bank": 2}
@@ -42,7 +41,7 @@ HISTORY = 64  # sensor-delay ring buffer length [control steps]
 
 def load_config(config: str | Path | Mapping | None) -> dict:
     """The default env configuration, updated (one level deep) by ``config``."""
-    base = yaml.safe_load(DEFAULT_CONFIG.read_text())
+    base = yaml.safe_load(config_path("env_default.yaml").read_text())
     if config is None:
         return base
     if isinstance(config, Mapping):

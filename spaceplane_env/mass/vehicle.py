@@ -17,11 +17,12 @@ from __future__ import annotations
 import math
 import re
 from dataclasses import dataclass, field
-from pathlib import Path
 
 import numpy as np
 import yaml
 from scipy.interpolate import PchipInterpolator
+
+from spaceplane_env.resources import resolve
 
 from .inclination import (
     INCLINATION_MODES,
@@ -293,9 +294,7 @@ class VehicleMassModel:
     @classmethod
     def from_yaml(cls, path="configs/vehicle_fssc12.yaml", n_slices=None):
         """Build from a vehicle YAML (see configs/vehicle_fssc12.yaml for the schema)."""
-        path = Path(path)
-        if not path.is_absolute() and not path.exists():
-            path = Path(__file__).resolve().parents[2] / path
+        path = resolve(path)
         with open(path) as fh:
             cfg = yaml.safe_load(fh)
         return cls.from_dict(cfg, n_slices=n_slices)

@@ -63,6 +63,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from spaceplane_env.extras import require
 from spaceplane_env.trace import N_ENGINES, EpisodeTrace, thrust_direction_b
 from spaceplane_env.viz.geometry import WING_SEMI_SPAN_M, horus_mesh, nozzle_mesh
 
@@ -111,14 +112,9 @@ def require_rerun():
     """
     global _rr_cache
     if _rr_cache is None:
-        try:
-            import rerun as rr
-            import rerun.blueprint as rrb
-        except ImportError as exc:  # pragma: no cover - depends on the install
-            raise ImportError(
-                "Rerun recordings need rerun-sdk " + RERUN_MINOR + ".*: "
-                "pip install 'spaceplane_env[viz]'"
-            ) from exc
+        rr = require("rerun", f"Rerun recordings (rerun-sdk {RERUN_MINOR}.*)")
+        import rerun.blueprint as rrb
+
         if not rr.__version__.startswith(RERUN_MINOR + "."):
             warnings.warn(
                 f"spaceplane_env's Rerun adapter is written for rerun-sdk {RERUN_MINOR}.*, "
