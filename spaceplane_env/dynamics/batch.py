@@ -40,15 +40,11 @@ if "NUMBA_THREADING_LAYER" not in os.environ and numba.config.THREADING_LAYER ==
 
 
 @njit(cache=True)
-def _run_chunk(X, U, P, AT, MT, MT_index, XO, AUX, b0, b1):
-    """Vehicles b0 <= b < b1 of the batch, one workspace for all (``MT_index`` None: vehicle b
-    uses mass-table row b)."""
+def _run_each(X, U, P, AT, MT, MT_index, XO, AUX, b0, b1):
+    """Vehicles b0 <= b < b1 of the batch one at a time, one workspace for all (``MT_index``
+    None: vehicle b uses mass-table row b). References no lockstep code, so its callers do not
+    compile it."""
     n = X.shape[1]
-    # lockstep only from two vehicles: a lone one is faster alone (the lane layout's copies
-    # cost more than they save for one vehicle). The choice depends on the whole batch's size,
-    # not on the rows of this chunk, so that thread counts do not change any result.
-    if slosh_n_modes(n) > 0 and X.shape[0] > 1:
-        return run_lanes(X, U, P, AT, MT, MT_index, XO, AUX, b0, b1)
     WS = np.zeros(ws_size(n))
     K, H, D, W = ws_views(WS, n)
     for b in range(b0, b1):
@@ -58,6 +54,18 @@ def _run_chunk(X, U, P, AT, MT, MT_index, XO, AUX, b0, b1):
             m = MT_index[b]
         advance_row(X, U, P, AT, MT, m, XO, AUX, b, K, H, D, W)
     return keep_alive(WS)
+
+
+@njit(cache=True)
+def _run_chunk(X, U, P, AT, MT, MT_index, XO, AUX, b0, b1):
+    """Vehicles b0 <= b < b1 of the batch: in lockstep groups when the batch has slosh states
+    and two vehicles or more, else one at a time."""
+    # lockstep only from two vehicles: a lone one is faster alone (the lane layout's copies
+    # cost more than they save for one vehicle). The choice depends on the whole batch's size,
+    # not on the rows of this chunk, so that thread counts do not change any result.
+    if slosh_n_modes(X.shape[1]) > 0 and X.shape[0] > 1:
+        return run_lanes(X, U, P, AT, MT, MT_index, XO, AUX, b0, b1)
+    return _run_each(X, U, P, AT, MT, MT_index, XO, AUX, b0, b1)
 
 
 @njit(cache=True)
@@ -109,6 +117,14 @@ def step_batch_indexed_parallel(X, U, P, AT, MT, MT_index, XO, AUX):
     nc = _n_chunks(nb)
     for c in prange(nc):
         _run_chunk(X, U, P, AT, MT, MT_index, XO, AUX, c * nb // nc, (c + 1) * nb // nc)
+
+
+@njit(cache=True)
+def step_each_serial(X, U, P, AT, MT, MT_index, XO, AUX):
+    """As :func:`step_batch_indexed_serial`, every vehicle one at a time (a slosh batch too, to
+    round-off equal to its lockstep step): what the batch of one and rigid batches take, since
+    it does not compile the lockstep code (most of a cold start's compile time)."""
+    _run_each(X, U, P, AT, MT, MT_index, XO, AUX, 0, X.shape[0])
 
 
 @njit(cache=True, nogil=True)

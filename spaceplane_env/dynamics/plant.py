@@ -225,6 +225,7 @@ class Plant:
         self._P1 = self.params.reshape(1, N_PARAM)
         self._AT1 = self.aero_table.reshape((1,) + self.aero_table.shape)
         self._MT1 = self.mass_table.reshape(1, -1)
+        self._IDX1 = np.zeros(1, dtype=np.int64)
         self._tiled: dict[int, tuple[np.ndarray, np.ndarray]] = {}
 
     # ------------------------------------------------------------------ construction
@@ -310,7 +311,9 @@ class Plant:
                 _check_vector(P[0], "params", N_PARAM)
         if check:
             _check_propellant(self._X1[0], P[0])
-        batch.step_batch_serial(self._X1, self._U1, P, self._AT1, self._MT1, self._XO1, self._AUX1)
+        batch.step_each_serial(
+            self._X1, self._U1, P, self._AT1, self._MT1, self._IDX1, self._XO1, self._AUX1
+        )
         if check and self.last_aux[0] != STATUS_OK:
             # the cause, named: a bad input, or the state leaving the valid set within the step
             _check_vector(self._X1[0], "x", self.n_x, _STATE_NAMES)
@@ -392,7 +395,12 @@ class Plant:
         if parallel is None:
             native = drivers.native_driver() is not None
             parallel = n >= drivers.parallel_min_batch(X.shape[1], lockstep=True, native=native)
-        fn = drivers.step_batch_threads if parallel else batch.step_batch_indexed_serial
+        if parallel:
+            fn = drivers.step_batch_threads
+        elif X.shape[1] > N_RIGID and n > 1:
+            fn = batch.step_batch_indexed_serial  # slosh in lockstep groups
+        else:
+            fn = batch.step_each_serial
         fn(X, U, P, AT, MT, MT_index, out, aux)
         return out, aux
 
