@@ -153,3 +153,23 @@ def test_train_evaluate_loads_a_model_by_path(installed):
         installed["env"],
     )  # fmt: skip
     assert any(out.iterdir())
+
+
+def test_a_missing_extra_is_named(monkeypatch):
+    import importlib
+
+    from spaceplane_env.extras import EXTRA_OF, require
+
+    real = importlib.import_module
+
+    def fake(name, *a, **k):
+        if name in EXTRA_OF:
+            raise ImportError(f"No module named {name!r}")
+        return real(name, *a, **k)
+
+    monkeypatch.setattr(importlib, "import_module", fake)
+    for module, extra in (("rerun", "viz"), ("torch", "rl"), ("ray", "cluster")):
+        with pytest.raises(ImportError, match=rf"pip install 'spaceplane_env\[{extra}\]'"):
+            require(module, "this command")
+    with pytest.raises(ValueError, match="module must be one of"):
+        require("numpy", "this command")
