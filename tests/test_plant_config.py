@@ -8,7 +8,10 @@ import pytest
 import yaml
 
 from spaceplane_env.dynamics import ConstantMass, EngineSpec, Plant
-from spaceplane_env.vehicle import DEFAULT_ACTUATOR_CONFIG, VehicleConfig
+from spaceplane_env.resources import config_path
+from spaceplane_env.vehicle import VehicleConfig
+
+DEFAULT_ACTUATOR_CONFIG = config_path("vehicle_fssc12_actuators.yaml")
 
 
 def _raw():
