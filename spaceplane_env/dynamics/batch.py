@@ -94,15 +94,6 @@ def _n_chunks(nb):
     return nb if nc > nb else nc
 
 
-@njit(cache=True, parallel=True)
-def step_batch_parallel(X, U, P, AT, MT, XO, AUX):
-    """Advance every vehicle of the batch by one control step, in parallel over the batch."""
-    nb = X.shape[0]
-    nc = _n_chunks(nb)
-    for c in prange(nc):
-        _run_chunk(X, U, P, AT, MT, None, XO, AUX, c * nb // nc, (c + 1) * nb // nc)
-
-
 @njit(cache=True)
 def step_batch_indexed_serial(X, U, P, AT, MT, MT_index, XO, AUX):
     """As :func:`step_batch_serial`, with vehicle b's mass-table row ``MT[MT_index[b]]``: a
@@ -112,11 +103,18 @@ def step_batch_indexed_serial(X, U, P, AT, MT, MT_index, XO, AUX):
 
 @njit(cache=True, parallel=True)
 def step_batch_indexed_parallel(X, U, P, AT, MT, MT_index, XO, AUX):
-    """As :func:`step_batch_parallel`, with vehicle b's mass-table row ``MT[MT_index[b]]``."""
+    """As :func:`step_batch_indexed_serial`, in parallel over the batch (``MT_index`` None:
+    vehicle b uses mass-table row b)."""
     nb = X.shape[0]
     nc = _n_chunks(nb)
     for c in prange(nc):
         _run_chunk(X, U, P, AT, MT, MT_index, XO, AUX, c * nb // nc, (c + 1) * nb // nc)
+
+
+@njit(cache=True)
+def step_batch_parallel(X, U, P, AT, MT, XO, AUX):
+    """Advance every vehicle of the batch by one control step, in parallel over the batch."""
+    step_batch_indexed_parallel(X, U, P, AT, MT, None, XO, AUX)
 
 
 @njit(cache=True)
