@@ -64,6 +64,10 @@ def _run_chunk(X, U, P, AT, MT, MT_index, XO, AUX, b0, b1):
     # cost more than they save for one vehicle). The choice depends on the whole batch's size,
     # not on the rows of this chunk, so that thread counts do not change any result.
     if slosh_n_modes(X.shape[1]) > 0 and X.shape[0] > 1:
+        # the lane code (most of the plant's compile time) in one specialization: an index
+        # array, and run-time row bounds (np.int64(0), not the literal 0, at every call site)
+        if MT_index is None:
+            return run_lanes(X, U, P, AT, MT, np.arange(X.shape[0]), XO, AUX, b0, b1)
         return run_lanes(X, U, P, AT, MT, MT_index, XO, AUX, b0, b1)
     return _run_each(X, U, P, AT, MT, MT_index, XO, AUX, b0, b1)
 
@@ -74,7 +78,7 @@ def step_batch_serial(X, U, P, AT, MT, XO, AUX):
 
     Batch arrays are C-contiguous: X, XO (nb, n_x), U (nb, 7), P (nb, N_PARAM), AT (nb,
     n_alpha, AT_COLS), MT (nb, n_mt), AUX (nb, N_AUX)."""
-    _run_chunk(X, U, P, AT, MT, None, XO, AUX, 0, X.shape[0])
+    _run_chunk(X, U, P, AT, MT, None, XO, AUX, np.int64(0), X.shape[0])
 
 
 # Parallel drivers: the batch is cut into contiguous chunks, each with its own workspaces
@@ -98,7 +102,7 @@ def _n_chunks(nb):
 def step_batch_indexed_serial(X, U, P, AT, MT, MT_index, XO, AUX):
     """As :func:`step_batch_serial`, with vehicle b's mass-table row ``MT[MT_index[b]]``: a
     few distinct tables (~2 MB each) shared by a large batch."""
-    _run_chunk(X, U, P, AT, MT, MT_index, XO, AUX, 0, X.shape[0])
+    _run_chunk(X, U, P, AT, MT, MT_index, XO, AUX, np.int64(0), X.shape[0])
 
 
 @njit(cache=True, parallel=True)
@@ -122,7 +126,7 @@ def step_each_serial(X, U, P, AT, MT, MT_index, XO, AUX):
     """As :func:`step_batch_indexed_serial`, every vehicle one at a time (a slosh batch too, to
     round-off equal to its lockstep step): what the batch of one and rigid batches take, since
     it does not compile the lockstep code (most of a cold start's compile time)."""
-    _run_each(X, U, P, AT, MT, MT_index, XO, AUX, 0, X.shape[0])
+    _run_each(X, U, P, AT, MT, MT_index, XO, AUX, np.int64(0), X.shape[0])
 
 
 @njit(cache=True, nogil=True)

@@ -168,9 +168,9 @@ def _run_all(CC, seq, X, U, P, AT, MT, IDX, has_idx, XO, AUX, sysc):
     bad = False
     try:
         if has_idx:
-            batch._run_chunk(X, U, P, AT, MT, IDX, XO, AUX, 0, b1)
+            batch._run_chunk(X, U, P, AT, MT, IDX, XO, AUX, np.int64(0), b1)
         else:
-            batch._run_chunk(X, U, P, AT, MT, None, XO, AUX, 0, b1)
+            batch._run_chunk(X, U, P, AT, MT, None, XO, AUX, np.int64(0), b1)
     except Exception:
         bad = True
     return S.wait_all(CC, seq, sysc) or bad

@@ -283,9 +283,8 @@ class Plant:
         t = self._tiled.get(n)
         if t is None:
             t = (
-                np.ascontiguousarray(
-                    np.broadcast_to(self.aero_table, (n,) + self.aero_table.shape)
-                ),
+                # a writable copy: numba compiles a second specialization for a read-only one
+                np.array(np.broadcast_to(self.aero_table, (n,) + self.aero_table.shape)),
                 self._MT1,
             )
             self._tiled[n] = t
