@@ -284,7 +284,7 @@ class Plant:
         if t is None:
             t = (
                 # a writable copy: numba compiles a second specialization for a read-only one
-                np.array(np.broadcast_to(self.aero_table, (n,) + self.aero_table.shape)),
+                np.array(np.broadcast_to(self.aero_table, (n,) + self.aero_table.shape), order="C"),
                 self._MT1,
             )
             self._tiled[n] = t
