@@ -25,6 +25,7 @@ from .integrator import (
 from .lanes import (
     run_lanes,
 )
+from .layout import N_RIGID
 
 # Threading layer of the parallel batch drivers, chosen before any parallel launch unless the user
 # picked one (NUMBA_THREADING_LAYER or numba.config); it applies to the whole process's numba
@@ -127,6 +128,13 @@ def step_each_serial(X, U, P, AT, MT, MT_index, XO, AUX):
     round-off equal to its lockstep step): what the batch of one and rigid batches take, since
     it does not compile the lockstep code (most of a cold start's compile time)."""
     _run_each(X, U, P, AT, MT, MT_index, XO, AUX, np.int64(0), X.shape[0])
+
+
+def serial_driver(n_x: int, n: int):
+    """The serial compiled driver for ``n`` vehicles with ``n_x`` states, by the rule of
+    :func:`_run_chunk` (lockstep from two slosh vehicles on): :func:`step_batch_indexed_serial`
+    for such batches, else :func:`step_each_serial`, which compiles no lockstep code."""
+    return step_batch_indexed_serial if n_x > N_RIGID and n > 1 else step_each_serial
 
 
 @njit(cache=True, nogil=True)

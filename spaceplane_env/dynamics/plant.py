@@ -394,12 +394,7 @@ class Plant:
         if parallel is None:
             native = drivers.native_driver() is not None
             parallel = n >= drivers.parallel_min_batch(X.shape[1], lockstep=True, native=native)
-        if parallel:
-            fn = drivers.step_batch_threads
-        elif X.shape[1] > N_RIGID and n > 1:
-            fn = batch.step_batch_indexed_serial  # slosh in lockstep groups
-        else:
-            fn = batch.step_each_serial
+        fn = drivers.step_batch_threads if parallel else batch.serial_driver(X.shape[1], n)
         fn(X, U, P, AT, MT, MT_index, out, aux)
         return out, aux
 

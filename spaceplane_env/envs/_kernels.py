@@ -360,7 +360,7 @@ def _post_row(k, active, plant, clock, readings):
     its command and read the exact sensors."""
     x, u, p, at, mt, mt_index, xo, aux = plant
     steps, task_static, cmd_times, cmd_vals, dt, cmd = clock
-    rates_meas, acc_meas = readings[0], readings[1]
+    rates_meas, acc_meas, _, _, _, _ = readings
     if active[k]:
         for i in range(x.shape[1]):
             x[k, i] = xo[k, i]
@@ -385,9 +385,9 @@ def clip_actions(a_in, active, action):
 def _finish_row(k, plant, actions, clock, readings, config, trace):
     """Observation, reward and loss-of-control flag of row ``k``; its trace row with
     ``trace.record``."""
-    x, u, p, aux = plant[0], plant[1], plant[2], plant[7]
-    ac, action, eta = actions[1], actions[2], actions[3]
-    steps, cmd = clock[0], clock[5]
+    x, u, p, _, _, _, _, aux = plant
+    _, ac, action, eta = actions
+    steps, _, _, _, _, cmd = clock
     rates_meas, acc_meas, flight, obs, reward, lost = readings
     rc, lo, hi = config
     record, tbuf = trace
@@ -443,7 +443,7 @@ def _corrupt_row(k, active_k, steps, faults, readings):
     for one row (delay ring buffer written for every row when any row has a delay, read where
     this row's delay > 0; noise on active rows only)."""
     _, history, delay_steps, bias, noise_std, z, use_delay = faults
-    rates_meas, acc_meas = readings[0], readings[1]
+    rates_meas, acc_meas, _, _, _, _ = readings
     nh = history.shape[1]
     if use_delay:
         slot = steps[k] % nh
@@ -514,14 +514,14 @@ def step_rows(
         for k in range(b0, b1):
             _pre_row(k, a_in, active, actions, u)
         run_lanes(x, u, p, at, mt, mt_index, xo, aux, b0, b1)
-    corrupt = faults[0]
+    corrupt = faults[0]  # SensorFaultRows.corrupt
     for k in range(b0, b1):
         if lockstep is None:
             _pre_row(k, a_in, active, actions, u)
             advance_row(x, u, p, at, mt, mt_index[k], xo, aux, k, K, H, D, W)
         _post_row(k, active, plant, clock, readings)
         if corrupt:
-            _corrupt_row(k, active[k], clock[0], faults, readings)
+            _corrupt_row(k, active[k], clock[0], faults, readings)  # clock[0]: ClockRows.steps
         if active[k]:
             _finish_row(k, plant, actions, clock, readings, config, trace)
     return keep_alive(WS)

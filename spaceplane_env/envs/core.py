@@ -378,6 +378,14 @@ class Fleet:
         self.parallel = self.step_fn is drivers.step_batch_threads
         self._noise_z = np.zeros((n, 2, 3))
         self._no_history = np.zeros((1, 1, 2, 3))
+        # the sensor-fault bundle of a step without sensor faults, built once (the compiled step
+        # reads none of it then)
+        fi = self.fi
+        self._no_sensor_faults = tuple(
+            K.SensorFaultRows(
+                False, self._no_history, fi.delay_steps, fi.bias, fi.noise_std, self._noise_z, False
+            )
+        )
         self.mode = (
             K.MODE_GIMBAL
             if action_mode == "gimbal"
@@ -691,13 +699,15 @@ class Fleet:
             # before the compiled pass (the plant step draws nothing)
             for k in np.flatnonzero(fi.noise_std.reshape(self.n, 6).any(axis=1) & act):
                 self._noise_z[k] = self.rngs[k].standard_normal(6).reshape(2, 3)
-        history = self.history if self.history is not None else self._no_history
-        use_delay = bool(corrupt and K.any_delay(fi.delay_steps))
-        faults = tuple(
-            K.SensorFaultRows(
-                corrupt, history, fi.delay_steps, fi.bias, fi.noise_std, self._noise_z, use_delay
+            history = self.history if self.history is not None else self._no_history
+            use_delay = bool(K.any_delay(fi.delay_steps))
+            faults = tuple(
+                K.SensorFaultRows(
+                    True, history, fi.delay_steps, fi.bias, fi.noise_std, self._noise_z, use_delay
+                )
             )
-        )
+        else:
+            faults = self._no_sensor_faults
         args = (a, act, *self._bundles(), (self.record_trace, self.tbuf), faults, *self._switches)
         if self.parallel:
             run_rows(K.step_rows, self.n, *args)
