@@ -14,7 +14,13 @@ import argparse
 import numpy as np
 from numba import njit
 
-from spaceplane_env.dynamics.slosh import pack_modes, slosh_coupled_rhs, slosh_rhs_flat
+from spaceplane_env.dynamics.slosh import (
+    ModeArrays,
+    RigidPart,
+    pack_modes,
+    slosh_coupled_rhs,
+    slosh_rhs_flat,
+)
 from spaceplane_env.dynamics.slosh_lanes import (
     LANES,
     LR_FX,
@@ -49,7 +55,9 @@ def _bench_loop(n_calls, w, m, f, mr, cr, jr, mm, pos, dirs, k, c, q, qd, wd, qd
     acc = 0.0
     for i in range(n_calls):
         w[0] = 1e-3 * (i % 7)
-        slosh_coupled_rhs(w, m, f, mr, cr, jr, mm, pos, dirs, k, c, q, qd, wd, qdd)
+        slosh_coupled_rhs(
+            w, m, f, RigidPart(mr, cr, jr), ModeArrays(mm, pos, dirs, k, c), q, qd, wd, qdd
+        )
         acc += wd[1]
     return acc
 

@@ -10,7 +10,14 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from spaceplane_env.dynamics.slosh import _cross, slosh_coupled_rhs, slosh_energy, system_com
+from spaceplane_env.dynamics.slosh import (
+    ModeArrays,
+    RigidPart,
+    _cross,
+    slosh_coupled_rhs,
+    slosh_energy,
+    system_com,
+)
 
 
 @njit(cache=True)
@@ -28,14 +35,8 @@ def _sim_deriv(
     pulse_t1,
     sine_force_b,
     sine_omega,
-    rigid_mass,
-    rigid_com_b,
-    rigid_inertia_b,
-    mode_mass,
-    mode_pos_b,
-    mode_dir_b,
-    mode_k,
-    mode_c,
+    rigid,
+    modes,
     dw,
     dq,
     dqd,
@@ -50,24 +51,8 @@ def _sim_deriv(
     _cross(arm_b, fb, moment)
     for a in range(3):
         moment[a] += moment_ext_b[a]
-    slosh_coupled_rhs(
-        w,
-        moment,
-        force,
-        rigid_mass,
-        rigid_com_b,
-        rigid_inertia_b,
-        mode_mass,
-        mode_pos_b,
-        mode_dir_b,
-        mode_k,
-        mode_c,
-        q,
-        qd,
-        dw,
-        dqd,
-    )
-    for n in range(mode_mass.size):
+    slosh_coupled_rhs(w, moment, force, rigid, modes, q, qd, dw, dqd)
+    for n in range(modes.mass.size):
         dq[n, 0] = qd[n, 0]
         dq[n, 1] = qd[n, 1]
     if inertial:
@@ -122,10 +107,10 @@ def simulate_rk4(
     q_hist = np.empty((n_steps + 1, n_modes, 2))
     qd_hist = np.empty((n_steps + 1, n_modes, 2))
     e_hist = np.empty(n_steps + 1)
+    rigid = RigidPart(rigid_mass, rigid_com_b, rigid_inertia_b)
+    modes = ModeArrays(mode_mass, mode_pos_b, mode_dir_b, mode_k, mode_c)
     sig0 = np.empty(3)
-    system_com(
-        rigid_mass, rigid_com_b, mode_mass, mode_pos_b, mode_dir_b, np.zeros((n_modes, 2)), sig0
-    )
+    system_com(rigid, modes, np.zeros((n_modes, 2)), sig0)
     w = omega0_b.copy()
     q = q0.copy()
     qd = qdot0.copy()
@@ -150,21 +135,7 @@ def simulate_rk4(
         w_hist[i] = w
         q_hist[i] = q
         qd_hist[i] = qd
-        e_hist[i] = slosh_energy(
-            w,
-            fb,
-            r_force_b,
-            rigid_mass,
-            rigid_com_b,
-            rigid_inertia_b,
-            mode_mass,
-            mode_pos_b,
-            mode_dir_b,
-            mode_k,
-            q,
-            qd,
-            parts,
-        )
+        e_hist[i] = slosh_energy(w, fb, r_force_b, rigid, modes, q, qd, parts)
         if i == n_steps:
             break
         for st in range(4):
@@ -193,14 +164,8 @@ def simulate_rk4(
                 pulse_t1,
                 sine_force_b,
                 sine_omega,
-                rigid_mass,
-                rigid_com_b,
-                rigid_inertia_b,
-                mode_mass,
-                mode_pos_b,
-                mode_dir_b,
-                mode_k,
-                mode_c,
+                rigid,
+                modes,
                 kw[st],
                 kq[st],
                 kqd[st],

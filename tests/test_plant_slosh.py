@@ -6,7 +6,7 @@ import pytest
 from spaceplane_env.dynamics import Plant, equations
 from spaceplane_env.dynamics import params as fault
 from spaceplane_env.dynamics.layout import N_RIGID, P_AERO_ON, X_P, X_R, X_SLOSH
-from spaceplane_env.dynamics.slosh import rigid_part, slosh_angular_momentum
+from spaceplane_env.dynamics.slosh import ModeArrays, RigidPart, rigid_part, slosh_angular_momentum
 
 
 @pytest.fixture(scope="module")
@@ -25,7 +25,9 @@ def _h_system(plant, x):
     q = x[X_SLOSH : X_SLOSH + 2 * n].reshape(n, 2).copy()
     qd = x[X_SLOSH + 2 * n : X_SLOSH + 4 * n].reshape(n, 2).copy()
     h = np.zeros(3)
-    slosh_angular_momentum(x[X_P : X_R + 1].copy(), mr, rc, rj, mm, mp, md, q, qd, h)
+    slosh_angular_momentum(
+        x[X_P : X_R + 1].copy(), RigidPart(mr, rc, rj), ModeArrays(mm, mp, md, None, None), q, qd, h
+    )
     return h
 
 

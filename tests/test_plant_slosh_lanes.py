@@ -59,7 +59,7 @@ def _lane_problem(seed, n_lanes=SLL.LANES):
         A[SLL.LR_MR, lane] = mr
         A[SLL.LR_RCX : SLL.LR_RCZ + 1, lane] = rc
         A[SLL.LR_J00 : SLL.LR_J22 + 1, lane] = rj[[0, 0, 0, 1, 1, 2], [0, 1, 2, 1, 2, 2]]
-        cases.append((w, mo, f, mr, rc, rj, mm, mp, md, mk, mc, q, qd))
+        cases.append((w, mo, f, SL.RigidPart(mr, rc, rj), SL.ModeArrays(mm, mp, md, mk, mc), q, qd))
     return n, M, S, A, cases
 
 

@@ -8,6 +8,8 @@ import pytest
 from scipy.integrate import solve_ivp
 
 from spaceplane_env.dynamics.slosh import (
+    ModeArrays,
+    RigidPart,
     pack_modes,
     rigid_part,
     slosh_angular_momentum,
@@ -89,14 +91,12 @@ class System:
         if rigid is None:
             rigid = assemble(modes, vehicle_mass)
         self.m_r, self.c_r, self.j_r = rigid
+        self.rigid = RigidPart(self.m_r, self.c_r, self.j_r)
         self.total = self.m_r + float(self.arrs[0].sum())
         self.sig0 = np.empty(3)
         system_com(
-            self.m_r,
-            self.c_r,
-            self.arrs[0],
-            self.arrs[1],
-            self.arrs[2],
+            self.rigid,
+            self.arrs,
             np.zeros((self.n, 2)),
             self.sig0,
         )
@@ -119,9 +119,7 @@ class System:
         def f(t, y):
             w, q, qd, fb = self.split(y)
             moment = np.cross(arm, fb)
-            slosh_coupled_rhs(
-                w, moment, fb, self.m_r, self.c_r, self.j_r, mm, pos, dirs, k, c, q, qd, wd, qdd
-            )
+            slosh_coupled_rhs(w, moment, fb, self.rigid, self.arrs, q, qd, wd, qdd)
             dfb = -np.cross(w, fb) if inertial_force else np.zeros(3)
             return np.concatenate([wd, qd.ravel(), qdd.ravel(), dfb])
 
@@ -131,15 +129,13 @@ class System:
         mm, pos, dirs, k, _ = self.arrs
         w, q, qd, fb = self.split(y)
         r_force = self.sig0 if r_force is None else np.asarray(r_force, dtype=float)
-        return slosh_energy(
-            w, fb, r_force, self.m_r, self.c_r, self.j_r, mm, pos, dirs, k, q, qd, np.empty(3)
-        )
+        return slosh_energy(w, fb, r_force, self.rigid, self.arrs, q, qd, np.empty(3))
 
     def momentum(self, y):
         mm, pos, dirs, _, _ = self.arrs
         w, q, qd, _ = self.split(y)
         h = np.empty(3)
-        slosh_angular_momentum(w, self.m_r, self.c_r, self.j_r, mm, pos, dirs, q, qd, h)
+        slosh_angular_momentum(w, self.rigid, self.arrs, q, qd, h)
         return h
 
     def y0(self, force_b, omega=(0.004, 0.01, -0.003), amp=0.05):
@@ -259,7 +255,7 @@ def test_force_free_conserves_energy_and_angular_momentum():
     mm, pos, dirs = sys_.arrs[:3]
     h = np.empty((w.shape[0], 3))
     for i in range(w.shape[0]):
-        slosh_angular_momentum(w[i], sys_.m_r, sys_.c_r, sys_.j_r, mm, pos, dirs, q[i], qd[i], h[i])
+        slosh_angular_momentum(w[i], sys_.rigid, sys_.arrs, q[i], qd[i], h[i])
     h = np.linalg.norm(h, axis=1)
     assert np.ptp(e) / e[0] < 1e-8
     assert np.ptp(h) / h[0] < 1e-8
@@ -285,19 +281,12 @@ def test_rigid_body_limit_is_euler():
     w = np.array([0.1, -0.2, 0.05])
     m = np.array([1.0e4, -2.0e4, 5.0e3])
     wd = np.empty(3)
-    empty = pack_modes([])
     slosh_coupled_rhs(
         w,
         m,
         np.array([1.0e6, 0.0, 0.0]),
-        1.0e5,
-        DRY_COM,
-        j,
-        empty[0],
-        empty[1],
-        empty[2],
-        empty[3],
-        empty[4],
+        RigidPart(1.0e5, DRY_COM, j),
+        pack_modes([]),
         np.zeros((0, 2)),
         np.zeros((0, 2)),
         wd,
@@ -319,14 +308,8 @@ def test_rhs_solves_the_dense_mass_matrix():
         np.zeros(3),
         moment,
         np.zeros(3),
-        sys_.m_r,
-        sys_.c_r,
-        sys_.j_r,
-        mm,
-        pos,
-        dirs,
-        k,
-        c,
+        sys_.rigid,
+        sys_.arrs,
         q,
         np.zeros((sys_.n, 2)),
         wd,
@@ -408,7 +391,9 @@ def test_rhs_matches_dense_reference_in_motion():
         (m_r, c_r, j_r, mm, pos, dirs, k, c), (w, m, f, q, qd) = _random_case(rng)
         wd_ref, qdd_ref = _reference_rhs(w, m, f, m_r, c_r, j_r, mm, pos, dirs, k, c, q, qd)
         wd, qdd = np.empty(3), np.empty_like(q)
-        slosh_coupled_rhs(w, m, f, m_r, c_r, j_r, mm, pos, dirs, k, c, q, qd, wd, qdd)
+        slosh_coupled_rhs(
+            w, m, f, RigidPart(m_r, c_r, j_r), ModeArrays(mm, pos, dirs, k, c), q, qd, wd, qdd
+        )
         assert _rel_err(wd, wd_ref) < 1e-12
         assert _rel_err(qdd, qdd_ref) < 1e-12
 
@@ -421,7 +406,9 @@ def test_flat_kernel_layout_and_agreement():
         (m_r, c_r, j_r, mm, pos, dirs, k, c), (w, m, f, q, qd) = _random_case(rng)
         n = mm.size
         wd, qdd = np.empty(3), np.empty_like(q)
-        slosh_coupled_rhs(w, m, f, m_r, c_r, j_r, mm, pos, dirs, k, c, q, qd, wd, qdd)
+        slosh_coupled_rhs(
+            w, m, f, RigidPart(m_r, c_r, j_r), ModeArrays(mm, pos, dirs, k, c), q, qd, wd, qdd
+        )
         o_rigid = 14 * n + 2
         W = np.full(o_rigid + 12 + 3, np.nan)
         W[: 14 * n] = np.concatenate([a.ravel() for a in (mm, pos, dirs, k, c)])
@@ -458,14 +445,8 @@ def test_rhs_singular_mass_matrix_raises_and_nan_propagates():
     with pytest.raises(ValueError, match="singular"):
         slosh_coupled_rhs(
             *args,
-            0.0,
-            sys_.c_r,
-            sys_.j_r,
-            mm,
-            pos,
-            dirs,
-            k,
-            c,
+            RigidPart(0.0, sys_.c_r, sys_.j_r),
+            sys_.arrs,
             np.zeros((n, 2)),
             np.zeros((n, 2)),
             wd,
@@ -474,9 +455,7 @@ def test_rhs_singular_mass_matrix_raises_and_nan_propagates():
     # a non-finite state gives non-finite derivatives (the plant flags and freezes the vehicle)
     q = np.zeros((n, 2))
     q[0, 0] = np.nan
-    slosh_coupled_rhs(
-        *args, sys_.m_r, sys_.c_r, sys_.j_r, mm, pos, dirs, k, c, q, np.zeros((n, 2)), wd, qdd
-    )
+    slosh_coupled_rhs(*args, sys_.rigid, sys_.arrs, q, np.zeros((n, 2)), wd, qdd)
     assert np.all(np.isnan(wd)) and np.all(np.isnan(qdd))
 
 
@@ -561,7 +540,7 @@ def test_positive_axial_impulse_tank_forward_slosh_backward():
     mm, pos, dirs = sys_.arrs[:3]
     i = int(round(0.08 / 0.01))
     sig = np.empty(3)
-    system_com(sys_.m_r, sys_.c_r, mm, pos, dirs, q[i], sig)
+    system_com(sys_.rigid, sys_.arrs, q[i], sig)
     x_com = 0.5 * 1000.0 / sys_.total * t[i] ** 2
     tank_dx = x_com - (sig[0] - sys_.sig0[0])
     assert tank_dx > 0.0
@@ -603,14 +582,8 @@ def _jacobian_eigs(sys_, force):
             w.copy(),
             np.zeros(3),
             force,
-            sys_.m_r,
-            sys_.c_r,
-            sys_.j_r,
-            mm,
-            pos,
-            dirs,
-            k,
-            c,
+            sys_.rigid,
+            sys_.arrs,
             q,
             qd.copy(),
             wd,

@@ -20,6 +20,7 @@ from numba import carray, njit
 
 from spaceplane_env.aero.kernel import hermite_basis, knot_interval
 
+from . import layout as L
 from .equations import (
     _FAST,
     H_COM,
@@ -74,41 +75,6 @@ from .integrator import (
     write_aux,
     ws_size,
 )
-from .layout import (
-    N_AERO_COEF,
-    N_RIGID,
-    P_AERO_ON,
-    P_BETA_LIMIT,
-    P_BREF,
-    P_CREF,
-    P_DT,
-    P_MASS_FULL,
-    P_MASS_UPDATE,
-    P_MDIST,
-    P_MRP,
-    P_N_ALPHA,
-    P_NSUB,
-    P_OF,
-    P_QBAR,
-    P_RCS_MAX,
-    P_SLOSH_ON,
-    P_SREF,
-    STATUS_BETA_SINGULAR,
-    STATUS_NONFINITE,
-    STATUS_OK,
-    U_RCS_X,
-    X_ALPHA,
-    X_BETA,
-    X_GIMBAL,
-    X_P,
-    X_Q,
-    X_R,
-    X_SIGMA,
-    X_SLOSH,
-    X_TIME,
-    X_USED_FUEL,
-    X_USED_OX,
-)
 from .slosh_lanes import (
     _FAST_LANES,
     LANES,
@@ -119,10 +85,7 @@ from .slosh_lanes import (
     LR_FY,
     LR_FZ,
     LR_J00,
-    LR_J01,
-    LR_J02,
     LR_J11,
-    LR_J12,
     LR_J22,
     LR_MR,
     LR_MX,
@@ -132,14 +95,13 @@ from .slosh_lanes import (
     LR_OY,
     LR_OZ,
     LR_RCX,
-    LR_RCY,
-    LR_RCZ,
     LR_WX,
     LR_WY,
     LR_WZ,
     N_LANE_ROWS,
     _ix,
     lane3,
+    lane_put3,
     lane_scratch_size,
     lane_shared_sums,
     modes_share_plane,
@@ -173,15 +135,9 @@ def _lane_load(x, u, P, AT, MT, H, upd, K, kr, D, diag, W, nm, lane, LA):
     acceleration, ``D`` when ``diag``), and the lane kernel's inputs of lane ``lane`` into
     ``LA`` (the slosh states are already in the lane layout)."""
     rhs(x, u, P, AT, MT, H, upd, K, kr, D, W, diag, True)
-    LA[_ix(LR_WX, lane)] = x[X_P]
-    LA[_ix(LR_WY, lane)] = x[X_Q]
-    LA[_ix(LR_WZ, lane)] = x[X_R]
-    LA[_ix(LR_MX, lane)] = H[H_LOADS]
-    LA[_ix(LR_MY, lane)] = H[H_LOADS + 1]
-    LA[_ix(LR_MZ, lane)] = H[H_LOADS + 2]
-    LA[_ix(LR_FX, lane)] = H[H_LOADS + 3]
-    LA[_ix(LR_FY, lane)] = H[H_LOADS + 4]
-    LA[_ix(LR_FZ, lane)] = H[H_LOADS + 5]
+    lane_put3(LA, LR_WX, lane, (x[L.X_P], x[L.X_Q], x[L.X_R]))
+    lane_put3(LA, LR_MX, lane, (H[H_LOADS], H[H_LOADS + 1], H[H_LOADS + 2]))
+    lane_put3(LA, LR_FX, lane, (H[H_LOADS + 3], H[H_LOADS + 4], H[H_LOADS + 5]))
     # rigid part (slosh masses removed), written into W by the last mass update
     _lane_rigid_part(H, W, nm, lane, LA)
 
@@ -193,9 +149,9 @@ def _lane_store(K, kr, lane, LA):
         raise ValueError("slosh mass matrix is singular (check rigid_mass and mode_mass)")
     if LA[_ix(LR_BADA, lane)] != 0.0:
         raise ValueError("slosh mass matrix is singular (check masses and inertia)")
-    K[kr, X_P] = LA[_ix(LR_OX, lane)]
-    K[kr, X_Q] = LA[_ix(LR_OY, lane)]
-    K[kr, X_R] = LA[_ix(LR_OZ, lane)]
+    K[kr, L.X_P] = LA[_ix(LR_OX, lane)]
+    K[kr, L.X_Q] = LA[_ix(LR_OY, lane)]
+    K[kr, L.X_R] = LA[_ix(LR_OZ, lane)]
 
 
 # Lane arrays (flat, LANES columns; see slosh_lanes.slosh_rhs_lanes): the modes LM, the stage's
@@ -218,7 +174,7 @@ def _lanes_stage_state(st, r, l0, l1, LS, XS, KS, HL):
     tableau) over the ``r`` state rows, one vector operation per row. The gimbal rows are held
     over the substep (zero derivative, LS = XS already): skipped."""
     for i in range(r):
-        if X_GIMBAL <= i < X_TIME:
+        if L.X_GIMBAL <= i < L.X_TIME:
             continue
         if st == 1:
             for l in range(l0, l1):
@@ -250,7 +206,7 @@ def _lanes_dopri_update(r, l0, l1, LS, XS, KS, HL):
     """LS = the 5th-order DOPRI solution of the ``r`` state rows at the substep's end (lanes
     l0 <= l < l1; the held gimbal rows skipped, as in _lanes_stage_state)."""
     for i in range(r):
-        if X_GIMBAL <= i < X_TIME:
+        if L.X_GIMBAL <= i < L.X_TIME:
             continue
         for l in range(l0, l1):
             acc = B1 * KS[_ix(i, l)] + B3 * KS[_ix(2 * r + i, l)] + B4 * KS[_ix(3 * r + i, l)]
@@ -281,7 +237,7 @@ def _lanes_copy(dst, d0, src, s0, rows, l0, l1):
     LB_TLO, LB_THI, LB_AMIN, LB_AMAX,
 ) = range(46)  # fmt: skip
 LB_TAB = 46  # 4 per coefficient: value and slope at the interval's lower, then upper knot
-N_LB = LB_TAB + 4 * N_AERO_COEF
+N_LB = LB_TAB + 4 * L.N_AERO_COEF
 
 
 @njit(cache=True, fastmath=_FAST_LANES, inline="always")
@@ -303,8 +259,8 @@ def _lanes_forces_body(l0, l1, LS, LB, LA):
     aero force and moment about the reference point, the mass, the total force (into LA for
     the slosh kernel) and the largest |beta| of the substep's stages."""
     for l in range(l0, l1):
-        alpha = LS[_ix(X_ALPHA, l)]
-        beta = LS[_ix(X_BETA, l)]
+        alpha = LS[_ix(L.X_ALPHA, l)]
+        beta = LS[_ix(L.X_BETA, l)]
         sa, ca = _taylor_near(alpha, LB[_ix(LB_A0, l)], LB[_ix(LB_SA0, l)], LB[_ix(LB_CA0, l)])
         sb, cb = _taylor_near(beta, LB[_ix(LB_B0, l)], LB[_ix(LB_SB0, l)], LB[_ix(LB_CB0, l)])
         s_far = LB[_ix(LB_SA, l)]
@@ -349,7 +305,9 @@ def _lanes_forces_body(l0, l1, LS, LB, LA):
         LB[_ix(LB_MAX, l)] = LB[_ix(LB_QSB, l)] * c_roll
         LB[_ix(LB_MAY, l)] = LB[_ix(LB_QSC, l)] * c_pitch
         LB[_ix(LB_MAZ, l)] = LB[_ix(LB_QSB, l)] * c_yaw
-        LB[_ix(LB_MASS, l)] = LB[_ix(LB_MFULL, l)] - LS[_ix(X_USED_OX, l)] - LS[_ix(X_USED_FUEL, l)]
+        LB[_ix(LB_MASS, l)] = (
+            LB[_ix(LB_MFULL, l)] - LS[_ix(L.X_USED_OX, l)] - LS[_ix(L.X_USED_FUEL, l)]
+        )
         LA[_ix(LR_FX, l)] = fax + LB[_ix(LB_FTX, l)]
         LA[_ix(LR_FY, l)] = fay + LB[_ix(LB_FTY, l)]
         LA[_ix(LR_FZ, l)] = faz + LB[_ix(LB_FTZ, l)]
@@ -379,9 +337,9 @@ def _lanes_moments_body(l0, l1, o, LS, LB, LA, KS):
         LA[_ix(LR_MX, l)] = max_ + mtx + LB[_ix(LB_RCS, l)] + LB[_ix(LB_MDX, l)]
         LA[_ix(LR_MY, l)] = may + mty + LB[_ix(LB_MDY, l)]
         LA[_ix(LR_MZ, l)] = maz + mtz + LB[_ix(LB_MDZ, l)]
-        p = LS[_ix(X_P, l)]
-        q = LS[_ix(X_Q, l)]
-        r = LS[_ix(X_R, l)]
+        p = LS[_ix(L.X_P, l)]
+        q = LS[_ix(L.X_Q, l)]
+        r = LS[_ix(L.X_R, l)]
         LA[_ix(LR_WX, l)] = p
         LA[_ix(LR_WY, l)] = q
         LA[_ix(LR_WZ, l)] = r
@@ -390,25 +348,25 @@ def _lanes_moments_body(l0, l1, o, LS, LB, LA, KS):
         sb = LB[_ix(LB_SB, l)]
         cb = LB[_ix(LB_CB, l)]
         a_dot, b_dot, s_dot = _angle_rates(sa, ca, sb, cb, p, q, r)
-        KS[_ix(o + X_ALPHA, l)] = a_dot
-        KS[_ix(o + X_BETA, l)] = b_dot
-        KS[_ix(o + X_SIGMA, l)] = s_dot
+        KS[_ix(o + L.X_ALPHA, l)] = a_dot
+        KS[_ix(o + L.X_BETA, l)] = b_dot
+        KS[_ix(o + L.X_SIGMA, l)] = s_dot
         of = LB[_ix(LB_OF, l)]
         mdot = LB[_ix(LB_MDOT, l)]
-        KS[_ix(o + X_USED_OX, l)] = mdot * of / (1.0 + of)
-        KS[_ix(o + X_USED_FUEL, l)] = mdot / (1.0 + of)
+        KS[_ix(o + L.X_USED_OX, l)] = mdot * of / (1.0 + of)
+        KS[_ix(o + L.X_USED_FUEL, l)] = mdot / (1.0 + of)
 
 
 @njit(cache=True, fastmath=_FAST_LANES, error_model="numpy", inline="always")
 def _lanes_slosh_out_body(l0, l1, o, nm, LS, LA, KS):
     """The slosh kernel's angular acceleration and dq/dt = qdot into stage rows ``o`` of KS."""
     for l in range(l0, l1):
-        KS[_ix(o + X_P, l)] = LA[_ix(LR_OX, l)]
-        KS[_ix(o + X_Q, l)] = LA[_ix(LR_OY, l)]
-        KS[_ix(o + X_R, l)] = LA[_ix(LR_OZ, l)]
+        KS[_ix(o + L.X_P, l)] = LA[_ix(LR_OX, l)]
+        KS[_ix(o + L.X_Q, l)] = LA[_ix(LR_OY, l)]
+        KS[_ix(o + L.X_R, l)] = LA[_ix(LR_OZ, l)]
     for i in range(2 * nm):
         for l in range(l0, l1):
-            KS[_ix(o + N_RIGID + i, l)] = LS[_ix(N_RIGID + 2 * nm + i, l)]
+            KS[_ix(o + L.N_RIGID + i, l)] = LS[_ix(L.N_RIGID + 2 * nm + i, l)]
 
 
 # The element-wise lane passes, run through one driver compiled apart with _FAST_LANES (inlined
@@ -461,7 +419,7 @@ def _lb_interval(T, na, a, LB, l):
     lo, hi = knot_interval(T, na, a)
     LB[_ix(LB_TLO, l)] = T[lo, 0]
     LB[_ix(LB_THI, l)] = T[hi, 0]
-    for j in range(N_AERO_COEF):
+    for j in range(L.N_AERO_COEF):
         col = 1 + 2 * j
         t = LB_TAB + 4 * j
         LB[_ix(t, l)] = T[lo, col]
@@ -474,27 +432,27 @@ def _lb_interval(T, na, a, LB, l):
 def _lb_init(p, u, H, T, LB, l):
     """Lane l's per-step constants from its parameter row ``p``, command ``u``, held ``H``
     (trig base) and aero table ``T``; LB is zero."""
-    qs = p[P_QBAR] * p[P_SREF]
-    LB[_ix(LB_MFULL, l)] = p[P_MASS_FULL]
+    qs = p[L.P_QBAR] * p[L.P_SREF]
+    LB[_ix(LB_MFULL, l)] = p[L.P_MASS_FULL]
     for k in range(3):
-        LB[_ix(LB_MRPX + k, l)] = p[P_MRP + k]
-        LB[_ix(LB_MDX + k, l)] = p[P_MDIST + k]
-    m_rcs = u[U_RCS_X]
-    lim = p[P_RCS_MAX]
+        LB[_ix(LB_MRPX + k, l)] = p[L.P_MRP + k]
+        LB[_ix(LB_MDX + k, l)] = p[L.P_MDIST + k]
+    m_rcs = u[L.U_RCS_X]
+    lim = p[L.P_RCS_MAX]
     if m_rcs > lim:
         m_rcs = lim
     elif m_rcs < -lim:
         m_rcs = -lim
     LB[_ix(LB_RCS, l)] = m_rcs
-    LB[_ix(LB_OF, l)] = p[P_OF]
+    LB[_ix(LB_OF, l)] = p[L.P_OF]
     for k in range(6):
         LB[_ix(LB_A0 + k, l)] = H[H_TRIG + k]
     LB[_ix(LB_BMAX, l)] = 0.0
-    if p[P_AERO_ON] != 0.0:
+    if p[L.P_AERO_ON] != 0.0:
         LB[_ix(LB_QS, l)] = qs
-        LB[_ix(LB_QSB, l)] = qs * p[P_BREF]
-        LB[_ix(LB_QSC, l)] = qs * p[P_CREF]
-        na = int(p[P_N_ALPHA])
+        LB[_ix(LB_QSB, l)] = qs * p[L.P_BREF]
+        LB[_ix(LB_QSC, l)] = qs * p[L.P_CREF]
+        na = int(p[L.P_N_ALPHA])
         LB[_ix(LB_AMIN, l)] = T[0, 0]
         LB[_ix(LB_AMAX, l)] = T[na - 1, 0]
         # no interval yet: the first stage's check fails and bisects
@@ -509,8 +467,20 @@ def _lb_init(p, u, H, T, LB, l):
         LB[_ix(LB_AMAX, l)] = 1.0
         LB[_ix(LB_TLO, l)] = -1.0
         LB[_ix(LB_THI, l)] = 1.0
-        for i in range(4 * N_AERO_COEF):
+        for i in range(4 * L.N_AERO_COEF):
             LB[_ix(LB_TAB + i, l)] = 0.0
+
+
+@njit(cache=True, inline="always")
+def _lb_far_trig(LB, l, angle, r_base, r_far, r_sin, r_cos):
+    """Lane l's libm sine and cosine of ``angle`` into rows r_sin, r_cos of LB where the angle
+    is too far from the step's base (row r_base) for the series; row r_far flags it."""
+    if abs(angle - LB[_ix(r_base, l)]) < TRIG_MAX_D:
+        LB[_ix(r_far, l)] = 0.0
+    else:
+        LB[_ix(r_far, l)] = 1.0
+        LB[_ix(r_sin, l)] = math.sin(angle)
+        LB[_ix(r_cos, l)] = math.cos(angle)
 
 
 @njit(cache=True)
@@ -522,34 +492,24 @@ def _lanes_pre(P, AT, rows, nl, act, LS, LB, WS, wsz, n):
         if act[l] == 0:
             continue
         b = rows[l]
-        alpha = LS[_ix(X_ALPHA, l)]
-        beta = LS[_ix(X_BETA, l)]
-        if abs(alpha - LB[_ix(LB_A0, l)]) < TRIG_MAX_D:
-            LB[_ix(LB_FARA, l)] = 0.0
-        else:
-            LB[_ix(LB_FARA, l)] = 1.0
-            LB[_ix(LB_SA, l)] = math.sin(alpha)
-            LB[_ix(LB_CA, l)] = math.cos(alpha)
-        if abs(beta - LB[_ix(LB_B0, l)]) < TRIG_MAX_D:
-            LB[_ix(LB_FARB, l)] = 0.0
-        else:
-            LB[_ix(LB_FARB, l)] = 1.0
-            LB[_ix(LB_SB, l)] = math.sin(beta)
-            LB[_ix(LB_CB, l)] = math.cos(beta)
-        if P[b, P_AERO_ON] != 0.0:
+        alpha = LS[_ix(L.X_ALPHA, l)]
+        beta = LS[_ix(L.X_BETA, l)]
+        _lb_far_trig(LB, l, alpha, LB_A0, LB_FARA, LB_SA, LB_CA)
+        _lb_far_trig(LB, l, beta, LB_B0, LB_FARB, LB_SB, LB_CB)
+        if P[b, L.P_AERO_ON] != 0.0:
             a = alpha
             if a < LB[_ix(LB_AMIN, l)]:
                 a = LB[_ix(LB_AMIN, l)]
             elif a > LB[_ix(LB_AMAX, l)]:
                 a = LB[_ix(LB_AMAX, l)]
             if not (LB[_ix(LB_TLO, l)] <= a < LB[_ix(LB_THI, l)]):
-                _lb_interval(row2(AT, b), int(P[b, P_N_ALPHA]), a, LB, l)
+                _lb_interval(row2(AT, b), int(P[b, L.P_N_ALPHA]), a, LB, l)
         K, H, D, W = _lane_views(WS, l, wsz, n)
         if H[H_FLUCT] != 0.0:
             xt = K[6]
-            xt[X_TIME] = LS[_ix(X_TIME, l)]
-            xt[X_USED_OX] = LS[_ix(X_USED_OX, l)]
-            xt[X_USED_FUEL] = LS[_ix(X_USED_FUEL, l)]
+            xt[L.X_TIME] = LS[_ix(L.X_TIME, l)]
+            xt[L.X_USED_OX] = LS[_ix(L.X_USED_OX, l)]
+            xt[L.X_USED_FUEL] = LS[_ix(L.X_USED_FUEL, l)]
             engine_forces(xt, row1(P, b), H)
             _lb_thrust(H, LB, l)
 
@@ -563,9 +523,9 @@ def _lanes_mass(P, MT, rows, mrow, nl, act, upd, LS, LB, LA, WS, wsz, n, nm):
             continue
         K, H, D, W = _lane_views(WS, l, wsz, n)
         xt = K[6]
-        xt[X_ALPHA] = LS[_ix(X_ALPHA, l)]
-        xt[X_USED_OX] = LS[_ix(X_USED_OX, l)]
-        xt[X_USED_FUEL] = LS[_ix(X_USED_FUEL, l)]
+        xt[L.X_ALPHA] = LS[_ix(L.X_ALPHA, l)]
+        xt[L.X_USED_OX] = LS[_ix(L.X_USED_OX, l)]
+        xt[L.X_USED_FUEL] = LS[_ix(L.X_USED_FUEL, l)]
         mass = LB[_ix(LB_MASS, l)]
         fx = LA[_ix(LR_FX, l)] / mass
         fy = LA[_ix(LR_FY, l)] / mass
@@ -584,15 +544,10 @@ def _lane_rigid_part(H, W, nm, lane, LA):
     lane ``lane`` of LA."""
     o = 14 * nm
     LA[_ix(LR_MR, lane)] = H[H_RIGID_MASS]
-    LA[_ix(LR_RCX, lane)] = W[o]
-    LA[_ix(LR_RCY, lane)] = W[o + 1]
-    LA[_ix(LR_RCZ, lane)] = W[o + 2]
-    LA[_ix(LR_J00, lane)] = W[o + 3]
-    LA[_ix(LR_J01, lane)] = W[o + 4]
-    LA[_ix(LR_J02, lane)] = W[o + 5]
-    LA[_ix(LR_J11, lane)] = W[o + 7]
-    LA[_ix(LR_J12, lane)] = W[o + 8]
-    LA[_ix(LR_J22, lane)] = W[o + 11]
+    lane_put3(LA, LR_RCX, lane, (W[o], W[o + 1], W[o + 2]))
+    # the inertia's upper triangle (xx xy xz, then yy yz, zz) of W's row-major 3x3
+    lane_put3(LA, LR_J00, lane, (W[o + 3], W[o + 4], W[o + 5]))
+    lane_put3(LA, LR_J11, lane, (W[o + 7], W[o + 8], W[o + 11]))
 
 
 @njit(cache=True)
@@ -611,15 +566,15 @@ def _lanes_check(LA, act, nl):
 def _lane_status(LS, n, l, limit):
     """:func:`_state_status` of lane l's end-of-substep state in LS (rigid entries and the beta
     limit first, then the slosh entries); no fast-math (see _state_status)."""
-    for i in range(N_RIGID):
+    for i in range(L.N_RIGID):
         if not math.isfinite(LS[_ix(i, l)]):
-            return STATUS_NONFINITE
-    if abs(LS[_ix(X_BETA, l)]) > limit:
-        return STATUS_BETA_SINGULAR
-    for i in range(N_RIGID, n):
+            return L.STATUS_NONFINITE
+    if abs(LS[_ix(L.X_BETA, l)]) > limit:
+        return L.STATUS_BETA_SINGULAR
+    for i in range(L.N_RIGID, n):
         if not math.isfinite(LS[_ix(i, l)]):
-            return STATUS_NONFINITE
-    return STATUS_OK
+            return L.STATUS_NONFINITE
+    return L.STATUS_OK
 
 
 @njit(cache=True, fastmath=_FAST, inline="always")
@@ -642,8 +597,8 @@ def _lanes_rhs_final(X, U, P, AT, MT, XO, rows, mrow, nl, act, upd, WS, wsz, ls,
             x, row1(U, b), row1(P, b), row2(AT, b), row1(MT, mrow[l]), H, upd[l] != 0,
             K, 0, D, True, W, nm, l, LA,
         )  # fmt: skip
-    S = carray(at_ptr(LS, N_RIGID * LANES), r * LANES)
-    Q = carray(at_ptr(ls[_LS_KS], (N_RIGID + 2 * nm) * LANES), 2 * nm * LANES)
+    S = carray(at_ptr(LS, L.N_RIGID * LANES), r * LANES)
+    Q = carray(at_ptr(ls[_LS_KS], (L.N_RIGID + 2 * nm) * LANES), 2 * nm * LANES)
     slosh_rhs_lanes(nm, nl, LM, S, Q, LA, ls[_LS_T], shared)
     for l in range(nl):
         if act[l] == 0:
@@ -672,7 +627,17 @@ def _advance_lanes(X, U, P, AT, MT, XO, AUX, rows, mrow, nl, WS, wsz, ls, ints, 
     act = ints[2]
     upd = ints[3]
     ns_max = 0
-    S = carray(at_ptr(LS, N_RIGID * LANES), 4 * nm * LANES)
+    S = carray(at_ptr(LS, L.N_RIGID * LANES), 4 * nm * LANES)
+    # The pass kinds and zero offsets as run-time int64: numba types a constant argument as a
+    # literal and compiles the callee once per value (five compiles of _lanes_pass, each with
+    # every pass inlined twice, were half of this step's cold compile).
+    zero = np.int64(0)
+    k_stage, k_forces, k_moments = (
+        np.int64(PASS_STAGE),
+        np.int64(PASS_FORCES),
+        np.int64(PASS_MOMENTS),
+    )
+    k_slosh_out, k_update = np.int64(PASS_SLOSH_OUT), np.int64(PASS_UPDATE)
     # Copies into the lane layout run row by row across the lanes (contiguous stores): lane
     # by lane, the compiler vectorizes them with scatters, which cost more than the stage
     # arithmetic. The gimbal angles are held over a substep and time runs at 1: their
@@ -680,8 +645,8 @@ def _advance_lanes(X, U, P, AT, MT, XO, AUX, rows, mrow, nl, WS, wsz, ls, ints, 
     LA[:] = 0.0
     LB[:] = 0.0
     for st in range(6):
-        for i in range(X_GIMBAL, X_TIME + 1):
-            v = 1.0 if i == X_TIME else 0.0
+        for i in range(L.X_GIMBAL, L.X_TIME + 1):
+            v = 1.0 if i == L.X_TIME else 0.0
             for l in range(LANES):
                 KS[_ix(st * n + i, l)] = v
     for i in range(n):
@@ -704,13 +669,13 @@ def _advance_lanes(X, U, P, AT, MT, XO, AUX, rows, mrow, nl, WS, wsz, ls, ints, 
         LA[_ix(LR_J00, l)] = 1.0
         LA[_ix(LR_J11, l)] = 1.0
         LA[_ix(LR_J22, l)] = 1.0
-        HL[l] = p[P_DT]
+        HL[l] = p[L.P_DT]
         status[l] = _state_status(xo, p)
         H[H_INCL] = 0.0
         _trig_base(xo, H)
         _lb_init(p, row1(U, b), H, row2(AT, b), LB, l)
-        nsub[l] = int(p[P_NSUB])
-        if status[l] == STATUS_OK and nsub[l] > ns_max:
+        nsub[l] = int(p[L.P_NSUB])
+        if status[l] == L.STATUS_OK and nsub[l] > ns_max:
             ns_max = nsub[l]
     for i in range(14 * nm):
         for l in range(nl):
@@ -719,7 +684,7 @@ def _advance_lanes(X, U, P, AT, MT, XO, AUX, rows, mrow, nl, WS, wsz, ls, ints, 
         lane_shared_sums(nm, nl, LM, LA)
     for s in range(ns_max):
         for l in range(nl):
-            act[l] = 1 if (status[l] == STATUS_OK and s < nsub[l]) else 0
+            act[l] = 1 if (status[l] == L.STATUS_OK and s < nsub[l]) else 0
             if act[l] == 0:
                 continue
             K, H, D, W = _lane_views(WS, l, wsz, n)
@@ -730,7 +695,7 @@ def _advance_lanes(X, U, P, AT, MT, XO, AUX, rows, mrow, nl, WS, wsz, ls, ints, 
             substep_actuators(xo, row1(U, b), p, H, xt, s == 0)
             _lb_thrust(H, LB, l)
             LB[_ix(LB_BMAX, l)] = 0.0
-        for i in range(X_GIMBAL, X_TIME):
+        for i in range(L.X_GIMBAL, L.X_TIME):
             for l in range(nl):
                 if act[l] != 0:
                     v = XO[rows[l], i]
@@ -740,39 +705,39 @@ def _advance_lanes(X, U, P, AT, MT, XO, AUX, rows, mrow, nl, WS, wsz, ls, ints, 
             for l in range(nl):
                 if act[l] == 0:
                     continue
-                mode = P[rows[l], P_MASS_UPDATE]
+                mode = P[rows[l], L.P_MASS_UPDATE]
                 upd[l] = 1 if (mode == 0.0 or (st == 0 and (mode <= 1.0 or s == 0))) else 0
             if st > 0:
-                _lanes_pass(PASS_STAGE, nl, st, 0, n, nm, LS, XS, KS, HL, LB, LA)
+                _lanes_pass(k_stage, nl, st, zero, n, nm, LS, XS, KS, HL, LB, LA)
             _lanes_pre(P, AT, rows, nl, act, LS, LB, WS, wsz, n)
-            _lanes_pass(PASS_FORCES, nl, st, 0, n, nm, LS, XS, KS, HL, LB, LA)
+            _lanes_pass(k_forces, nl, st, zero, n, nm, LS, XS, KS, HL, LB, LA)
             _lanes_mass(P, MT, rows, mrow, nl, act, upd, LS, LB, LA, WS, wsz, n, nm)
             o = st * n
-            _lanes_pass(PASS_MOMENTS, nl, st, o, n, nm, LS, XS, KS, HL, LB, LA)
-            Q = carray(at_ptr(KS, (o + N_RIGID + 2 * nm) * LANES), 2 * nm * LANES)
+            _lanes_pass(k_moments, nl, st, o, n, nm, LS, XS, KS, HL, LB, LA)
+            Q = carray(at_ptr(KS, (o + L.N_RIGID + 2 * nm) * LANES), 2 * nm * LANES)
             slosh_rhs_lanes(nm, nl, LM, S, Q, LA, ls[_LS_T], shared)
             _lanes_check(LA, act, nl)
-            _lanes_pass(PASS_SLOSH_OUT, nl, st, o, n, nm, LS, XS, KS, HL, LB, LA)
-        _lanes_pass(PASS_UPDATE, nl, 0, 0, n, nm, LS, XS, KS, HL, LB, LA)
+            _lanes_pass(k_slosh_out, nl, st, o, n, nm, LS, XS, KS, HL, LB, LA)
+        _lanes_pass(k_update, nl, zero, zero, n, nm, LS, XS, KS, HL, LB, LA)
         for l in range(nl):
             if act[l] == 0:
                 continue
             b = rows[l]
-            lim = P[b, P_BETA_LIMIT]
+            lim = P[b, L.P_BETA_LIMIT]
             sn = _lane_status(LS, n, l, lim)
-            if sn == STATUS_OK and LB[_ix(LB_BMAX, l)] > lim:
+            if sn == L.STATUS_OK and LB[_ix(LB_BMAX, l)] > lim:
                 # an intermediate stage crossed the singular region: the step is meaningless
-                sn = STATUS_BETA_SINGULAR
-            if sn != STATUS_OK:
+                sn = L.STATUS_BETA_SINGULAR
+            if sn != L.STATUS_OK:
                 status[l] = sn
                 continue
             xo = row1(XO, b)
-            for i in range(N_RIGID):
+            for i in range(L.N_RIGID):
                 xo[i] = LS[_ix(i, l)]
         # lanes that did not run or failed keep their state: back into LS (rare), then LS is
         # the next substep's start for every lane
         for l in range(nl):
-            if act[l] == 0 or status[l] != STATUS_OK:
+            if act[l] == 0 or status[l] != L.STATUS_OK:
                 for i in range(n):
                     LS[_ix(i, l)] = XS[_ix(i, l)]
         _lanes_copy(XS, 0, LS, 0, n, 0, LANES)
@@ -782,12 +747,12 @@ def _advance_lanes(X, U, P, AT, MT, XO, AUX, rows, mrow, nl, WS, wsz, ls, ints, 
         xo = row1(XO, rows[l])
         p = row1(P, rows[l])
         for i in range(4 * nm):
-            xo[X_SLOSH + i] = XS[_ix(N_RIGID + i, l)]
-        if status[l] != STATUS_OK or nsub[l] == 0:
+            xo[L.X_SLOSH + i] = XS[_ix(L.N_RIGID + i, l)]
+        if status[l] != L.STATUS_OK or nsub[l] == 0:
             engine_directions(xo, p, H)
         engine_forces(xo, p, H)
         act[l] = 1
-        upd[l] = 1 if (p[P_MASS_UPDATE] <= 1.0 or status[l] != STATUS_OK) else 0
+        upd[l] = 1 if (p[L.P_MASS_UPDATE] <= 1.0 or status[l] != L.STATUS_OK) else 0
     _lanes_rhs_final(X, U, P, AT, MT, XO, rows, mrow, nl, act, upd, WS, wsz, ls, shared)
     for l in range(nl):
         K, H, D, W = _lane_views(WS, l, wsz, n)
@@ -803,6 +768,15 @@ def _mt_shares_plane(MT, m, nm):
     return modes_share_plane(nm, MT[m, o : o + 6 * nm])
 
 
+@njit(cache=True, inline="always")
+def _carve(buf, sizes, k):
+    """View k of ``buf`` cut into consecutive pieces of ``sizes`` (a tuple of lengths)."""
+    o = 0
+    for i in range(k):
+        o += sizes[i]
+    return carray(at_ptr(buf, o), sizes[k])
+
+
 @njit(cache=True)
 def run_lanes(X, U, P, AT, MT, MT_index, XO, AUX, b0, b1):
     """Vehicles b0 <= b < b1 with slosh states: those with slosh on in lockstep groups of up
@@ -814,34 +788,23 @@ def run_lanes(X, U, P, AT, MT, MT_index, XO, AUX, b0, b1):
     # one allocation for the lane arrays and the lanes' workspaces (a small batch steps in a
     # few microseconds; a dozen allocations per call showed in its time)
     r = n * LANES
-    # sizes of the lane arrays in _LS_* order but T, then LB
-    sizes = (14 * nm * LANES, r, r, 6 * r, N_LANE_ROWS * LANES, LANES, N_LB * LANES)
-    n_t = lane_scratch_size(nm)
-    n_lane = n_t
+    # the lane arrays in _LS_* order, then the lanes' workspaces
+    sizes = (
+        14 * nm * LANES, r, r, 6 * r, N_LANE_ROWS * LANES, LANES, lane_scratch_size(nm),
+        N_LB * LANES, nl_max * wsz,
+    )  # fmt: skip
+    n_buf = 0
     for k in sizes:
-        n_lane += k
+        n_buf += k
     # zeroed: rows a lane never writes (frozen lanes) must not hold denormal or NaN garbage
     # that the vector loops would then compute on
-    BUF = np.zeros(n_lane + nl_max * wsz)
-    o = 0
-    LM = carray(at_ptr(BUF, o), sizes[0])
-    o += sizes[0]
-    LS = carray(at_ptr(BUF, o), sizes[1])
-    o += sizes[1]
-    XS = carray(at_ptr(BUF, o), sizes[2])
-    o += sizes[2]
-    KS = carray(at_ptr(BUF, o), sizes[3])
-    o += sizes[3]
-    LA = carray(at_ptr(BUF, o), sizes[4])
-    o += sizes[4]
-    HL = carray(at_ptr(BUF, o), sizes[5])
-    o += sizes[5]
-    LB = carray(at_ptr(BUF, o), sizes[6])
-    o += sizes[6]
-    T = carray(at_ptr(BUF, o), n_t)
-    o += n_t
-    WS = carray(at_ptr(BUF, o), nl_max * wsz)
-    ls = (LM, LS, XS, KS, LA, HL, T, LB)
+    BUF = np.zeros(n_buf)
+    ls = (
+        _carve(BUF, sizes, 0), _carve(BUF, sizes, 1), _carve(BUF, sizes, 2),
+        _carve(BUF, sizes, 3), _carve(BUF, sizes, 4), _carve(BUF, sizes, 5),
+        _carve(BUF, sizes, 6), _carve(BUF, sizes, 7),
+    )  # fmt: skip
+    WS = _carve(BUF, sizes, 8)
     IBUF = np.empty(8 * LANES + 2, np.int64)
     # two queues: vehicles whose slosh modes share one plane (queue 0) run the shared-plane
     # kernel, the others (queue 1) the general one; a vehicle's arithmetic depends on itself
@@ -867,7 +830,7 @@ def run_lanes(X, U, P, AT, MT, MT_index, XO, AUX, b0, b1):
     AUXv = carray(row_ptr(AUX, 0), AUX.shape)
     for b in range(b0, b1):
         m = b if MT_index is None else MT_index[b]
-        if P[b, P_SLOSH_ON] == 0.0:
+        if P[b, L.P_SLOSH_ON] == 0.0:
             # one at a time in the first lane's workspace (free between groups)
             K, H, D, W = _lane_views(WS, 0, wsz, n)
             _advance_one(

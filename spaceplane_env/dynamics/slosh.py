@@ -38,6 +38,7 @@ create; that is physics, not an error.
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 import numpy as np
 from numba import njit
@@ -50,6 +51,8 @@ from .vec3 import add_sym, cross3, sub_outer, sym_adjugate
 _FAST = {"contract", "arcp", "nsz", "reassoc", "afn"}
 
 __all__ = [
+    "ModeArrays",
+    "RigidPart",
     "pack_modes",
     "rigid_part",
     "slosh_angular_momentum",
@@ -58,6 +61,24 @@ __all__ = [
     "slosh_rhs_flat",
     "system_com",
 ]
+
+
+class RigidPart(NamedTuple):
+    """The rigid part of the vehicle (slosh masses removed; :func:`rigid_part`)."""
+
+    mass: float  #: [kg]
+    com_b: np.ndarray  #: (3,) its centre of mass, body frame [m]
+    inertia_b: np.ndarray  #: (3, 3) its inertia about ``com_b`` [kg m^2]
+
+
+class ModeArrays(NamedTuple):
+    """The slosh modes of a vehicle as the kernels' arrays (:func:`pack_modes`; body frame, SI)."""
+
+    mass: np.ndarray  #: (n,) [kg]
+    pos_b: np.ndarray  #: (n, 3) attachment points [m]
+    dir_b: np.ndarray  #: (n, 2, 3) unit directions
+    k: np.ndarray  #: (n, 2) spring stiffness [N/m]
+    c: np.ndarray  #: (n, 2) damping [N s/m]
 
 
 @njit(cache=True)
@@ -76,27 +97,28 @@ def _add_point_inertia(j, m, r):
 
 
 @njit(cache=True)
-def system_com(rigid_mass, rigid_com_b, mode_mass, mode_pos_b, mode_dir_b, q, out_com):
-    """System COM (3,) [m] into ``out_com``; returns the total mass [kg]."""
-    total = rigid_mass
+def system_com(rigid, modes, q, out_com):
+    """System COM (3,) [m] of the :class:`RigidPart` and the :class:`ModeArrays` at
+    displacements ``q`` (n, 2) into ``out_com``; returns the total mass [kg]."""
+    total = rigid.mass
     for a in range(3):
-        out_com[a] = rigid_mass * rigid_com_b[a]
-    for n in range(mode_mass.size):
-        total += mode_mass[n]
+        out_com[a] = rigid.mass * rigid.com_b[a]
+    mm, pos, dirs = modes.mass, modes.pos_b, modes.dir_b
+    for n in range(mm.size):
+        total += mm[n]
         for a in range(3):
-            s = mode_pos_b[n, a] + q[n, 0] * mode_dir_b[n, 0, a] + q[n, 1] * mode_dir_b[n, 1, a]
-            out_com[a] += mode_mass[n] * s
+            s = pos[n, a] + q[n, 0] * dirs[n, 0, a] + q[n, 1] * dirs[n, 1, a]
+            out_com[a] += mm[n] * s
     for a in range(3):
         out_com[a] /= total
     return total
 
 
 @njit(cache=True)
-def _kinematics(
-    rigid_mass, rigid_com_b, rigid_inertia_b, mode_mass, mode_pos_b, mode_dir_b, q, qdot
-):
+def _kinematics(rigid, modes, q, qdot):
     """Levers r (n, 3) of the modes about the system COM, their body-relative velocities v
     (n, 3), sigma, sigma_dot, J_sys (3, 3) and the total mass M (for the invariants)."""
+    mode_mass, mode_pos_b, mode_dir_b = modes.mass, modes.pos_b, modes.dir_b
     n_modes = mode_mass.size
     r = np.empty((n_modes, 3))
     v = np.empty((n_modes, 3))
@@ -104,7 +126,7 @@ def _kinematics(
     sigdot = np.empty(3)
     j_sys = np.empty((3, 3))
     rr = np.empty(3)
-    total = system_com(rigid_mass, rigid_com_b, mode_mass, mode_pos_b, mode_dir_b, q, sig)
+    total = system_com(rigid, modes, q, sig)
     for a in range(3):
         sigdot[a] = 0.0
     for n in range(n_modes):
@@ -115,10 +137,10 @@ def _kinematics(
             sigdot[a] += mode_mass[n] * v[n, a] / total
     for a in range(3):
         for b in range(3):
-            j_sys[a, b] = rigid_inertia_b[a, b]
+            j_sys[a, b] = rigid.inertia_b[a, b]
     for a in range(3):
-        rr[a] = rigid_com_b[a] - sig[a]
-    _add_point_inertia(j_sys, rigid_mass, rr)
+        rr[a] = rigid.com_b[a] - sig[a]
+    _add_point_inertia(j_sys, rigid.mass, rr)
     for n in range(n_modes):
         _add_point_inertia(j_sys, mode_mass[n], r[n])
     return r, v, sig, sigdot, j_sys, total
@@ -126,50 +148,37 @@ def _kinematics(
 
 @njit(cache=True, fastmath=_FAST)
 def slosh_coupled_rhs(
-    omega_b,
-    moment_ext_b,
-    force_ext_b,
-    rigid_mass,
-    rigid_com_b,
-    rigid_inertia_b,
-    mode_mass,
-    mode_pos_b,
-    mode_dir_b,
-    mode_k,
-    mode_c,
-    q,
-    qdot,
-    omega_dot_out,
-    qddot_out,
+    omega_b, moment_ext_b, force_ext_b, rigid, modes, q, qdot, omega_dot_out, qddot_out
 ):
     """Angular acceleration (3,) [rad/s^2] and slosh accelerations (n, 2) [m/s^2] into the outs.
 
-    See the module docstring for the arguments; ``moment_ext_b`` is about sigma0 (q = 0 COM).
+    ``rigid``: the :class:`RigidPart`; ``modes``: the :class:`ModeArrays`; the other arguments
+    as in the module docstring; ``moment_ext_b`` is about sigma0 (q = 0 COM).
     The (3 + 2n) system is solved in O(n) without forming it: eliminating q_ddot leaves a
     6x6 system in (omega_dot, sigma_ddot) whose blocks are sums of per-mode rank-1 terms
     (I - E_n E_n^T = u_n u_n^T, u_n the mode's normal); its Schur complement onto omega_dot is
     a 3x3 symmetric positive-definite solve (see :func:`_coupled_core`). No allocation; the
     plant's hot loop calls :func:`slosh_rhs_flat` (same arithmetic, flat arrays).
     """
-    n = mode_mass.size
+    n = modes.mass.size
     # .flat indexes a C-contiguous array directly (and works for any layout); a reshape view
     # per argument would go through numba's reshape helper on every call.
     _coupled_core(
         n,
-        mode_mass,
+        modes.mass,
         0,
-        mode_pos_b.flat,
+        modes.pos_b.flat,
         0,
-        mode_dir_b.flat,
+        modes.dir_b.flat,
         0,
-        mode_k.flat,
+        modes.k.flat,
         0,
-        mode_c.flat,
+        modes.c.flat,
         0,
-        rigid_mass,
-        rigid_com_b,
+        rigid.mass,
+        rigid.com_b,
         0,
-        rigid_inertia_b.flat,
+        rigid.inertia_b.flat,
         0,
         (omega_b[0], omega_b[1], omega_b[2]),
         (moment_ext_b[0], moment_ext_b[1], moment_ext_b[2]),
@@ -394,15 +403,9 @@ def _coupled_core(
     fx, fy, fz = force
     # Pass 1: total mass, sum m a, sum m E q and sum m E qdot give sigma and sigma_dot.
     total = rigid_mass
-    sax = 0.0
-    say = 0.0
-    saz = 0.0
-    dqx = 0.0
-    dqy = 0.0
-    dqz = 0.0
-    dvx = 0.0
-    dvy = 0.0
-    dvz = 0.0
+    sax = say = saz = 0.0
+    dqx = dqy = dqz = 0.0
+    dvx = dvy = dvz = 0.0
     for n in range(n_modes):
         m = mm[om + n]
         total += m
@@ -445,18 +448,10 @@ def _coupled_core(
     asum = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
     bsum = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
     csum = (rigid_mass, 0.0, 0.0, rigid_mass, 0.0, rigid_mass)
-    s0 = 0.0
-    s1 = 0.0
-    s2 = 0.0
-    hx = 0.0
-    hy = 0.0
-    hz = 0.0
-    r1x = 0.0
-    r1y = 0.0
-    r1z = 0.0
-    r2x = 0.0
-    r2y = 0.0
-    r2z = 0.0
+    s0 = s1 = s2 = 0.0
+    hx = hy = hz = 0.0
+    r1x = r1y = r1z = 0.0
+    r2x = r2y = r2z = 0.0
     for n in range(n_modes):
         m = mm[om + n]
         p = op + 3 * n
@@ -573,30 +568,16 @@ def slosh_rhs_flat(
 
 
 @njit(cache=True)
-def slosh_energy(
-    omega_b,
-    force_ext_b,
-    r_force_b,
-    rigid_mass,
-    rigid_com_b,
-    rigid_inertia_b,
-    mode_mass,
-    mode_pos_b,
-    mode_dir_b,
-    mode_k,
-    q,
-    qdot,
-    parts_out,
-):
-    """Total energy [J]: kinetic about the COM + springs - F . (r_F - sigma).
+def slosh_energy(omega_b, force_ext_b, r_force_b, rigid, modes, q, qdot, parts_out):
+    """Total energy [J]: kinetic about the COM + springs - F . (r_F - sigma) of the
+    :class:`RigidPart` ``rigid`` and the :class:`ModeArrays` ``modes``.
 
     ``parts_out`` (3,) receives [kinetic, spring, field]. The field term is the potential of an
     inertially fixed force ``force_ext_b`` [N] applied at body point ``r_force_b`` [m]; pass a zero
     force for the purely mechanical energy.
     """
-    r, v, sig, sigdot, j_sys, total = _kinematics(
-        rigid_mass, rigid_com_b, rigid_inertia_b, mode_mass, mode_pos_b, mode_dir_b, q, qdot
-    )
+    r, v, sig, sigdot, j_sys, total = _kinematics(rigid, modes, q, qdot)
+    mode_mass, mode_k = modes.mass, modes.k
     kin = 0.0
     for a in range(3):
         for b in range(3):
@@ -620,22 +601,11 @@ def slosh_energy(
 
 
 @njit(cache=True)
-def slosh_angular_momentum(
-    omega_b,
-    rigid_mass,
-    rigid_com_b,
-    rigid_inertia_b,
-    mode_mass,
-    mode_pos_b,
-    mode_dir_b,
-    q,
-    qdot,
-    out_h,
-):
-    """Angular momentum about the system COM (3,) body frame [kg m^2/s] into ``out_h``."""
-    r, v, _, _, j_sys, _ = _kinematics(
-        rigid_mass, rigid_com_b, rigid_inertia_b, mode_mass, mode_pos_b, mode_dir_b, q, qdot
-    )
+def slosh_angular_momentum(omega_b, rigid, modes, q, qdot, out_h):
+    """Angular momentum about the system COM (3,) body frame [kg m^2/s] into ``out_h``
+    (``rigid``: the :class:`RigidPart`; ``modes``: the :class:`ModeArrays`)."""
+    r, v, _, _, j_sys, _ = _kinematics(rigid, modes, q, qdot)
+    mode_mass = modes.mass
     tmp = np.empty(3)
     for a in range(3):
         out_h[a] = j_sys[a, 0] * omega_b[0] + j_sys[a, 1] * omega_b[1] + j_sys[a, 2] * omega_b[2]
@@ -696,16 +666,12 @@ def pack_modes(modes_list):
     """Concatenates ``SloshModes`` of several tanks into the kernels' arrays.
 
     Returns:
-        (mode_mass (n,), mode_pos_b (n, 3), mode_dir_b (n, 2, 3), mode_k (n, 2), mode_c (n, 2)),
+        :class:`ModeArrays` (mass (n,), pos_b (n, 3), dir_b (n, 2, 3), k (n, 2), c (n, 2)),
         float64, C-contiguous; empty arrays when ``modes_list`` is empty.
     """
     if not modes_list:
-        return (
-            np.zeros(0),
-            np.zeros((0, 3)),
-            np.zeros((0, 2, 3)),
-            np.zeros((0, 2)),
-            np.zeros((0, 2)),
+        return ModeArrays(
+            np.zeros(0), np.zeros((0, 3)), np.zeros((0, 2, 3)), np.zeros((0, 2)), np.zeros((0, 2))
         )
     mass = np.ascontiguousarray(np.concatenate([m.mass for m in modes_list]))
     pos = np.ascontiguousarray(np.concatenate([m.position_b for m in modes_list]))
@@ -714,4 +680,4 @@ def pack_modes(modes_list):
     )
     k = np.ascontiguousarray(np.concatenate([m.spring_k for m in modes_list]))
     c = np.ascontiguousarray(np.concatenate([m.damping_c for m in modes_list]))
-    return mass, pos, dirs, k, c
+    return ModeArrays(mass, pos, dirs, k, c)

@@ -185,6 +185,14 @@ def lane3(A, r0, l):
 
 
 @njit(cache=True, inline="always")
+def lane_put3(A, r0, l, v):
+    """Rows r0, r0 + 1, r0 + 2 of lane ``l`` of the lane array ``A`` = the 3-tuple v."""
+    A[_ix(r0, l)] = v[0]
+    A[_ix(r0 + 1, l)] = v[1]
+    A[_ix(r0 + 2, l)] = v[2]
+
+
+@njit(cache=True, inline="always")
 def lane6(A, r0, l):
     """Rows r0 .. r0 + 5 of lane ``l`` (a symmetric block: xx, xy, xz, yy, yz, zz)."""
     return (*lane3(A, r0, l), *lane3(A, r0 + 3, l))
