@@ -15,6 +15,12 @@ allocator of the env's assignment and come out as normalised gimbal commands.
 
 A Mach range env is handled by building (and caching) the nominal model at the Mach number the
 observation reports.
+
+INDI (and its allocators in ``action_mode="gimbal"``) runs for the whole batch in one compiled
+call (:mod:`baselines.batch_kernels`), each row with its design point's parameters and its own
+memory; it equals :class:`~baselines.controllers.IndiController` and the allocators of
+:mod:`spaceplane_env.allocation` driven row by row to round-off
+(tests/test_policies_batched.py). The other controllers run one object per row.
 """
 
 from __future__ import annotations
@@ -42,7 +48,11 @@ _PROTOTYPES: dict[tuple, object] = {}
 
 
 class ClassicPolicy:
-    """A classic controller behind SB3's ``predict``; see the module docstring."""
+    """A classic controller behind SB3's ``predict``; see the module docstring.
+
+    ``batched=False`` keeps one controller object per row for INDI too (the reference the
+    compiled batch is tested against).
+    """
 
     controller_name = ""
 
@@ -54,6 +64,7 @@ class ClassicPolicy:
         plant_config=None,
         controller_config: dict | None = None,
         controller: str | None = None,
+        batched: bool = True,
     ):
         from spaceplane_env.envs.core import ACTION_MODES, ALLOCATIONS
 
@@ -76,6 +87,18 @@ class ClassicPolicy:
         self._ctrl: list = []
         self._alloc: list = []
         self._mach: list[float] = []
+        # the batched path (INDI): per-row parameter rows, memory, design point and a flag for
+        # rows whose memory starts afresh at their next step
+        self._batched = bool(batched) and name == "indi"
+        self._designs: dict[float, int] = {}
+        self._design_list: list[tuple] = []
+        self._alloc_opts = (2, 1.0e-4)
+        self._PR = np.zeros((0, 0))
+        self._dr = None
+        self._MEM = np.zeros((0, 0))
+        self._row_mach = np.zeros(0)
+        self._row_design = np.zeros(0, np.int64)
+        self._fresh = np.zeros(0, dtype=bool)
 
     @classmethod
     def from_env(cls, env, controller: str | None = None, **kwargs) -> ClassicPolicy:
@@ -143,6 +166,10 @@ class ClassicPolicy:
 
     def reset(self, index: int | None = None) -> None:
         """Forget the controllers' memory (all sub-envs, or sub-env ``index``)."""
+        if index is None:
+            self._fresh[:] = True
+        elif 0 <= index < self._fresh.size:
+            self._fresh[index] = True
         for i, c in enumerate(self._ctrl):
             if c is not None and (index is None or i == index):
                 c.reset()
@@ -150,11 +177,20 @@ class ClassicPolicy:
                     self._alloc[i].reset()
 
     # ------------------------------------------------------------------ SB3 interface
-    def predict(self, observation, state=None, episode_start=None, deterministic: bool = True):
+    def predict(
+        self,
+        observation,
+        state=None,
+        episode_start=None,
+        deterministic: bool = True,
+        rows=None,
+    ):
         """Actions for ``observation`` (n_obs,) or (n_envs, n_obs); returns (actions, state).
 
         ``state`` is passed through (the controllers keep their own memory per sub-env);
         ``deterministic`` is accepted for SB3 compatibility (the controllers are deterministic).
+        ``rows``: the sub-envs the observations belong to (default 0 .. n - 1), so that a few
+        sub-envs can be stepped alone (an autoreset's first observation).
         """
         obs = np.asarray(observation, dtype=np.float64)
         single = obs.ndim == 1
@@ -169,28 +205,165 @@ class ClassicPolicy:
             if episode_start is None
             else np.broadcast_to(np.asarray(episode_start, dtype=bool), (len(batch),))
         )
+        rows = np.arange(len(batch)) if rows is None else np.asarray(rows, dtype=np.int64)
+        if rows.shape != (len(batch),) or (rows.size and rows.min() < 0):
+            raise ValueError(f"rows must be {len(batch)} sub-env indices >= 0, got {rows!r}")
+        if self._batched:
+            out = self._predict_batched(batch, starts, n_act, rows)
+            return (out[0] if single else out), state
         actions = np.zeros((len(batch), n_act), dtype=np.float32)
-        for i, o in enumerate(batch):
+        for k, o in enumerate(batch):
+            i = int(rows[k])
             ctrl = self._controller(i, o[EL.O_MACH])
-            if starts[i]:
+            if starts[k]:
                 ctrl.reset()
                 if self._alloc[i] is not None:
                     self._alloc[i].reset()
             meas = o[EL.O_ANGLES : EL.O_OMEGA_DOT + 3]
             eta = ctrl.command(meas, o[EL.O_CMD : EL.O_CMD + 3])
             if self.action_mode == "moment_fractions":
-                actions[i] = eta
+                actions[k] = eta
             else:
                 alloc = self._alloc[i]
                 u = alloc(eta)
                 g = alloc.geometry
                 lim = np.empty(7)
                 lim[0:6:2], lim[1:6:2], lim[6] = g.eps_max_rad, g.psi_max_rad, g.rcs_max_nm
-                actions[i] = np.clip(u / lim, -1.0, 1.0)
+                actions[k] = np.clip(u / lim, -1.0, 1.0)
         return (actions[0] if single else actions), state
 
     def __call__(self, observation):
         return self.predict(observation)[0]
+
+    # ------------------------------------------------------------------ batched path
+    def _design_index(self, mach: float) -> int:
+        """Row of design point ``mach`` in the kernel's parameter and plant arrays (added on
+        first use: the env's Mach grid bounds their number)."""
+        d = self._designs.get(mach)
+        if d is not None:
+            return d
+        from baselines import batch_kernels as BK
+
+        ctrl = self._controller_proto(mach)
+        model = ctrl.model
+        g = model.geometry
+        row = np.zeros(BK.N_PR)
+        row[BK.PR_KP : BK.PR_KP + 3] = ctrl.gains.kp
+        row[BK.PR_KD : BK.PR_KD + 3] = ctrl.gains.kd
+        row[BK.PR_MMAX : BK.PR_MMAX + 3] = ctrl.moment_max_b
+        row[BK.PR_R : BK.PR_R + 9] = g.r_com_b.ravel()
+        row[BK.PR_THRUST : BK.PR_THRUST + 3] = g.thrust_n
+        row[BK.PR_EPS0 : BK.PR_EPS0 + 3] = g.eps0_rad
+        row[BK.PR_PSI0 : BK.PR_PSI0 + 3] = g.psi0_rad
+        row[BK.PR_EPS_MAX : BK.PR_EPS_MAX + 3] = g.eps_max_rad
+        row[BK.PR_PSI_MAX : BK.PR_PSI_MAX + 3] = g.psi_max_rad
+        row[BK.PR_RCS_MAX] = g.rcs_max_nm
+        alloc = model.make_allocator()
+        if self.allocation == "thesis":
+            row[BK.PR_M0 : BK.PR_M0 + 3] = alloc.zero_moment_b
+            row[BK.PR_DE], row[BK.PR_DP] = alloc.sensitivities
+        else:
+            self._alloc_opts = (alloc.iterations, alloc.regularisation)
+        plant = model.plant
+        from spaceplane_env.dynamics.layout import P_LAG_GAIN, P_RATE_LIMIT
+
+        P = plant.params
+        self._design_list.append(
+            (
+                row,
+                P,
+                plant.aero_table,
+                plant.mass_table,
+                model.x_nom,
+                model.u_trim,
+                P[P_LAG_GAIN] == 1.0 and P[P_RATE_LIMIT] <= 0.0,
+            )
+        )
+        self._stack_designs()
+        d = len(self._design_list) - 1
+        self._designs[mach] = d
+        return d
+
+    def _stack_designs(self) -> None:
+        from baselines import batch_kernels as BK
+
+        rows = self._design_list
+        na = max(r[2].shape[0] for r in rows)
+        width = max(r[3].size for r in rows)
+        AT = np.empty((len(rows), na, rows[0][2].shape[1]))
+        MT = np.zeros((len(rows), width))
+        for d, r in enumerate(rows):
+            # past its own knots a table repeats its last one (P_N_ALPHA bounds the lookup)
+            AT[d, : r[2].shape[0]] = r[2]
+            AT[d, r[2].shape[0] :] = r[2][-1]
+            MT[d, : r[3].size] = r[3]
+        self._PR = np.array([r[0] for r in rows])
+        self._dr = BK.DesignRows(
+            np.array([r[1] for r in rows]),
+            AT,
+            MT,
+            np.array([r[4] for r in rows]),
+            np.array([r[5] for r in rows]),
+            np.array([r[6] for r in rows], dtype=np.bool_),
+        )
+
+    def _controller_proto(self, mach: float):
+        """The designed controller of design point ``mach`` (shared, never stepped)."""
+        from baselines.simulate import make_controller
+
+        ck = (self.name, mach, self.allocation, self.slosh, str(self.plant_config))
+        proto = _PROTOTYPES.get(ck) if self.controller_config is None else self._protos.get(mach)
+        if proto is None:
+            proto = make_controller(self.name, self._model(mach), self.controller_config)
+            if self.controller_config is None:
+                _PROTOTYPES[ck] = proto
+            else:
+                self._protos[mach] = proto
+        return proto
+
+    def _predict_batched(
+        self, batch: np.ndarray, starts: np.ndarray, n_act: int, rows: np.ndarray
+    ) -> np.ndarray:
+        from baselines import batch_kernels as BK
+
+        n_rows = int(rows.max()) + 1 if rows.size else 0
+        if self._MEM.shape[0] < n_rows:
+            grow = n_rows - self._MEM.shape[0]
+            self._MEM = np.vstack([self._MEM.reshape(-1, BK.N_MEM), np.zeros((grow, BK.N_MEM))])
+            self._row_mach = np.concatenate([self._row_mach, np.full(grow, np.nan)])
+            self._row_design = np.concatenate([self._row_design, np.zeros(grow, np.int64)])
+            self._fresh = np.concatenate([self._fresh, np.ones(grow, dtype=bool)])
+        mach = np.round(batch[:, EL.O_MACH], 6)
+        moved = mach != self._row_mach[rows]
+        for k in np.flatnonzero(moved).tolist():
+            # a new design point: its parameters, and memory started afresh
+            i = int(rows[k])
+            self._row_design[i] = self._design_index(float(mach[k]))
+            self._row_mach[i] = mach[k]
+        self._fresh[rows] |= starts | moved
+        if self.action_mode == "moment_fractions":
+            kind = BK.ALLOC_NONE
+        else:
+            kind = BK.ALLOC_THESIS if self.allocation == "thesis" else BK.ALLOC_ROLL_TVC
+        iterations, reg = self._alloc_opts
+        out = np.zeros((len(batch), n_act))
+        BK.indi_batch(
+            batch,
+            rows,
+            EL.O_ANGLES,
+            EL.O_CMD,
+            self._row_design,
+            self._fresh,
+            self._PR,
+            self._dr,
+            self._MEM,
+            kind,
+            iterations,
+            reg,
+            True if self.slosh else None,
+            out,
+        )
+        return out.astype(np.float32)
 
 
 class IndiPolicy(ClassicPolicy):

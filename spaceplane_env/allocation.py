@@ -298,6 +298,17 @@ class ThesisAllocator(Allocator):
         self._de = float(np.sum(jac[1, 0:6:2]))
         self._dp = float(np.sum(jac[2, 1:6:2]))
 
+    @property
+    def zero_moment_b(self) -> np.ndarray:
+        """The moment at zero command (working engines) plus the stuck engines' [N m] (3,)."""
+        return self._m0.copy()
+
+    @property
+    def sensitivities(self) -> tuple[float, float]:
+        """The summed sensitivities of eq. 5.11: sum_i dM_y / d eps_i, sum_i dM_z / d psi_i
+        [N m/rad] of the working engines at zero command."""
+        return self._de, self._dp
+
     def allocate_moment(self, m_cmd_b: np.ndarray) -> np.ndarray:
         g = self.geometry
         w = self._working()

@@ -191,7 +191,7 @@ class GridEvaluator:
         self.action_mode = kw.get("action_mode", "moment_fractions")
         self.residual = None
         if residual:
-            from train.envs import ResidualBase
+            from train.terms import ResidualBase
 
             self.residual = ResidualBase(
                 **residual,

@@ -21,6 +21,9 @@ META_DEFAULTS: dict[str, Any] = {
     "n_timesteps": 100000,
     "policy": "MlpPolicy",
     "n_envs": 1,
+    # "batched": the sub-envs in one compiled step (spaceplane_env.sb3, train.vec); "dummy":
+    # SB3's DummyVecEnv of single envs (train.envs.make_vec_env)
+    "vec_env": "batched",
     "normalize": {"norm_obs": True, "norm_reward": False, "clip_obs": 10.0},
     "env_kwargs": {},
     "train_faults": "training",

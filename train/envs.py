@@ -18,6 +18,7 @@ import numpy as np
 import spaceplane_env.envs  # noqa: F401  (registers the env ids)
 from spaceplane_env.envs.layout import O_ERR
 from spaceplane_env.faults import load_suite, parse_scenario
+from train.terms import ResidualBase, shaping_constants
 
 ENV_ID = "spaceplane_env/TVCAttitude-v0"
 NOMINAL = "nominal"
@@ -43,19 +44,8 @@ class EnvelopeShaping(gym.Wrapper):
         dt_s: float = 0.04,
     ):
         super().__init__(env)
-        for name, v, lo, hi in (
-            ("weight", weight, 0.0, 10.0),
-            ("after_s", after_s, 0.0, 600.0),
-            ("band_fraction", band_fraction, 1e-4, 1.0),
-            ("off_axis_deg", off_axis_deg, 1e-3, 10.0),
-            ("dt_s", dt_s, 1e-3, 1.0),
-        ):
-            if not (lo <= float(v) <= hi):
-                raise ValueError(f"shaping {name} must be in [{lo}, {hi}], got {v}")
-        self.weight = float(weight)
-        self.after_steps = int(round(float(after_s) / float(dt_s)))
-        self.band_fraction = float(band_fraction)
-        self.off_axis_rad = float(np.deg2rad(off_axis_deg))
+        c = shaping_constants(weight, after_s, band_fraction, off_axis_deg, dt_s)
+        self.weight, self.after_steps, self.band_fraction, self.off_axis_rad = c
         self._k = 0
         self._axis = 0
         self._band = 0.0
@@ -201,6 +191,9 @@ def make_env(
     return Monitor(env, filename=None if monitor_file is None else str(monitor_file))
 
 
+VEC_ENVS = ("batched", "dummy")
+
+
 def make_vec_env(
     n_envs: int,
     seed: int,
@@ -212,13 +205,46 @@ def make_vec_env(
     monitor_dir: str | Path | None = None,
     residual: dict[str, Any] | None = None,
     shaping: dict[str, Any] | None = None,
+    vec_env: str = "batched",
 ):
-    """An SB3 ``DummyVecEnv`` of ``n_envs`` envs of :func:`make_env`, sub-env i seeded
-    ``seed + i`` (one process: training is kept to one core)."""
-    from stable_baselines3.common.vec_env import DummyVecEnv
+    """``n_envs`` training envs as an SB3 VecEnv, sub-env i seeded ``seed + i``.
 
-    if not isinstance(n_envs, int) or n_envs < 1:
+    ``vec_env="batched"`` (the default): the batched adapter
+    (:func:`spaceplane_env.sb3.make_vec_env`, one compiled step for every sub-env) with the
+    ``train_faults`` suite drawn per episode, then :class:`train.vec.ResidualVecEnv`,
+    :class:`train.vec.EnvelopeShapingVec` and SB3's ``VecMonitor``
+    (``monitor_dir/train.monitor.csv``), sealed in one :class:`train.vec.TrainingVecEnv`.
+    ``vec_env="dummy"``: SB3's ``DummyVecEnv`` of :func:`make_env` (one process, each env
+    stepped in turn; the only form that cycles an ``eval_faults`` suite). For the same seeds
+    and actions both give the same observations and dones, and rewards equal to float32
+    rounding (tests/test_train_vec.py)."""
+    if not isinstance(n_envs, int) or isinstance(n_envs, bool) or n_envs < 1:
         raise ValueError(f"n_envs must be an integer >= 1, got {n_envs!r}")
+    if vec_env not in VEC_ENVS:
+        raise ValueError(f"vec_env must be one of {VEC_ENVS}, got {vec_env!r}")
+    if vec_env == "batched":
+        if eval_faults not in (None, "none"):
+            raise ValueError("eval_faults (a suite cycled per reset) needs vec_env='dummy'")
+        from stable_baselines3.common.vec_env import VecMonitor
+
+        from spaceplane_env.sb3 import make_vec_env as batched_vec_env
+        from train.vec import EnvelopeShapingVec, ResidualVecEnv, TrainingVecEnv
+
+        faults = None if train_faults in (None, "none") else train_faults
+        venv = batched_vec_env(
+            n_envs, seed=seed, env_id=env_id, monitor=False, faults=faults, **(env_kwargs or {})
+        )
+        if residual:
+            venv = ResidualVecEnv(venv, **residual)
+        if shaping:
+            venv = EnvelopeShapingVec(venv, **shaping)
+        filename = None
+        if monitor_dir is not None:
+            Path(monitor_dir).mkdir(parents=True, exist_ok=True)
+            filename = str(Path(monitor_dir) / "train")  # VecMonitor adds .monitor.csv
+        return TrainingVecEnv(VecMonitor(venv, filename=filename))
+
+    from stable_baselines3.common.vec_env import DummyVecEnv
 
     def thunk(i: int):
         def _make():
@@ -242,54 +268,6 @@ def make_vec_env(
     venv = DummyVecEnv([thunk(i) for i in range(n_envs)])
     venv.seed(seed)
     return venv
-
-
-class ResidualBase:
-    """A classic controller whose action a learned residual corrects: ``a = clip(a_base +
-    scale * a_agent, -1, 1)`` in the env's action space (moment fractions, or normalised gimbal
-    commands with ``action_mode="gimbal"``). The agent sees the observation followed by
-    ``a_base``. Used by :class:`ResidualAction` in training and by
-    :class:`train.evaluate.LearnedPolicy` at evaluation, so both combine actions identically.
-    ``penalty`` (in [0, 1], default 0) is the training reward's cost of the residual itself,
-    ``-penalty * mean(a_agent^2)`` per step (:class:`ResidualAction`): the agent then departs
-    from the base only where that pays in tracking; evaluation never sees it.
-    """
-
-    def __init__(
-        self,
-        base: str = "indi",
-        scale: float = 0.5,
-        env: gym.Env | None = None,
-        action_mode: str = "moment_fractions",
-        allocation: str = "thesis",
-        penalty: float = 0.0,
-    ):
-        from baselines.policies import POLICIES
-
-        if base not in POLICIES:
-            raise ValueError(f"residual base must be one of {sorted(POLICIES)}, got {base!r}")
-        scale = float(scale)
-        if not (0.0 < scale <= 2.0):
-            raise ValueError(f"residual scale must be in (0, 2], got {scale}")
-        penalty = float(penalty)
-        if not (0.0 <= penalty <= 1.0):
-            raise ValueError(f"residual penalty must be in [0, 1], got {penalty}")
-        self.base_name = base
-        self.scale = scale
-        self.penalty = penalty
-        cls = POLICIES[base]
-        if env is not None:
-            self.policy = cls.from_env(env)
-        else:
-            self.policy = cls(action_mode=action_mode, allocation=allocation)
-
-    def base_action(self, obs: np.ndarray, episode_start: np.ndarray) -> np.ndarray:
-        return np.asarray(self.policy.predict(obs, episode_start=episode_start)[0], np.float32)
-
-    def combine(self, base: np.ndarray, agent: np.ndarray) -> np.ndarray:
-        return np.clip(base + self.scale * np.asarray(agent, np.float32), -1.0, 1.0).astype(
-            np.float32
-        )
 
 
 class ResidualAction(gym.Wrapper):

@@ -148,7 +148,7 @@ class LearnedPolicy:
         residual = (cfg.get("hyperparams") or {}).get("residual")
         self.residual = None
         if residual:
-            from train.envs import ResidualBase
+            from train.terms import ResidualBase
 
             self.residual = ResidualBase(
                 **residual,

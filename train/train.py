@@ -22,7 +22,8 @@ Written to ``--out`` (default ``runs/ALGO/seedSEED``):
 - ``config.yaml``: the resolved configuration (algo, env id, seed, every hyperparameter, the
   command line, package versions, wall time and timesteps done);
 - ``progress.csv`` (SB3 CSV logger; TensorBoard files too when ``tensorboard`` is installed),
-  ``evaluations.npz`` (EvalCallback), ``monitor/`` (per-episode Monitor CSVs);
+  ``evaluations.npz`` (EvalCallback), ``monitor/`` (the episodes' Monitor CSV: one
+  ``train.monitor.csv`` of VecMonitor with ``vec_env: batched``, one per sub-env with ``dummy``);
 - ``learning_curve.png`` (:mod:`train.plot`).
 """
 
@@ -118,6 +119,7 @@ def _eval_callback(meta, env_id, env_kwargs, seed, gamma, out, per_call):
         train_faults=None,
         eval_faults=meta["eval_faults"],
         residual=meta["residual"],
+        vec_env="dummy",
     )
     eval_env = _wrap_normalize(eval_env, meta["normalize"], gamma, training=False)
 
@@ -207,6 +209,7 @@ def train(
         monitor_dir=out / "monitor",
         residual=meta["residual"],
         shaping=meta["shaping"],
+        vec_env=meta["vec_env"],
     )
     venv = _wrap_normalize(venv, meta["normalize"], gamma, training=True)
 

@@ -1,0 +1,327 @@
+"""Compiled kernels of the batched classic policies (:class:`baselines.policies.ClassicPolicy`).
+
+One call evaluates a controller (and the allocator of ``action_mode="gimbal"``) for every row
+of a batch of observations: row k flies design point ``design[k]``, whose parameters are row
+``design[k]`` of ``PR`` and of the nominal plant's arrays (:class:`DesignRows`), and keeps its
+memory in row k of ``MEM``. The nominal inertia (and on a row's first step the nominal
+aerodynamic moment) comes from the nominal plant's own model evaluation at the measured
+attitude and rates (:func:`spaceplane_env.dynamics.equations.evaluate`), as the per-row
+controllers' :class:`~baselines.model.NominalModel` queries it. The arithmetic is that of
+:mod:`baselines.controllers` and :mod:`spaceplane_env.allocation` (the per-row objects are the
+reference: tests/test_policies_batched.py); it differs from them by round-off only (summation
+order, the box-constrained least squares solved through its normal equations).
+
+Parameter row (``PR_*``), per design point: the NDI-family gains kp, kd (3 each), the
+moment-fraction scale ``moment_max_b`` [N m], the engine geometry of
+:class:`~spaceplane_env.allocation.EngineGeometry` (gimbal points (3x3) [m], thrust [N], gimbal
+zeros and limits [rad], roll-thruster limit [N m]) and the thesis allocator's constants (moment
+at zero command [N m], summed sensitivities [N m/rad]). Memory row (``MEM_*``): INDI's previous
+moment [N m] and the allocator's previous command u.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import NamedTuple
+
+import numpy as np
+from numba import njit
+
+from spaceplane_env.dynamics import equations as EQ
+from spaceplane_env.dynamics.layout import X_ALPHA, X_P
+
+(
+    PR_KP, PR_KD, PR_MMAX, PR_R, PR_THRUST, PR_EPS0, PR_PSI0, PR_EPS_MAX, PR_PSI_MAX,
+    PR_RCS_MAX, PR_M0, PR_DE, PR_DP, N_PR,
+) = (0, 3, 6, 9, 18, 21, 24, 27, 30, 33, 34, 37, 38, 39)  # fmt: skip
+MEM_M_PREV, MEM_U_PREV, N_MEM = 0, 3, 10
+#: ``alloc`` of :func:`indi_batch`: moment fractions out, or gimbal commands through either
+#: allocator.
+ALLOC_NONE, ALLOC_THESIS, ALLOC_ROLL_TVC = 0, 1, 2
+
+
+class DesignRows(NamedTuple):
+    """The nominal plants of the design points, one row each (the controllers' model)."""
+
+    P: np.ndarray  #: (d, N_PARAM) parameter rows
+    AT: np.ndarray  #: (d, n_alpha, cols) aero tables (the last knot repeated past each end)
+    MT: np.ndarray  #: (d, width) mass tables
+    x: np.ndarray  #: (d, n_x) trimmed design states
+    u: np.ndarray  #: (d, 7) trim commands
+    ideal: np.ndarray  #: (d,) bool: the ideal actuator (applied angles = saturated targets)
+
+
+@njit(cache=True)
+def _nominal_moments(dr, d, th, w, u, slosh, H, D, dx):
+    """The nominal plant of design point d at the measured angles and rates and command u:
+    inertia about the COM into H (``H_J``), aerodynamic moment into D (``D_M_AERO``), as
+    NominalModel asks (``inertia_b`` at the trim command, ``aero_moment_b`` at zero)."""
+    x = dr.x[d].copy()
+    for a in range(3):
+        x[X_ALPHA + a] = th[a]
+        x[X_P + a] = w[a]
+    EQ.evaluate(x, u, dr.P[d], dr.AT[d], dr.MT[d], dr.ideal[d], dx, D, H, slosh)
+
+
+@njit(cache=True)
+def _omega_ref(th, ref, kp):
+    """The outer loop of eq. 6.8: N(theta)^-1 Kp (theta_ref - theta) [rad/s]."""
+    sa, ca = math.sin(th[0]), math.cos(th[0])
+    sb, cb = math.sin(th[1]), math.cos(th[1])
+    e0 = kp[0] * (ref[0] - th[0])
+    e1 = kp[1] * (ref[1] - th[1])
+    e2 = kp[2] * (ref[2] - th[2])
+    return (sa * e1 - cb * ca * e2, e0 - sb * e2, -ca * e1 - cb * sa * e2)
+
+
+@njit(cache=True)
+def _engine_moment_jacobian(p, u, want_jac, jac):
+    """The control moment about the COM of command ``u`` (7,) on the geometry of row ``p``
+    (exact trigonometry, :meth:`EngineGeometry.moment_b`), and with ``want_jac`` its (3, 7)
+    derivative into ``jac``."""
+    m = np.zeros(3)
+    for i in range(3):
+        eps = p[PR_EPS0 + i] + u[2 * i]
+        psi = p[PR_PSI0 + i] + u[2 * i + 1]
+        t = p[PR_THRUST + i]
+        se, ce, sp, cp = math.sin(eps), math.cos(eps), math.sin(psi), math.cos(psi)
+        rx, ry, rz = p[PR_R + 3 * i], p[PR_R + 3 * i + 1], p[PR_R + 3 * i + 2]
+        fx, fy, fz = t * cp * ce, t * sp * ce, -t * se
+        m[0] += ry * fz - rz * fy
+        m[1] += rz * fx - rx * fz
+        m[2] += rx * fy - ry * fx
+        if want_jac:
+            # d f / d eps and d f / d psi, crossed with the gimbal point
+            ax, ay, az = -t * cp * se, -t * sp * se, -t * ce
+            bx, by = -t * sp * ce, t * cp * ce
+            jac[0, 2 * i] = ry * az - rz * ay
+            jac[1, 2 * i] = rz * ax - rx * az
+            jac[2, 2 * i] = rx * ay - ry * ax
+            jac[0, 2 * i + 1] = -rz * by
+            jac[1, 2 * i + 1] = rz * bx
+            jac[2, 2 * i + 1] = rx * by - ry * bx
+    m[0] += u[6]
+    if want_jac:
+        jac[0, 6] = 1.0
+        jac[1, 6] = 0.0
+        jac[2, 6] = 0.0
+    return m
+
+
+@njit(cache=True)
+def box_least_squares(h, g, lo, hi, v):
+    """min 1/2 v' H v - g' v subject to lo <= v <= hi, H symmetric positive definite: the
+    primal active-set method (Nocedal & Wright, Numerical Optimization, 2nd ed., 16.3) from
+    the feasible start ``v`` (updated in place). Its minimiser is unique, so it equals a
+    bounded-variable least-squares solver's (scipy's ``bvls``) to round-off."""
+    n = v.size
+    # 0 free, -1 at its lower bound, +1 at its upper bound
+    state = np.zeros(n, np.int64)
+    for i in range(n):
+        if v[i] <= lo[i]:
+            v[i] = lo[i]
+            state[i] = -1
+        elif v[i] >= hi[i]:
+            v[i] = hi[i]
+            state[i] = 1
+    idx = np.empty(n, np.int64)
+    target = np.empty(n)
+    for _ in range(4 * n + 8):
+        # the minimiser over the free variables with the others fixed
+        nf = 0
+        for i in range(n):
+            if state[i] == 0:
+                idx[nf] = i
+                nf += 1
+        if nf > 0:
+            a = np.empty((nf, nf))
+            b = np.empty(nf)
+            for r in range(nf):
+                i = idx[r]
+                b[r] = g[i]
+                for j in range(n):
+                    if state[j] != 0:
+                        b[r] -= h[i, j] * v[j]
+                for c in range(nf):
+                    a[r, c] = h[i, idx[c]]
+            x = np.linalg.solve(a, b)
+            for r in range(nf):
+                target[idx[r]] = x[r]
+        # step towards it as far as the bounds allow
+        alpha = 1.0
+        block = -1
+        for r in range(nf):
+            i = idx[r]
+            d = target[i] - v[i]
+            if d < 0.0 and target[i] < lo[i]:
+                s = (lo[i] - v[i]) / d
+                if s < alpha:
+                    alpha, block = s, i
+            elif d > 0.0 and target[i] > hi[i]:
+                s = (hi[i] - v[i]) / d
+                if s < alpha:
+                    alpha, block = s, i
+        for r in range(nf):
+            i = idx[r]
+            v[i] += alpha * (target[i] - v[i])
+        if block >= 0:
+            d = target[block] - v[block]
+            v[block] = lo[block] if target[block] < lo[block] else hi[block]
+            state[block] = -1 if target[block] < lo[block] else 1
+            continue
+        # at the minimiser of the free set: release the bound whose multiplier is wrong
+        worst, release = 0.0, -1
+        for i in range(n):
+            if state[i] == 0:
+                continue
+            grad = -g[i]
+            for j in range(n):
+                grad += h[i, j] * v[j]
+            # at the lower bound the gradient must point inwards (>= 0), at the upper <= 0
+            viol = -grad if state[i] < 0 else grad
+            if viol > worst:
+                worst, release = viol, i
+        if release < 0:
+            return
+        state[release] = 0
+
+
+@njit(cache=True)
+def _roll_tvc_allocate(p, wgt, m_cmd, u_prev, iterations, reg, u):
+    """:class:`~spaceplane_env.allocation.RollTvcAllocator` on the nominal vehicle (every
+    engine working): Gauss-Newton iterations of the regularised bounded least squares."""
+    n_free = 7 if p[PR_RCS_MAX] > 0.0 else 6
+    lo = np.empty(n_free)
+    hi = np.empty(n_free)
+    s2 = np.empty(n_free)
+    for i in range(3):
+        lo[2 * i], hi[2 * i] = -p[PR_EPS_MAX + i], p[PR_EPS_MAX + i]
+        lo[2 * i + 1], hi[2 * i + 1] = -p[PR_PSI_MAX + i], p[PR_PSI_MAX + i]
+    if n_free == 7:
+        lo[6], hi[6] = -p[PR_RCS_MAX], p[PR_RCS_MAX]
+    for k in range(n_free):
+        s2[k] = reg / (hi[k] * hi[k])
+    for k in range(7):
+        u[k] = 0.0
+    for k in range(n_free):
+        u[k] = min(max(u_prev[k], lo[k]), hi[k])
+    jac = np.zeros((3, 7))
+    h = np.empty((n_free, n_free))
+    g = np.empty(n_free)
+    v = np.empty(n_free)
+    for _ in range(iterations):
+        m0 = _engine_moment_jacobian(p, u, True, jac)
+        rhs = np.empty(3)
+        for a in range(3):
+            rhs[a] = m_cmd[a] - m0[a]
+            for k in range(n_free):
+                rhs[a] += jac[a, k] * u[k]
+        for k in range(n_free):
+            g[k] = 0.0
+            for a in range(3):
+                g[k] += jac[a, k] * wgt[a] * wgt[a] * rhs[a]
+            for c in range(n_free):
+                acc = 0.0
+                for a in range(3):
+                    acc += jac[a, k] * wgt[a] * wgt[a] * jac[a, c]
+                h[k, c] = acc
+            h[k, k] += s2[k]
+            v[k] = u[k]
+        box_least_squares(h, g, lo, hi, v)
+        for k in range(n_free):
+            u[k] = min(max(v[k], lo[k]), hi[k])
+
+
+@njit(cache=True)
+def _thesis_allocate(p, m_cmd, u):
+    """:class:`~spaceplane_env.allocation.ThesisAllocator` on the nominal vehicle."""
+    rcs = p[PR_RCS_MAX]
+    u[6] = min(max(m_cmd[0], -rcs), rcs)
+    d_eps = (m_cmd[1] - p[PR_M0 + 1]) / p[PR_DE]
+    d_psi = (m_cmd[2] - p[PR_M0 + 2]) / p[PR_DP]
+    for i in range(3):
+        e, s = p[PR_EPS_MAX + i], p[PR_PSI_MAX + i]
+        u[2 * i] = min(max(d_eps, -e), e)
+        u[2 * i + 1] = min(max(d_psi, -s), s)
+
+
+@njit(cache=True)
+def indi_batch(
+    obs, rows, o_angles, o_cmd, design, fresh, PR, dr, MEM, alloc, iterations, reg, slosh, out
+):
+    """INDI (thesis 6.3, :class:`~baselines.controllers.IndiController`) for every row of
+    ``obs`` (n, n_obs): angles, rates and angular accelerations from column ``o_angles`` on,
+    the command at ``o_cmd``. Observation k is sub-env ``r = rows[k]``, on design point
+    ``design[r]`` (``PR`` and the :class:`DesignRows` ``dr``) with memory ``MEM[r]``; a
+    sub-env with ``fresh[r]`` starts its memory (the increment
+    from the nominal trim moment of the measured attitude, the allocator from a zero command)
+    and clears the flag. ``slosh``: None for rigid nominal plants, True with slosh states.
+    Writes the moment fractions (``alloc`` ALLOC_NONE) or the gimbal commands as fractions of
+    their limits into ``out``."""
+    n = obs.shape[0]
+    u = np.empty(7)
+    H = np.empty(EQ.N_HELD)
+    D = np.empty(EQ.N_DIAG)
+    dx = np.empty(dr.x.shape[1])
+    u_zero = np.zeros(7)
+    for k in range(n):
+        r = rows[k]
+        o = obs[k]
+        d = design[r]
+        p = PR[d]  # the design point's gains, scale and geometry
+        mem = MEM[r]
+        th = (o[o_angles], o[o_angles + 1], o[o_angles + 2])
+        w = (o[o_angles + 3], o[o_angles + 4], o[o_angles + 5])
+        wd = (o[o_angles + 6], o[o_angles + 7], o[o_angles + 8])
+        ref = (o[o_cmd], o[o_cmd + 1], o[o_cmd + 2])
+        m_aero = (0.0, 0.0, 0.0)
+        if fresh[r]:
+            _nominal_moments(dr, d, th, w, u_zero, slosh, H, D, dx)
+            m_aero = (D[EQ.D_M_AERO], D[EQ.D_M_AERO + 1], D[EQ.D_M_AERO + 2])
+        _nominal_moments(dr, d, th, w, dr.u[d], slosh, H, D, dx)
+        if fresh[r]:
+            # m_prev = w x I w - M_aero (the nominal trim moment of the measured attitude)
+            for a in range(3):
+                iw0 = H[EQ.H_J + 3 * a] * w[0]
+                iw1 = H[EQ.H_J + 3 * a + 1] * w[1]
+                iw2 = H[EQ.H_J + 3 * a + 2] * w[2]
+                mem[MEM_M_PREV + a] = iw0 + iw1 + iw2
+            jx, jy, jz = mem[MEM_M_PREV], mem[MEM_M_PREV + 1], mem[MEM_M_PREV + 2]
+            mem[MEM_M_PREV] = w[1] * jz - w[2] * jy - m_aero[0]
+            mem[MEM_M_PREV + 1] = w[2] * jx - w[0] * jz - m_aero[1]
+            mem[MEM_M_PREV + 2] = w[0] * jy - w[1] * jx - m_aero[2]
+            for j in range(7):
+                mem[MEM_U_PREV + j] = 0.0
+            fresh[r] = False
+        w_ref = _omega_ref(th, ref, p[PR_KP : PR_KP + 3])
+        m_c = np.empty(3)
+        for a in range(3):
+            acc = 0.0
+            for b in range(3):
+                v_w = p[PR_KD + b] * (w_ref[b] - w[b])
+                acc += H[EQ.H_J + 3 * a + b] * (v_w - wd[b])
+            mmax = p[PR_MMAX + a]
+            m_c[a] = min(max(mem[MEM_M_PREV + a] + acc, -mmax), mmax)
+            mem[MEM_M_PREV + a] = m_c[a]
+        if alloc == ALLOC_NONE:
+            for a in range(3):
+                out[k, a] = min(max(m_c[a] / p[PR_MMAX + a], -1.0), 1.0)
+            continue
+        # the allocators take clip(eta) * moment_max_b, as Allocator.__call__ does
+        m_cmd = np.empty(3)
+        for a in range(3):
+            eta = min(max(m_c[a] / p[PR_MMAX + a], -1.0), 1.0)
+            m_cmd[a] = eta * p[PR_MMAX + a]
+        if alloc == ALLOC_THESIS:
+            _thesis_allocate(p, m_cmd, u)
+        else:
+            wgt = np.empty(3)
+            for a in range(3):
+                wgt[a] = 1.0 / p[PR_MMAX + a]
+            _roll_tvc_allocate(p, wgt, m_cmd, mem[MEM_U_PREV : MEM_U_PREV + 7], iterations, reg, u)
+        for j in range(7):
+            mem[MEM_U_PREV + j] = u[j]
+        for i in range(3):
+            out[k, 2 * i] = min(max(u[2 * i] / p[PR_EPS_MAX + i], -1.0), 1.0)
+            out[k, 2 * i + 1] = min(max(u[2 * i + 1] / p[PR_PSI_MAX + i], -1.0), 1.0)
+        out[k, 6] = min(max(u[6] / p[PR_RCS_MAX], -1.0), 1.0)

@@ -1,0 +1,65 @@
+"""Training envs through the batched adapter equal the DummyVecEnv stack of single envs."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+pytest.importorskip("stable_baselines3")
+
+from train.envs import ENV_ID, make_vec_env  # noqa: E402
+
+TIGHT = {"termination": {"angle_error_deg": 1.5, "rate_dps": 4.0}}
+
+
+@pytest.mark.parametrize(
+    ("env_kwargs", "residual", "shaping"),
+    [
+        ({"mach": [5.0, 20.0], "config": TIGHT, "max_episode_steps": 12}, None, None),
+        (
+            {
+                "mach": [5.0, 20.0],
+                "action_mode": "gimbal",
+                "allocation": "roll-tvc",
+                "config": TIGHT,
+                "max_episode_steps": 12,
+            },
+            {"base": "indi", "scale": 0.25, "penalty": 0.05},
+            {"weight": 0.1, "after_s": 0.2},
+        ),
+    ],
+)
+def test_batched_training_stack_equals_the_dummy_stack(env_kwargs, residual, shaping):
+    kw = dict(env_kwargs=env_kwargs, train_faults="training", residual=residual, shaping=shaping)
+    a = make_vec_env(4, 9, ENV_ID, vec_env="batched", **kw)
+    b = make_vec_env(4, 9, ENV_ID, vec_env="dummy", **kw)
+    assert a.observation_space == b.observation_space
+    oa, ob = a.reset(), b.reset()
+    assert np.array_equal(oa, ob)
+    rng = np.random.default_rng(0)
+    ends = 0
+    for _ in range(36):
+        act = rng.uniform(-1, 1, (4,) + a.action_space.shape).astype(np.float32)
+        oa, ra, da, ia = a.step(act)
+        ob, rb, db, ib = b.step(act)
+        assert np.array_equal(oa, ob)
+        assert np.array_equal(da, db)
+        # the same rewards up to float32 rounding of the intermediate sums
+        np.testing.assert_allclose(ra, rb, rtol=2e-7, atol=1e-6)
+        for x, y in zip(ia, ib, strict=True):
+            assert x["TimeLimit.truncated"] == y["TimeLimit.truncated"]
+            if "terminal_observation" in y:
+                assert np.array_equal(x["terminal_observation"], y["terminal_observation"])
+                assert x["episode"]["l"] == y["episode"]["l"]
+                assert x["episode"]["r"] == pytest.approx(y["episode"]["r"], rel=1e-5, abs=1e-4)
+                ends += 1
+            if residual:
+                assert np.array_equal(x["base_action"], y["base_action"])
+    assert ends >= 4
+
+
+def test_batched_stack_refuses_an_eval_suite_and_unknown_kinds():
+    with pytest.raises(ValueError, match="vec_env='dummy'"):
+        make_vec_env(2, 0, ENV_ID, eval_faults="validation")
+    with pytest.raises(ValueError, match="vec_env must be one of"):
+        make_vec_env(2, 0, ENV_ID, vec_env="subproc")
