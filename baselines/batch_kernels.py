@@ -11,7 +11,8 @@ controllers' :class:`~baselines.model.NominalModel` queries it. The arithmetic i
 reference: tests/test_policies_batched.py); it differs from them by round-off only (summation
 order, the box-constrained least squares solved through its normal equations).
 
-Parameter row (``PR_*``), per design point: the NDI-family gains kp, kd (3 each), the
+Parameter row (``PR_*``), per design point: the NDI-family gains kp, kd (3 each) or the LQR
+gain K (3 x 6, row-major), the
 moment-fraction scale ``moment_max_b`` [N m], the engine geometry of
 :class:`~spaceplane_env.allocation.EngineGeometry` (gimbal points (3x3) [m], thrust [N], gimbal
 zeros and limits [rad], roll-thruster limit [N m]) and the thesis allocator's constants (moment
@@ -32,12 +33,15 @@ from spaceplane_env.dynamics.layout import X_ALPHA, X_P
 
 (
     PR_KP, PR_KD, PR_MMAX, PR_R, PR_THRUST, PR_EPS0, PR_PSI0, PR_EPS_MAX, PR_PSI_MAX,
-    PR_RCS_MAX, PR_M0, PR_DE, PR_DP, N_PR,
-) = (0, 3, 6, 9, 18, 21, 24, 27, 30, 33, 34, 37, 38, 39)  # fmt: skip
+    PR_RCS_MAX, PR_M0, PR_DE, PR_DP, PR_K, N_PR,
+) = (0, 3, 6, 9, 18, 21, 24, 27, 30, 33, 34, 37, 38, 39, 57)  # fmt: skip
 MEM_M_PREV, MEM_U_PREV, N_MEM = 0, 3, 10
 #: ``alloc`` of :func:`indi_batch`: moment fractions out, or gimbal commands through either
 #: allocator.
 ALLOC_NONE, ALLOC_THESIS, ALLOC_ROLL_TVC = 0, 1, 2
+#: ``ctrl`` of :func:`classic_batch`, by the controller names of the CLI and the configs.
+CTRL_INDI, CTRL_NDI, CTRL_NDI_TSS, CTRL_LQR, CTRL_MF_LQR = 0, 1, 2, 3, 4
+CTRL_BY_NAME = {"indi": 0, "ndi": 1, "ndi-tss": 2, "lqr": 3, "mf-lqr": 4}
 
 
 class DesignRows(NamedTuple):
@@ -246,18 +250,128 @@ def _thesis_allocate(p, m_cmd, u):
 
 
 @njit(cache=True)
-def indi_batch(
-    obs, rows, o_angles, o_cmd, design, fresh, PR, dr, MEM, alloc, iterations, reg, slosh, out
+def _mat_vec(H, o, v):
+    """The 3x3 row-major block of H at offset o times the 3-tuple v."""
+    return (
+        H[o] * v[0] + H[o + 1] * v[1] + H[o + 2] * v[2],
+        H[o + 3] * v[0] + H[o + 4] * v[1] + H[o + 5] * v[2],
+        H[o + 6] * v[0] + H[o + 7] * v[1] + H[o + 8] * v[2],
+    )
+
+
+@njit(cache=True)
+def _gyro_less_aero(H, w, m_aero):
+    """w x (I w) - M_aero [N m]: what the NDI family adds to I times its virtual control."""
+    jx, jy, jz = _mat_vec(H, EQ.H_J, w)
+    return (
+        w[1] * jz - w[2] * jy - m_aero[0],
+        w[2] * jx - w[0] * jz - m_aero[1],
+        w[0] * jy - w[1] * jx - m_aero[2],
+    )
+
+
+@njit(cache=True)
+def _attitude_matrix(th):
+    """N(theta) of eq. 5.22 (theta_dot = N omega), row-major 9-tuple
+    (:func:`baselines.kinematics.attitude_matrix`)."""
+    ca, sa, cb, sb = math.cos(th[0]), math.sin(th[0]), math.cos(th[1]), math.sin(th[1])
+    if abs(cb) < 1e-6:
+        raise ValueError("beta must stay away from +-90 deg")
+    return (
+        -ca * sb / cb, cb / cb, -sa * sb / cb,
+        sa * cb / cb, 0.0 / cb, -ca * cb / cb,
+        -ca / cb, 0.0 / cb, -sa / cb,
+    )  # fmt: skip
+
+
+@njit(cache=True)
+def _n_times(th, w):
+    n = _attitude_matrix(th)
+    return (
+        n[0] * w[0] + n[1] * w[1] + n[2] * w[2],
+        n[3] * w[0] + n[4] * w[1] + n[5] * w[2],
+        n[6] * w[0] + n[7] * w[1] + n[8] * w[2],
+    )
+
+
+@njit(cache=True)
+def _n_inverse_times(th, v):
+    """N(theta)^-1 v (eq. 5.21)."""
+    sa, ca = math.sin(th[0]), math.cos(th[0])
+    sb, cb = math.sin(th[1]), math.cos(th[1])
+    return (sa * v[1] - cb * ca * v[2], v[0] - sb * v[2], -ca * v[1] - cb * sa * v[2])
+
+
+@njit(cache=True)
+def _ndi_moment(p, H, th, w, ref, m_aero):
+    """:class:`~baselines.controllers.NdiController` (6.1): the control moment [N m]."""
+    th_dot = _n_times(th, w)
+    v = (
+        p[PR_KP] * (ref[0] - th[0]) - p[PR_KD] * th_dot[0],
+        p[PR_KP + 1] * (ref[1] - th[1]) - p[PR_KD + 1] * th_dot[1],
+        p[PR_KP + 2] * (ref[2] - th[2]) - p[PR_KD + 2] * th_dot[2],
+    )
+    # d(N w)/d theta by central differences (baselines.kinematics.theta_dot_jacobian)
+    h = 1e-6
+    drift = [0.0, 0.0, 0.0]
+    for c in range(3):
+        tp = (th[0] + (h if c == 0 else 0.0), th[1] + (h if c == 1 else 0.0), th[2])
+        tm = (th[0] - (h if c == 0 else 0.0), th[1] - (h if c == 1 else 0.0), th[2])
+        if c == 2:
+            tp = (th[0], th[1], th[2] + h)
+            tm = (th[0], th[1], th[2] - h)
+        fp = _n_times(tp, w)
+        fm = _n_times(tm, w)
+        for a in range(3):
+            drift[a] += (fp[a] - fm[a]) / (2.0 * h) * th_dot[c]
+    w_dot = _n_inverse_times(th, (v[0] - drift[0], v[1] - drift[1], v[2] - drift[2]))
+    iw = _mat_vec(H, EQ.H_J, w_dot)
+    g = _gyro_less_aero(H, w, m_aero)
+    return (iw[0] + g[0], iw[1] + g[1], iw[2] + g[2])
+
+
+@njit(cache=True)
+def _tss_moment(p, H, th, w, ref, m_aero):
+    """:class:`~baselines.controllers.NdiTssController` (6.2): the control moment [N m]."""
+    w_ref = _omega_ref(th, ref, p[PR_KP : PR_KP + 3])
+    v_w = (
+        p[PR_KD] * (w_ref[0] - w[0]),
+        p[PR_KD + 1] * (w_ref[1] - w[1]),
+        p[PR_KD + 2] * (w_ref[2] - w[2]),
+    )
+    iv = _mat_vec(H, EQ.H_J, v_w)
+    g = _gyro_less_aero(H, w, m_aero)
+    return (iv[0] + g[0], iv[1] + g[1], iv[2] + g[2])
+
+
+@njit(cache=True)
+def _lqr_moment(p, th, w, ref, m_trim, fractions):
+    """:class:`~baselines.controllers.LqrController` (App. D.3) or, ``fractions``, the
+    moment-fraction :class:`~baselines.controllers.MfLqrController` (App. D.4): trim at the
+    reference plus -K dx [N m], dx = (p, q, r, alpha, beta, sigma) - reference."""
+    dx = (w[0], w[1], w[2], th[0] - ref[0], th[1] - ref[1], th[2] - ref[2])
+    m = [0.0, 0.0, 0.0]
+    for a in range(3):
+        du = 0.0
+        for j in range(6):
+            du -= p[PR_K + 6 * a + j] * dx[j]
+        m[a] = m_trim[a] + (du * p[PR_MMAX + a] if fractions else du)
+    return (m[0], m[1], m[2])
+
+
+@njit(cache=True)
+def classic_batch(
+    ctrl, obs, rows, o_angles, o_cmd, design, fresh, PR, dr, MEM, alloc, iterations, reg, slosh, out
 ):
-    """INDI (thesis 6.3, :class:`~baselines.controllers.IndiController`) for every row of
-    ``obs`` (n, n_obs): angles, rates and angular accelerations from column ``o_angles`` on,
-    the command at ``o_cmd``. Observation k is sub-env ``r = rows[k]``, on design point
-    ``design[r]`` (``PR`` and the :class:`DesignRows` ``dr``) with memory ``MEM[r]``; a
-    sub-env with ``fresh[r]`` starts its memory (the increment
-    from the nominal trim moment of the measured attitude, the allocator from a zero command)
-    and clears the flag. ``slosh``: None for rigid nominal plants, True with slosh states.
-    Writes the moment fractions (``alloc`` ALLOC_NONE) or the gimbal commands as fractions of
-    their limits into ``out``."""
+    """Controller ``ctrl`` (``CTRL_*``: INDI, NDI, NDI-TSS, LQR, MF-LQR of
+    :mod:`baselines.controllers`) for every row of ``obs`` (n, n_obs): angles, rates and
+    angular accelerations from column ``o_angles`` on, the command at ``o_cmd``. Observation
+    k is sub-env ``r = rows[k]``, on design point ``design[r]`` (``PR`` and the
+    :class:`DesignRows` ``dr``) with memory ``MEM[r]``; a sub-env with ``fresh[r]`` starts its
+    memory (INDI's increment from the nominal trim moment of the measured attitude, the
+    allocator from a zero command) and clears the flag. ``slosh``: None for rigid nominal
+    plants, True with slosh states. Writes the moment fractions (``alloc`` ALLOC_NONE) or the
+    gimbal commands as fractions of their limits into ``out``."""
     n = obs.shape[0]
     u = np.empty(7)
     H = np.empty(EQ.N_HELD)
@@ -274,35 +388,49 @@ def indi_batch(
         w = (o[o_angles + 3], o[o_angles + 4], o[o_angles + 5])
         wd = (o[o_angles + 6], o[o_angles + 7], o[o_angles + 8])
         ref = (o[o_cmd], o[o_cmd + 1], o[o_cmd + 2])
-        m_aero = (0.0, 0.0, 0.0)
-        if fresh[r]:
-            _nominal_moments(dr, d, th, w, u_zero, slosh, H, D, dx)
-            m_aero = (D[EQ.D_M_AERO], D[EQ.D_M_AERO + 1], D[EQ.D_M_AERO + 2])
-        _nominal_moments(dr, d, th, w, dr.u[d], slosh, H, D, dx)
-        if fresh[r]:
-            # m_prev = w x I w - M_aero (the nominal trim moment of the measured attitude)
-            for a in range(3):
-                iw0 = H[EQ.H_J + 3 * a] * w[0]
-                iw1 = H[EQ.H_J + 3 * a + 1] * w[1]
-                iw2 = H[EQ.H_J + 3 * a + 2] * w[2]
-                mem[MEM_M_PREV + a] = iw0 + iw1 + iw2
-            jx, jy, jz = mem[MEM_M_PREV], mem[MEM_M_PREV + 1], mem[MEM_M_PREV + 2]
-            mem[MEM_M_PREV] = w[1] * jz - w[2] * jy - m_aero[0]
-            mem[MEM_M_PREV + 1] = w[2] * jx - w[0] * jz - m_aero[1]
-            mem[MEM_M_PREV + 2] = w[0] * jy - w[1] * jx - m_aero[2]
+        start = fresh[r]
+        if start:
             for j in range(7):
                 mem[MEM_U_PREV + j] = 0.0
             fresh[r] = False
-        w_ref = _omega_ref(th, ref, p[PR_KP : PR_KP + 3])
-        m_c = np.empty(3)
-        for a in range(3):
-            acc = 0.0
-            for b in range(3):
-                v_w = p[PR_KD + b] * (w_ref[b] - w[b])
-                acc += H[EQ.H_J + 3 * a + b] * (v_w - wd[b])
-            mmax = p[PR_MMAX + a]
-            m_c[a] = min(max(mem[MEM_M_PREV + a] + acc, -mmax), mmax)
-            mem[MEM_M_PREV + a] = m_c[a]
+        # the nominal model's queries, as NominalModel answers them: the aerodynamic moment
+        # at zero command, the inertia at the trim command
+        m_aero = (0.0, 0.0, 0.0)
+        if ctrl == CTRL_LQR or ctrl == CTRL_MF_LQR:
+            _nominal_moments(dr, d, ref, (0.0, 0.0, 0.0), u_zero, slosh, H, D, dx)
+            m_trim = (-D[EQ.D_M_AERO], -D[EQ.D_M_AERO + 1], -D[EQ.D_M_AERO + 2])
+            m_c = _lqr_moment(p, th, w, ref, m_trim, ctrl == CTRL_MF_LQR)
+        else:
+            if ctrl != CTRL_INDI or start:
+                _nominal_moments(dr, d, th, w, u_zero, slosh, H, D, dx)
+                m_aero = (D[EQ.D_M_AERO], D[EQ.D_M_AERO + 1], D[EQ.D_M_AERO + 2])
+            _nominal_moments(dr, d, th, w, dr.u[d], slosh, H, D, dx)
+            if ctrl == CTRL_NDI:
+                m_c = _ndi_moment(p, H, th, w, ref, m_aero)
+            elif ctrl == CTRL_NDI_TSS:
+                m_c = _tss_moment(p, H, th, w, ref, m_aero)
+            else:
+                if start:
+                    m0 = _gyro_less_aero(H, w, m_aero)
+                    for a in range(3):
+                        mem[MEM_M_PREV + a] = m0[a]
+                # M_c = M_c,prev + I (Kd (w_ref - w) - w_dot_measured), clipped (6.3)
+                w_ref = _omega_ref(th, ref, p[PR_KP : PR_KP + 3])
+                inc = _mat_vec(
+                    H,
+                    EQ.H_J,
+                    (
+                        p[PR_KD] * (w_ref[0] - w[0]) - wd[0],
+                        p[PR_KD + 1] * (w_ref[1] - w[1]) - wd[1],
+                        p[PR_KD + 2] * (w_ref[2] - w[2]) - wd[2],
+                    ),
+                )
+                mc = [0.0, 0.0, 0.0]
+                for a in range(3):
+                    mmax = p[PR_MMAX + a]
+                    mc[a] = min(max(mem[MEM_M_PREV + a] + inc[a], -mmax), mmax)
+                    mem[MEM_M_PREV + a] = mc[a]
+                m_c = (mc[0], mc[1], mc[2])
         if alloc == ALLOC_NONE:
             for a in range(3):
                 out[k, a] = min(max(m_c[a] / p[PR_MMAX + a], -1.0), 1.0)

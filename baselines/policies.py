@@ -16,11 +16,11 @@ allocator of the env's assignment and come out as normalised gimbal commands.
 A Mach range env is handled by building (and caching) the nominal model at the Mach number the
 observation reports.
 
-INDI (and its allocators in ``action_mode="gimbal"``) runs for the whole batch in one compiled
-call (:mod:`baselines.batch_kernels`), each row with its design point's parameters and its own
-memory; it equals :class:`~baselines.controllers.IndiController` and the allocators of
-:mod:`spaceplane_env.allocation` driven row by row to round-off
-(tests/test_policies_batched.py). The other controllers run one object per row.
+Every controller (and the allocators of ``action_mode="gimbal"``) runs for the whole batch in
+one compiled call (:mod:`baselines.batch_kernels`), each row with its design point's
+parameters and its own memory; it equals the controllers of :mod:`baselines.controllers` and
+the allocators of :mod:`spaceplane_env.allocation` driven row by row to round-off
+(tests/test_policies_batched.py; ``batched=False`` drives them so).
 """
 
 from __future__ import annotations
@@ -50,8 +50,8 @@ _PROTOTYPES: dict[tuple, object] = {}
 class ClassicPolicy:
     """A classic controller behind SB3's ``predict``; see the module docstring.
 
-    ``batched=False`` keeps one controller object per row for INDI too (the reference the
-    compiled batch is tested against).
+    ``batched=False`` keeps one controller object per row (the reference the compiled batch
+    is tested against).
     """
 
     controller_name = ""
@@ -89,7 +89,7 @@ class ClassicPolicy:
         self._mach: list[float] = []
         # the batched path (INDI): per-row parameter rows, memory, design point and a flag for
         # rows whose memory starts afresh at their next step
-        self._batched = bool(batched) and name == "indi"
+        self._batched = bool(batched)
         self._designs: dict[float, int] = {}
         self._design_list: list[tuple] = []
         self._alloc_opts = (2, 1.0e-4)
@@ -248,8 +248,11 @@ class ClassicPolicy:
         model = ctrl.model
         g = model.geometry
         row = np.zeros(BK.N_PR)
-        row[BK.PR_KP : BK.PR_KP + 3] = ctrl.gains.kp
-        row[BK.PR_KD : BK.PR_KD + 3] = ctrl.gains.kd
+        if hasattr(ctrl.gains, "k"):
+            row[BK.PR_K : BK.PR_K + 18] = np.asarray(ctrl.gains.k, dtype=float).ravel()
+        else:
+            row[BK.PR_KP : BK.PR_KP + 3] = ctrl.gains.kp
+            row[BK.PR_KD : BK.PR_KD + 3] = ctrl.gains.kd
         row[BK.PR_MMAX : BK.PR_MMAX + 3] = ctrl.moment_max_b
         row[BK.PR_R : BK.PR_R + 9] = g.r_com_b.ravel()
         row[BK.PR_THRUST : BK.PR_THRUST + 3] = g.thrust_n
@@ -347,7 +350,8 @@ class ClassicPolicy:
             kind = BK.ALLOC_THESIS if self.allocation == "thesis" else BK.ALLOC_ROLL_TVC
         iterations, reg = self._alloc_opts
         out = np.zeros((len(batch), n_act))
-        BK.indi_batch(
+        BK.classic_batch(
+            BK.CTRL_BY_NAME[self.name],
             batch,
             rows,
             EL.O_ANGLES,

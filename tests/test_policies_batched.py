@@ -1,4 +1,4 @@
-"""The batched INDI policy (one compiled call for all rows) equals per-row controller objects."""
+"""The batched classic policies (one compiled call for all rows) equal per-row controllers."""
 
 from __future__ import annotations
 
@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from baselines.batch_kernels import box_least_squares
-from baselines.policies import IndiPolicy
+from baselines.policies import POLICIES, IndiPolicy
 
 pytest.importorskip("stable_baselines3")
 
@@ -21,7 +21,8 @@ CASES = [
 
 
 @pytest.mark.parametrize(("action_mode", "allocation"), CASES)
-def test_batched_indi_equals_per_row_controllers(action_mode, allocation):
+@pytest.mark.parametrize("controller", sorted(POLICIES))
+def test_batched_policy_equals_per_row_controllers(controller, action_mode, allocation):
     # a Mach range (design points change at resets), faults and short episodes: both the
     # per-row memories and the design-point parameters are renewed at autoresets
     venv = make_vec_env(
@@ -33,8 +34,8 @@ def test_batched_indi_equals_per_row_controllers(action_mode, allocation):
         allocation=allocation,
         max_episode_steps=15,
     )
-    batched = IndiPolicy.from_env(venv.venv)
-    rows = IndiPolicy.from_env(venv.venv, batched=False)
+    batched = POLICIES[controller].from_env(venv.venv)
+    rows = POLICIES[controller].from_env(venv.venv, batched=False)
     obs = venv.reset()
     starts = np.ones(5, dtype=bool)
     worst = 0.0
