@@ -2,7 +2,8 @@
 
 The core (env, plant, classic controllers, plots) needs only the base install. The extras:
 ``rl`` (PyTorch, stable-baselines3: training and trained models), ``viz`` (rerun-sdk:
-recordings and replays), ``cluster`` (Ray: campaigns and sweeps on a cluster), ``test``
+recordings and replays), ``cluster`` (Ray: campaigns and sweeps on a cluster), ``tensorboard``
+(TensorBoard event files of ``train.train``, written whenever it is installed), ``test``
 (pytest, ruff, the cross-check packages).
 """
 

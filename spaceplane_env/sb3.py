@@ -107,10 +107,11 @@ class BatchedVecEnv(VecEnv):
         terminated = np.asarray(terminated, dtype=bool)
         truncated = np.asarray(truncated, dtype=bool)
         dones = terminated | truncated
-        infos: list[dict[str, Any]] = [
-            {"TimeLimit.truncated": bool(tr and not te)}
-            for te, tr in zip(terminated.tolist(), truncated.tolist(), strict=True)
-        ]
+        infos: list[dict[str, Any]] = [{"TimeLimit.truncated": False} for _ in range(self.num_envs)]
+        cut = truncated & ~terminated
+        if cut.any():
+            for k in np.flatnonzero(cut).tolist():
+                infos[k]["TimeLimit.truncated"] = True
         if self.monitor:
             # Monitor sums the float rewards in episode order; so does this, row by row
             self._ep_return += reward
