@@ -1,12 +1,15 @@
 """Cold start: the first env step on a machine whose numba cache is empty.
 
     .venv/bin/python benchmarks/bench_compile.py [--reference CHECKOUT] [--top 15] [--slosh]
+        [--lockstep]
 
 Each measurement runs in a fresh interpreter with an empty ``NUMBA_CACHE_DIR``: import,
 ``gymnasium.make("spaceplane_env/TVCAttitude-v0", mach=15)`` and ``reset``, an INDI policy, and
 one ``env.step`` (what a fresh container, CI run, notebook or Ray worker pays before anything
 moves). It prints the wall time of each phase, the compile time numba reports for it, and the
-functions whose own compilation (nested compilations subtracted) took longest.
+functions whose own compilation (nested compilations subtracted) took longest. ``--lockstep``
+adds the plant's first lockstep batch of slosh vehicles (the lane code of
+``dynamics/lanes.py`` and ``dynamics/slosh_lanes.py``) as a last phase.
 
 ``--reference CHECKOUT`` runs the same measurement on another checkout of the project (for
 example ``git worktree add /tmp/old <commit>``) in the same run, imported through
@@ -59,19 +62,28 @@ action, _ = policy.predict(obs)
 t3 = time.perf_counter(); phase[0] = "first step"
 env.step(action)
 t4 = time.perf_counter()
+phases = {"import": t1 - t0, "make+reset": t2 - t1, "policy": t3 - t2, "first step": t4 - t3}
+if LOCKSTEP:
+    # the plant's lockstep batch of slosh vehicles (the lane code), after the env step
+    import numpy as np
+    from spaceplane_env.dynamics import Plant
+    phase[0] = "lockstep batch"
+    p = Plant.from_config(15.0, slosh=True)
+    p.step_batch(np.tile(p.initial_state(), (5, 1)), np.zeros((5, 7)))
+    phases["lockstep batch"] = time.perf_counter() - t4
+phases["total"] = time.perf_counter() - t0
 print(json.dumps({
-    "phases": {"import": t1 - t0, "make+reset": t2 - t1, "policy": t3 - t2,
-               "first step": t4 - t3, "total": t4 - t0},
+    "phases": phases,
     "compile": dict(by_phase),
     "own": sorted(own.items(), key=lambda kv: -kv[1]),
 }))
 """
 
 
-def measure(checkout: Path, slosh: bool) -> dict:
+def measure(checkout: Path, slosh: bool, lockstep: bool = False) -> dict:
     """One cold measurement of ``checkout`` in a fresh interpreter and an empty numba cache."""
     with tempfile.TemporaryDirectory(prefix="numba-cold-") as cache:
-        code = _CHILD.replace("SLOSH", repr(bool(slosh)))
+        code = _CHILD.replace("SLOSH", repr(bool(slosh))).replace("LOCKSTEP", repr(lockstep))
         out = run_in(checkout, ["-c", code], "the cold run", NUMBA_CACHE_DIR=cache)
     return json.loads(out.strip().splitlines()[-1])
 
@@ -81,16 +93,23 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--reference", type=Path, help="another checkout to measure beside")
     parser.add_argument("--top", type=int, default=15, help="slowest functions to list (15)")
     parser.add_argument("--slosh", action="store_true", help="the env with slosh on")
+    parser.add_argument(
+        "--lockstep",
+        action="store_true",
+        help="then the plant's first lockstep batch of slosh vehicles (the lane code)",
+    )
     args = parser.parse_args(argv)
     if args.reference is not None and not (args.reference / "spaceplane_env").is_dir():
         raise SystemExit(f"--reference {args.reference}: not a checkout of spaceplane_env")
-    runs = {"this checkout": measure(ROOT, args.slosh)}
+    runs = {"this checkout": measure(ROOT, args.slosh, args.lockstep)}
     if args.reference is not None:
-        runs[f"reference {args.reference}"] = measure(args.reference, args.slosh)
+        runs[f"reference {args.reference}"] = measure(args.reference, args.slosh, args.lockstep)
     names = list(runs)
     print(f"cold first step (empty NUMBA_CACHE_DIR), slosh {'on' if args.slosh else 'off'}:")
     print(f"{'phase':<14}" + "".join(f"{n[:34]:>36}" for n in names))
-    for ph in ("import", "make+reset", "policy", "first step", "total"):
+    phases = ["import", "make+reset", "policy", "first step"]
+    phases += ["lockstep batch", "total"] if args.lockstep else ["total"]
+    for ph in phases:
         cells = []
         for n in names:
             r = runs[n]

@@ -158,3 +158,12 @@ def test_monitor_statistics_equal_vec_monitor():
             if "episode" in x:
                 assert x["episode"]["l"] == y["episode"]["l"]
                 assert x["episode"]["r"] == pytest.approx(y["episode"]["r"], rel=1e-5)
+
+
+@pytest.mark.slow
+def test_adapter_equals_dummy_vec_env_with_slosh():
+    # slosh states through the adapter (the vector env's row-by-row default, equal to single
+    # envs bit for bit); compiles the slosh env step
+    ours, theirs = _pair(2, seed=1, slosh=True)
+    counts = _run_side_by_side(ours, theirs, 20, np.random.default_rng(6))
+    assert sum(counts.values()) >= 2, counts

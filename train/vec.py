@@ -166,12 +166,7 @@ class TrainingVecEnv(VecEnv):
         super().__init__(stack.num_envs, stack.observation_space, stack.action_space)
 
     def reset(self):
-        self.stack._seeds = self._seeds
-        self.stack._options = self._options
-        obs = self.stack.reset()
-        self._reset_seeds()
-        self._reset_options()
-        return obs
+        return self.stack.reset()
 
     def step_async(self, actions: np.ndarray) -> None:
         self.stack.step_async(actions)
@@ -182,12 +177,13 @@ class TrainingVecEnv(VecEnv):
     def seed(self, seed: int | None = None):
         return self.stack.seed(seed)
 
+    def set_options(self, options=None) -> None:
+        self.stack.set_options(options)
+
     def close(self) -> None:
         self.stack.close()
 
     def get_attr(self, attr_name: str, indices=None) -> list[Any]:
-        if attr_name == "render_mode" and not hasattr(self, "stack"):
-            return [None] * self.num_envs
         return self.stack.get_attr(attr_name, indices)
 
     def set_attr(self, attr_name: str, value: Any, indices=None) -> None:

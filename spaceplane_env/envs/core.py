@@ -489,18 +489,21 @@ class Fleet:
                 self._alloc[k].reset()
             self.events[k] = []
             self.shut_down[k] = []
-        self.X[rows] = self.X0[rows]
-        self.XO[rows] = self.X0[rows]
-        self.U[rows] = self.u_trim[rows]
-        self.AUX[rows] = 0.0
-        self.steps[rows] = 0
-        self.action[rows] = 0.0
-        self.eta[rows] = 0.0
-        self.episode[rows] += 1
-        self.fi.clear(rows)
+        # one row (an autoreset's usual case) by basic indexing: a fancy index costs several
+        # times more per assignment, and a reset is a dozen of them
+        idx = int(rows[0]) if rows.size == 1 else rows
+        self.X[idx] = self.X0[idx]
+        self.XO[idx] = self.X0[idx]
+        self.U[idx] = self.u_trim[idx]
+        self.AUX[idx] = 0.0
+        self.steps[idx] = 0
+        self.action[idx] = 0.0
+        self.eta[idx] = 0.0
+        self.episode[idx] += 1
+        self.fi.clear(idx)
         if self.history is not None:
-            self.history[rows] = 0.0
-        self._observe_reset(rows)
+            self.history[idx] = 0.0
+        self._observe_reset(idx)
 
     def _schedule(self, k: int, rng: np.random.Generator) -> None:
         ref = np.array([self.alpha_ref[k], 0.0, 0.0])
@@ -525,9 +528,9 @@ class Fleet:
                 time += rng.uniform(*t.hold_s)
         self.cmd[k] = self.cmd_vals[k, 0]
 
-    def _observe_reset(self, rows: np.ndarray) -> None:
-        """Observations of freshly reset vehicles ``rows`` (exact sensors, zero angular
-        acceleration, no reward); the trace's first row when recording."""
+    def _observe_reset(self, rows) -> None:
+        """Observations of freshly reset vehicles ``rows`` (an int array, or one int: exact
+        sensors, zero angular acceleration, no reward); the trace's first row when recording."""
         mask = np.zeros(self.n, dtype=bool)
         mask[rows] = True
         self.AUX[rows, L.A_OMEGA_DOT : L.A_OMEGA_DOT + 3] = 0.0
@@ -537,7 +540,7 @@ class Fleet:
         self.reward[rows] = 0.0
         self.lost[rows] = False
         if self.record_trace:
-            for k in rows.tolist():
+            for k in np.atleast_1d(rows).tolist():
                 K.record_row(
                     k,
                     0,
