@@ -36,12 +36,6 @@ from spaceplane_env.dynamics.layout import X_ALPHA, X_P
     PR_RCS_MAX, PR_M0, PR_DE, PR_DP, PR_K, N_PR,
 ) = (0, 3, 6, 9, 18, 21, 24, 27, 30, 33, 34, 37, 38, 39, 57)  # fmt: skip
 MEM_M_PREV, MEM_U_PREV, N_MEM = 0, 3, 10
-#: ``alloc`` of :func:`indi_batch`: moment fractions out, or gimbal commands through either
-#: allocator.
-ALLOC_NONE, ALLOC_THESIS, ALLOC_ROLL_TVC = 0, 1, 2
-#: ``ctrl`` of :func:`classic_batch`, by the controller names of the CLI and the configs.
-CTRL_INDI, CTRL_NDI, CTRL_NDI_TSS, CTRL_LQR, CTRL_MF_LQR = 0, 1, 2, 3, 4
-CTRL_BY_NAME = {"indi": 0, "ndi": 1, "ndi-tss": 2, "lqr": 3, "mf-lqr": 4}
 
 
 class DesignRows(NamedTuple):
@@ -360,96 +354,179 @@ def _lqr_moment(p, th, w, ref, m_trim, fractions):
 
 
 @njit(cache=True)
-def classic_batch(
-    ctrl, obs, rows, o_angles, o_cmd, design, fresh, PR, dr, MEM, alloc, iterations, reg, slosh, out
-):
-    """Controller ``ctrl`` (``CTRL_*``: INDI, NDI, NDI-TSS, LQR, MF-LQR of
-    :mod:`baselines.controllers`) for every row of ``obs`` (n, n_obs): angles, rates and
-    angular accelerations from column ``o_angles`` on, the command at ``o_cmd``. Observation
-    k is sub-env ``r = rows[k]``, on design point ``design[r]`` (``PR`` and the
-    :class:`DesignRows` ``dr``) with memory ``MEM[r]``; a sub-env with ``fresh[r]`` starts its
-    memory (INDI's increment from the nominal trim moment of the measured attitude, the
-    allocator from a zero command) and clears the flag. ``slosh``: None for rigid nominal
-    plants, True with slosh states. Writes the moment fractions (``alloc`` ALLOC_NONE) or the
-    gimbal commands as fractions of their limits into ``out``."""
-    n = obs.shape[0]
-    u = np.empty(7)
+def _row_inputs(o, o_angles, o_cmd):
+    """The measured angles, rates and angular accelerations and the command of one
+    observation row (3-tuples, SI)."""
+    th = (o[o_angles], o[o_angles + 1], o[o_angles + 2])
+    w = (o[o_angles + 3], o[o_angles + 4], o[o_angles + 5])
+    wd = (o[o_angles + 6], o[o_angles + 7], o[o_angles + 8])
+    ref = (o[o_cmd], o[o_cmd + 1], o[o_cmd + 2])
+    return th, w, wd, ref
+
+
+@njit(cache=True)
+def _start_row(fresh, r, mem):
+    """Whether sub-env r starts afresh this step; if so its allocator memory is cleared and the
+    flag taken down (the controller's own memory is the caller's)."""
+    start = fresh[r]
+    if start:
+        for j in range(7):
+            mem[MEM_U_PREV + j] = 0.0
+        fresh[r] = False
+    return start
+
+
+# The controllers' passes write each row's control moment [N m] into M (n, 3); one of the
+# allocation passes below turns M into actions. Separate passes, so that a policy compiles
+# only its own controller and allocator on a cold start.
+
+
+@njit(cache=True)
+def indi_moments(obs, rows, o_angles, o_cmd, design, fresh, PR, dr, MEM, slosh, M):
+    """INDI (thesis 6.3, :class:`~baselines.controllers.IndiController`) for every row of
+    ``obs`` (n, n_obs): observation k is sub-env ``r = rows[k]`` on design point ``design[r]``
+    (``PR`` and the :class:`DesignRows` ``dr``) with memory ``MEM[r]``; a sub-env with
+    ``fresh[r]`` starts its increment from the nominal trim moment of the measured attitude
+    (and its allocator from a zero command). ``slosh``: None for rigid nominal plants, True
+    with slosh states. The moments go to ``M``."""
     H = np.empty(EQ.N_HELD)
     D = np.empty(EQ.N_DIAG)
     dx = np.empty(dr.x.shape[1])
     u_zero = np.zeros(7)
-    for k in range(n):
+    for k in range(obs.shape[0]):
         r = rows[k]
-        o = obs[k]
         d = design[r]
-        p = PR[d]  # the design point's gains, scale and geometry
+        p = PR[d]
         mem = MEM[r]
-        th = (o[o_angles], o[o_angles + 1], o[o_angles + 2])
-        w = (o[o_angles + 3], o[o_angles + 4], o[o_angles + 5])
-        wd = (o[o_angles + 6], o[o_angles + 7], o[o_angles + 8])
-        ref = (o[o_cmd], o[o_cmd + 1], o[o_cmd + 2])
-        start = fresh[r]
+        th, w, wd, ref = _row_inputs(obs[k], o_angles, o_cmd)
+        start = _start_row(fresh, r, mem)
         if start:
-            for j in range(7):
-                mem[MEM_U_PREV + j] = 0.0
-            fresh[r] = False
-        # the nominal model's queries, as NominalModel answers them: the aerodynamic moment
-        # at zero command, the inertia at the trim command
-        m_aero = (0.0, 0.0, 0.0)
-        if ctrl == CTRL_LQR or ctrl == CTRL_MF_LQR:
-            _nominal_moments(dr, d, ref, (0.0, 0.0, 0.0), u_zero, slosh, H, D, dx)
-            m_trim = (-D[EQ.D_M_AERO], -D[EQ.D_M_AERO + 1], -D[EQ.D_M_AERO + 2])
-            m_c = _lqr_moment(p, th, w, ref, m_trim, ctrl == CTRL_MF_LQR)
-        else:
-            if ctrl != CTRL_INDI or start:
-                _nominal_moments(dr, d, th, w, u_zero, slosh, H, D, dx)
-                m_aero = (D[EQ.D_M_AERO], D[EQ.D_M_AERO + 1], D[EQ.D_M_AERO + 2])
-            _nominal_moments(dr, d, th, w, dr.u[d], slosh, H, D, dx)
-            if ctrl == CTRL_NDI:
-                m_c = _ndi_moment(p, H, th, w, ref, m_aero)
-            elif ctrl == CTRL_NDI_TSS:
-                m_c = _tss_moment(p, H, th, w, ref, m_aero)
-            else:
-                if start:
-                    m0 = _gyro_less_aero(H, w, m_aero)
-                    for a in range(3):
-                        mem[MEM_M_PREV + a] = m0[a]
-                # M_c = M_c,prev + I (Kd (w_ref - w) - w_dot_measured), clipped (6.3)
-                w_ref = _omega_ref(th, ref, p[PR_KP : PR_KP + 3])
-                inc = _mat_vec(
-                    H,
-                    EQ.H_J,
-                    (
-                        p[PR_KD] * (w_ref[0] - w[0]) - wd[0],
-                        p[PR_KD + 1] * (w_ref[1] - w[1]) - wd[1],
-                        p[PR_KD + 2] * (w_ref[2] - w[2]) - wd[2],
-                    ),
-                )
-                mc = [0.0, 0.0, 0.0]
-                for a in range(3):
-                    mmax = p[PR_MMAX + a]
-                    mc[a] = min(max(mem[MEM_M_PREV + a] + inc[a], -mmax), mmax)
-                    mem[MEM_M_PREV + a] = mc[a]
-                m_c = (mc[0], mc[1], mc[2])
-        if alloc == ALLOC_NONE:
+            # the nominal model's aerodynamic moment at zero command
+            _nominal_moments(dr, d, th, w, u_zero, slosh, H, D, dx)
+            m_aero = (D[EQ.D_M_AERO], D[EQ.D_M_AERO + 1], D[EQ.D_M_AERO + 2])
+        # the nominal inertia at the trim command
+        _nominal_moments(dr, d, th, w, dr.u[d], slosh, H, D, dx)
+        if start:
+            m0 = _gyro_less_aero(H, w, m_aero)
             for a in range(3):
-                out[k, a] = min(max(m_c[a] / p[PR_MMAX + a], -1.0), 1.0)
-            continue
-        # the allocators take clip(eta) * moment_max_b, as Allocator.__call__ does
-        m_cmd = np.empty(3)
+                mem[MEM_M_PREV + a] = m0[a]
+        # M_c = M_c,prev + I (Kd (w_ref - w) - w_dot_measured), clipped to the authority
+        w_ref = _omega_ref(th, ref, p[PR_KP : PR_KP + 3])
+        inc = _mat_vec(
+            H,
+            EQ.H_J,
+            (
+                p[PR_KD] * (w_ref[0] - w[0]) - wd[0],
+                p[PR_KD + 1] * (w_ref[1] - w[1]) - wd[1],
+                p[PR_KD + 2] * (w_ref[2] - w[2]) - wd[2],
+            ),
+        )
         for a in range(3):
-            eta = min(max(m_c[a] / p[PR_MMAX + a], -1.0), 1.0)
-            m_cmd[a] = eta * p[PR_MMAX + a]
-        if alloc == ALLOC_THESIS:
-            _thesis_allocate(p, m_cmd, u)
+            mmax = p[PR_MMAX + a]
+            m = min(max(mem[MEM_M_PREV + a] + inc[a], -mmax), mmax)
+            mem[MEM_M_PREV + a] = m
+            M[k, a] = m
+
+
+@njit(cache=True)
+def ndi_moments(tss, obs, rows, o_angles, o_cmd, design, fresh, PR, dr, MEM, slosh, M):
+    """NDI (6.1) or, ``tss`` True, NDI with time-scale separation (6.2) for every row (the
+    arguments as :func:`indi_moments`; ``tss`` None or True, a compile-time switch)."""
+    H = np.empty(EQ.N_HELD)
+    D = np.empty(EQ.N_DIAG)
+    dx = np.empty(dr.x.shape[1])
+    u_zero = np.zeros(7)
+    for k in range(obs.shape[0]):
+        r = rows[k]
+        d = design[r]
+        p = PR[d]
+        th, w, _, ref = _row_inputs(obs[k], o_angles, o_cmd)
+        _start_row(fresh, r, MEM[r])
+        _nominal_moments(dr, d, th, w, u_zero, slosh, H, D, dx)
+        m_aero = (D[EQ.D_M_AERO], D[EQ.D_M_AERO + 1], D[EQ.D_M_AERO + 2])
+        _nominal_moments(dr, d, th, w, dr.u[d], slosh, H, D, dx)
+        if tss is None:
+            m = _ndi_moment(p, H, th, w, ref, m_aero)
         else:
-            wgt = np.empty(3)
-            for a in range(3):
-                wgt[a] = 1.0 / p[PR_MMAX + a]
-            _roll_tvc_allocate(p, wgt, m_cmd, mem[MEM_U_PREV : MEM_U_PREV + 7], iterations, reg, u)
+            m = _tss_moment(p, H, th, w, ref, m_aero)
+        for a in range(3):
+            M[k, a] = m[a]
+
+
+@njit(cache=True)
+def lqr_moments(fractions, obs, rows, o_angles, o_cmd, design, fresh, PR, dr, MEM, slosh, M):
+    """The LQR (App. D.3) or, ``fractions`` True, the moment-fraction LQR (App. D.4) for every
+    row (the arguments as :func:`indi_moments`; ``fractions`` None or True)."""
+    H = np.empty(EQ.N_HELD)
+    D = np.empty(EQ.N_DIAG)
+    dx = np.empty(dr.x.shape[1])
+    u_zero = np.zeros(7)
+    for k in range(obs.shape[0]):
+        r = rows[k]
+        d = design[r]
+        th, w, _, ref = _row_inputs(obs[k], o_angles, o_cmd)
+        _start_row(fresh, r, MEM[r])
+        # the trim at the reference: minus the nominal aerodynamic moment there, at rest
+        _nominal_moments(dr, d, ref, (0.0, 0.0, 0.0), u_zero, slosh, H, D, dx)
+        m_trim = (-D[EQ.D_M_AERO], -D[EQ.D_M_AERO + 1], -D[EQ.D_M_AERO + 2])
+        m = _lqr_moment(PR[d], th, w, ref, m_trim, fractions is not None)
+        for a in range(3):
+            M[k, a] = m[a]
+
+
+@njit(cache=True)
+def moment_fractions(M, rows, design, PR, out):
+    """eta = clip(M / moment_max_b, -1, 1), the actions of ``action_mode="moment_fractions"``."""
+    for k in range(M.shape[0]):
+        p = PR[design[rows[k]]]
+        for a in range(3):
+            out[k, a] = min(max(M[k, a] / p[PR_MMAX + a], -1.0), 1.0)
+
+
+@njit(cache=True)
+def _gimbal_actions(p, u, out, k):
+    for i in range(3):
+        out[k, 2 * i] = min(max(u[2 * i] / p[PR_EPS_MAX + i], -1.0), 1.0)
+        out[k, 2 * i + 1] = min(max(u[2 * i + 1] / p[PR_PSI_MAX + i], -1.0), 1.0)
+    out[k, 6] = min(max(u[6] / p[PR_RCS_MAX], -1.0), 1.0)
+
+
+@njit(cache=True)
+def _commanded(p, M, k):
+    """The allocator's input clip(eta) * moment_max_b, as Allocator.__call__ forms it."""
+    m_cmd = np.empty(3)
+    for a in range(3):
+        eta = min(max(M[k, a] / p[PR_MMAX + a], -1.0), 1.0)
+        m_cmd[a] = eta * p[PR_MMAX + a]
+    return m_cmd
+
+
+@njit(cache=True)
+def thesis_allocation(M, rows, design, PR, MEM, out):
+    """The thesis assignment of every row's moment (gimbal actions as fractions of the
+    limits into ``out``; the command kept in MEM)."""
+    u = np.empty(7)
+    for k in range(M.shape[0]):
+        r = rows[k]
+        p = PR[design[r]]
+        _thesis_allocate(p, _commanded(p, M, k), u)
         for j in range(7):
-            mem[MEM_U_PREV + j] = u[j]
-        for i in range(3):
-            out[k, 2 * i] = min(max(u[2 * i] / p[PR_EPS_MAX + i], -1.0), 1.0)
-            out[k, 2 * i + 1] = min(max(u[2 * i + 1] / p[PR_PSI_MAX + i], -1.0), 1.0)
-        out[k, 6] = min(max(u[6] / p[PR_RCS_MAX], -1.0), 1.0)
+            MEM[r, MEM_U_PREV + j] = u[j]
+        _gimbal_actions(p, u, out, k)
+
+
+@njit(cache=True)
+def roll_tvc_allocation(M, rows, design, PR, MEM, iterations, reg, out):
+    """The roll-capable assignment of every row's moment, from the row's previous command."""
+    u = np.empty(7)
+    wgt = np.empty(3)
+    for k in range(M.shape[0]):
+        r = rows[k]
+        p = PR[design[r]]
+        for a in range(3):
+            wgt[a] = 1.0 / p[PR_MMAX + a]
+        u_prev = MEM[r, MEM_U_PREV : MEM_U_PREV + 7]
+        _roll_tvc_allocate(p, wgt, _commanded(p, M, k), u_prev, iterations, reg, u)
+        for j in range(7):
+            MEM[r, MEM_U_PREV + j] = u[j]
+        _gimbal_actions(p, u, out, k)

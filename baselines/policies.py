@@ -17,9 +17,10 @@ A Mach range env is handled by building (and caching) the nominal model at the M
 observation reports.
 
 Every controller (and the allocators of ``action_mode="gimbal"``) runs for the whole batch in
-one compiled call (:mod:`baselines.batch_kernels`), each row with its design point's
-parameters and its own memory; it equals the controllers of :mod:`baselines.controllers` and
-the allocators of :mod:`spaceplane_env.allocation` driven row by row to round-off
+two compiled passes (:mod:`baselines.batch_kernels`: the controller's, then the action
+mode's), each row with its design point's parameters and its own memory; it equals the
+controllers of :mod:`baselines.controllers` and the allocators of
+:mod:`spaceplane_env.allocation` driven row by row to round-off
 (tests/test_policies_batched.py; ``batched=False`` drives them so).
 """
 
@@ -344,29 +345,27 @@ class ClassicPolicy:
             self._row_design[i] = self._design_index(float(mach[k]))
             self._row_mach[i] = mach[k]
         self._fresh[rows] |= starts | moved
-        if self.action_mode == "moment_fractions":
-            kind = BK.ALLOC_NONE
+        # the controller's pass (each row's control moment), then the action mode's
+        n = len(batch)
+        M = np.empty((n, 3))
+        common = (batch, rows, EL.O_ANGLES, EL.O_CMD, self._row_design, self._fresh, self._PR)
+        tail = (self._dr, self._MEM, True if self.slosh else None, M)
+        if self.name == "indi":
+            BK.indi_moments(*common, *tail)
+        elif self.name in ("ndi", "ndi-tss"):
+            BK.ndi_moments(True if self.name == "ndi-tss" else None, *common, *tail)
         else:
-            kind = BK.ALLOC_THESIS if self.allocation == "thesis" else BK.ALLOC_ROLL_TVC
-        iterations, reg = self._alloc_opts
-        out = np.zeros((len(batch), n_act))
-        BK.classic_batch(
-            BK.CTRL_BY_NAME[self.name],
-            batch,
-            rows,
-            EL.O_ANGLES,
-            EL.O_CMD,
-            self._row_design,
-            self._fresh,
-            self._PR,
-            self._dr,
-            self._MEM,
-            kind,
-            iterations,
-            reg,
-            True if self.slosh else None,
-            out,
-        )
+            BK.lqr_moments(True if self.name == "mf-lqr" else None, *common, *tail)
+        out = np.empty((n, n_act))
+        if self.action_mode == "moment_fractions":
+            BK.moment_fractions(M, rows, self._row_design, self._PR, out)
+        elif self.allocation == "thesis":
+            BK.thesis_allocation(M, rows, self._row_design, self._PR, self._MEM, out)
+        else:
+            iterations, reg = self._alloc_opts
+            BK.roll_tvc_allocation(
+                M, rows, self._row_design, self._PR, self._MEM, iterations, reg, out
+            )
         return out.astype(np.float32)
 
 
