@@ -12,16 +12,21 @@ pytest.importorskip("stable_baselines3")
 
 from spaceplane_env.sb3 import make_vec_env  # noqa: E402
 
-CASES = [
+MODES = [
     ("moment_fractions", "thesis"),
     ("moment_fractions", "roll-tvc"),
     ("gimbal", "thesis"),
     ("gimbal", "roll-tvc"),
 ]
+# The controller's pass and the action mode's are separate kernels (batch_kernels): INDI through
+# every action mode, and every other controller through the roll-capable allocation (the
+# allocator with memory) and the thesis scale of moment fractions.
+CASES = [("indi", *m) for m in MODES] + [
+    (c, *m) for c in sorted(set(POLICIES) - {"indi"}) for m in (MODES[0], MODES[3])
+]
 
 
-@pytest.mark.parametrize(("action_mode", "allocation"), CASES)
-@pytest.mark.parametrize("controller", sorted(POLICIES))
+@pytest.mark.parametrize(("controller", "action_mode", "allocation"), CASES)
 def test_batched_policy_equals_per_row_controllers(controller, action_mode, allocation):
     # a Mach range (design points change at resets), faults and short episodes: both the
     # per-row memories and the design-point parameters are renewed at autoresets
