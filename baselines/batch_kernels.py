@@ -382,6 +382,13 @@ def _start_row(fresh, r, mem):
 
 
 @njit(cache=True)
+def _scratch(dr):
+    """Work arrays of the nominal model's evaluations: held values, diagnostics, a derivative,
+    and a zero command."""
+    return np.empty(EQ.N_HELD), np.empty(EQ.N_DIAG), np.empty(dr.x.shape[1]), np.zeros(7)
+
+
+@njit(cache=True)
 def indi_moments(obs, rows, o_angles, o_cmd, design, fresh, PR, dr, MEM, slosh, M):
     """INDI (thesis 6.3, :class:`~baselines.controllers.IndiController`) for every row of
     ``obs`` (n, n_obs): observation k is sub-env ``r = rows[k]`` on design point ``design[r]``
@@ -389,10 +396,7 @@ def indi_moments(obs, rows, o_angles, o_cmd, design, fresh, PR, dr, MEM, slosh, 
     ``fresh[r]`` starts its increment from the nominal trim moment of the measured attitude
     (and its allocator from a zero command). ``slosh``: None for rigid nominal plants, True
     with slosh states. The moments go to ``M``."""
-    H = np.empty(EQ.N_HELD)
-    D = np.empty(EQ.N_DIAG)
-    dx = np.empty(dr.x.shape[1])
-    u_zero = np.zeros(7)
+    H, D, dx, u_zero = _scratch(dr)
     for k in range(obs.shape[0]):
         r = rows[k]
         d = design[r]
@@ -432,10 +436,7 @@ def indi_moments(obs, rows, o_angles, o_cmd, design, fresh, PR, dr, MEM, slosh, 
 def ndi_moments(tss, obs, rows, o_angles, o_cmd, design, fresh, PR, dr, MEM, slosh, M):
     """NDI (6.1) or, ``tss`` True, NDI with time-scale separation (6.2) for every row (the
     arguments as :func:`indi_moments`; ``tss`` None or True, a compile-time switch)."""
-    H = np.empty(EQ.N_HELD)
-    D = np.empty(EQ.N_DIAG)
-    dx = np.empty(dr.x.shape[1])
-    u_zero = np.zeros(7)
+    H, D, dx, u_zero = _scratch(dr)
     for k in range(obs.shape[0]):
         r = rows[k]
         d = design[r]
@@ -457,10 +458,7 @@ def ndi_moments(tss, obs, rows, o_angles, o_cmd, design, fresh, PR, dr, MEM, slo
 def lqr_moments(fractions, obs, rows, o_angles, o_cmd, design, fresh, PR, dr, MEM, slosh, M):
     """The LQR (App. D.3) or, ``fractions`` True, the moment-fraction LQR (App. D.4) for every
     row (the arguments as :func:`indi_moments`; ``fractions`` None or True)."""
-    H = np.empty(EQ.N_HELD)
-    D = np.empty(EQ.N_DIAG)
-    dx = np.empty(dr.x.shape[1])
-    u_zero = np.zeros(7)
+    H, D, dx, u_zero = _scratch(dr)
     for k in range(obs.shape[0]):
         r = rows[k]
         d = design[r]

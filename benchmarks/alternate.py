@@ -23,9 +23,7 @@ import statistics
 import sys
 from pathlib import Path
 
-from side_by_side import run_in
-
-ROOT = Path(__file__).resolve().parents[1]
+from side_by_side import checkouts_of, run_in
 
 _CASES = {
     "slosh-serial": r"""
@@ -96,10 +94,7 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     if args.rounds < 1:
         raise SystemExit(f"--rounds must be >= 1, got {args.rounds}")
-    checkouts = {"this": ROOT, "reference": args.reference.resolve()}
-    for label, path in checkouts.items():
-        if not (path / "spaceplane_env").is_dir():
-            raise SystemExit(f"{label} checkout {path}: not a checkout of spaceplane_env")
+    checkouts = checkouts_of(args.reference)
     env = {} if args.threads is None else {"NUMBA_NUM_THREADS": str(args.threads)}
     for path in checkouts.values():  # warm-up: fill each checkout's numba cache
         run_in(path, ["-c", _CASES[args.case]], f"{args.case} warm-up", **env)

@@ -34,6 +34,15 @@ def run_in(checkout: Path, argv: list[str], what: str, **env_extra: str) -> str:
     return out.stdout
 
 
+def checkouts_of(reference: Path) -> dict[str, Path]:
+    """``{"this": this checkout, "reference": reference}``, both checked to be checkouts."""
+    checkouts = {"this": ROOT, "reference": reference.resolve()}
+    for label, path in checkouts.items():
+        if not (path / "spaceplane_env").is_dir():
+            raise SystemExit(f"{label} checkout {path}: not a checkout of spaceplane_env")
+    return checkouts
+
+
 def _run(checkout: Path, script: str, args: list[str]) -> str:
     return run_in(checkout, [str(checkout / "benchmarks" / script), *args], script)
 
@@ -49,10 +58,7 @@ def main(argv: list[str] | None = None) -> int:
     extra = [a for a in ns.args if a != "--"]
     if ns.rounds < 1:
         raise SystemExit(f"--rounds must be >= 1, got {ns.rounds}")
-    checkouts = {"this": ROOT, "reference": ns.reference.resolve()}
-    for label, path in checkouts.items():
-        if not (path / "spaceplane_env").is_dir():
-            raise SystemExit(f"{label} checkout {path}: not a checkout of spaceplane_env")
+    checkouts = checkouts_of(ns.reference)
     for name in ns.names:
         script = f"bench_{name}.py"
         for label, path in checkouts.items():
