@@ -1,6 +1,7 @@
 """Training throughput: the batched SB3 adapter against SB3's DummyVecEnv, side by side.
 
     .venv/bin/python benchmarks/bench_train.py [--envs 8 64 256] [--seconds 3] [--ppo-steps N]
+        [--ppo-rounds 2]
 
 Prints, in one run on one machine:
 
@@ -14,8 +15,10 @@ Prints, in one run on one machine:
    64 sub-envs of each, and on Pendulum-v1 with 8 envs as the reference, with where the time
    went: stepping the envs (``collect_rollouts``) against the gradient updates (``train``).
 
-Figures are best-of-blocks rates (each block ``--seconds`` long): a shared machine's load
-comes in bursts. Machines differ in speed by 3x or more: compare only figures of one run.
+Figures are best-of-blocks rates (each block ``--seconds`` long; the two sides' blocks
+interleaved, and the PPO cases run in turn ``--ppo-rounds`` times, best run shown): a shared
+machine's speed drifts and its load comes in bursts. Machines differ in speed by 3x or more:
+compare only figures of one run.
 """
 
 from __future__ import annotations
@@ -26,24 +29,28 @@ import time
 import numpy as np
 
 
-def _rate(venv, seconds: float, blocks: int = 3) -> float:
-    """Best env-steps/s over ``blocks`` blocks of about ``seconds`` each."""
-    n = venv.num_envs
-    rng = np.random.default_rng(0)
-    shape = (n,) + venv.action_space.shape
-    acts = [rng.uniform(-0.3, 0.3, shape).astype(np.float32) for _ in range(16)]
-    venv.reset()
-    for a in acts[:4]:
-        venv.step(a)
-    best = 0.0
+def _rates(venvs, seconds: float, blocks: int = 3) -> list[float]:
+    """Best env-steps/s of each VecEnv over ``blocks`` blocks of about ``seconds`` each, the
+    VecEnvs' blocks interleaved (one of each in turn), so that all see the same minutes of a
+    machine whose speed drifts."""
+    acts = []
+    for venv in venvs:
+        rng = np.random.default_rng(0)
+        shape = (venv.num_envs,) + venv.action_space.shape
+        acts.append([rng.uniform(-0.3, 0.3, shape).astype(np.float32) for _ in range(16)])
+        venv.reset()
+        for a in acts[-1][:4]:
+            venv.step(a)
+    best = [0.0] * len(venvs)
     for _ in range(blocks):
-        steps = 0
-        t0 = time.perf_counter()
-        while time.perf_counter() - t0 < seconds:
-            for a in acts:
-                venv.step(a)
-            steps += len(acts)
-        best = max(best, steps * n / (time.perf_counter() - t0))
+        for i, venv in enumerate(venvs):
+            steps = 0
+            t0 = time.perf_counter()
+            while time.perf_counter() - t0 < seconds:
+                for a in acts[i]:
+                    venv.step(a)
+                steps += len(acts[i])
+            best[i] = max(best[i], steps * venv.num_envs / (time.perf_counter() - t0))
     return best
 
 
@@ -83,9 +90,15 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument(
         "--ppo-steps", type=int, default=65536, help="PPO steps per measurement (65536)"
     )
+    parser.add_argument("--ppo-rounds", type=int, default=2, help="PPO runs per case (2)")
     args = parser.parse_args(argv)
-    if args.seconds <= 0 or any(n < 1 for n in args.envs) or args.ppo_steps < 1:
-        raise SystemExit("--seconds, --envs and --ppo-steps must be positive")
+    if (
+        args.seconds <= 0
+        or any(n < 1 for n in args.envs)
+        or args.ppo_steps < 1
+        or args.ppo_rounds < 1
+    ):
+        raise SystemExit("--seconds, --envs, --ppo-steps and --ppo-rounds must be positive")
 
     from stable_baselines3.common.env_util import make_vec_env as sb3_make_vec_env
 
@@ -97,8 +110,13 @@ def main(argv: list[str] | None = None) -> int:
     print("1. stepping the env alone [env-steps/s], TVCAttitude-v0, Mach 5-20")
     print(f"{'num_envs':>9} {'adapter':>12} {'DummyVecEnv':>12} {'ratio':>7}")
     for n in args.envs:
-        fast = _rate(make_vec_env(n, seed=0, **kw), args.seconds)
-        slow = _rate(sb3_make_vec_env(ENV_ID, n_envs=n, seed=0, env_kwargs=kw), args.seconds)
+        fast, slow = _rates(
+            [
+                make_vec_env(n, seed=0, **kw),
+                sb3_make_vec_env(ENV_ID, n_envs=n, seed=0, env_kwargs=kw),
+            ],
+            args.seconds,
+        )
         print(f"{n:>9} {fast:>12,.0f} {slow:>12,.0f} {fast / slow:>7.1f}")
 
     residual = {"base": "indi", "scale": 0.25, "penalty": 0.05}
@@ -106,10 +124,13 @@ def main(argv: list[str] | None = None) -> int:
     print("\n2. the residual training stack (faults, INDI + roll-tvc base, VecMonitor)")
     print(f"{'num_envs':>9} {'batched':>12} {'dummy':>12} {'ratio':>7}")
     for n in args.envs:
-        rates = [
-            _rate(train_vec_env(n, 0, ENV_ID, tkw, residual=residual, vec_env=kind), args.seconds)
-            for kind in ("batched", "dummy")
-        ]
+        rates = _rates(
+            [
+                train_vec_env(n, 0, ENV_ID, tkw, residual=residual, vec_env=kind)
+                for kind in ("batched", "dummy")
+            ],
+            args.seconds,
+        )
         print(f"{n:>9} {rates[0]:>12,.0f} {rates[1]:>12,.0f} {rates[0] / rates[1]:>7.1f}")
 
     print(f"\n3. PPO end to end, {args.ppo_steps} steps, n_steps 64, batch 1024, 4 epochs")
@@ -122,9 +143,16 @@ def main(argv: list[str] | None = None) -> int:
         ),
         ("Pendulum-v1 DummyVecEnv, 8 envs", lambda: sb3_make_vec_env("Pendulum-v1", n_envs=8)),
     ]
+    # the cases in turn, --ppo-rounds times; the best run of each is printed
+    best: dict[str, tuple[float, float, float]] = {}
+    for _ in range(args.ppo_rounds):
+        for name, make in cases:
+            run = _ppo_rate(make(), args.ppo_steps)
+            if name not in best or run[0] > best[name][0]:
+                best[name] = run
     rates = {}
-    for name, make in cases:
-        rate, collect, train = _ppo_rate(make(), args.ppo_steps)
+    for name, _ in cases:
+        rate, collect, train = best[name]
         rates[name] = rate
         print(f"{name:>34} {rate:>9,.0f} {collect:>10.1f} {train:>8.1f}")
     names = [c[0] for c in cases]
