@@ -50,11 +50,12 @@ class DesignRows(NamedTuple):
 
 
 @njit(cache=True)
-def _nominal_moments(dr, d, th, w, u, slosh, H, D, dx):
+def _nominal_moments(dr, d, th, w, u, slosh, H, D, dx, x):
     """The nominal plant of design point d at the measured angles and rates and command u:
     inertia about the COM into H (``H_J``), aerodynamic moment into D (``D_M_AERO``), as
-    NominalModel asks (``inertia_b`` at the trim command, ``aero_moment_b`` at zero)."""
-    x = dr.x[d].copy()
+    NominalModel asks (``inertia_b`` at the trim command, ``aero_moment_b`` at zero). ``x``:
+    scratch for the state."""
+    x[:] = dr.x[d]
     for a in range(3):
         x[X_ALPHA + a] = th[a]
         x[X_P + a] = w[a]
@@ -62,14 +63,18 @@ def _nominal_moments(dr, d, th, w, u, slosh, H, D, dx):
 
 
 @njit(cache=True)
-def _omega_ref(th, ref, kp):
-    """The outer loop of eq. 6.8: N(theta)^-1 Kp (theta_ref - theta) [rad/s]."""
+def _n_inverse_times(th, v):
+    """N(theta)^-1 v (eq. 5.21)."""
     sa, ca = math.sin(th[0]), math.cos(th[0])
     sb, cb = math.sin(th[1]), math.cos(th[1])
-    e0 = kp[0] * (ref[0] - th[0])
-    e1 = kp[1] * (ref[1] - th[1])
-    e2 = kp[2] * (ref[2] - th[2])
-    return (sa * e1 - cb * ca * e2, e0 - sb * e2, -ca * e1 - cb * sa * e2)
+    return (sa * v[1] - cb * ca * v[2], v[0] - sb * v[2], -ca * v[1] - cb * sa * v[2])
+
+
+@njit(cache=True)
+def _omega_ref(th, ref, kp):
+    """The outer loop of eq. 6.8: N(theta)^-1 Kp (theta_ref - theta) [rad/s]."""
+    e = (kp[0] * (ref[0] - th[0]), kp[1] * (ref[1] - th[1]), kp[2] * (ref[2] - th[2]))
+    return _n_inverse_times(th, e)
 
 
 @njit(cache=True)
@@ -272,9 +277,9 @@ def _attitude_matrix(th):
     if abs(cb) < 1e-6:
         raise ValueError("beta must stay away from +-90 deg")
     return (
-        -ca * sb / cb, cb / cb, -sa * sb / cb,
-        sa * cb / cb, 0.0 / cb, -ca * cb / cb,
-        -ca / cb, 0.0 / cb, -sa / cb,
+        -ca * sb / cb, 1.0, -sa * sb / cb,
+        sa * cb / cb, 0.0, -ca * cb / cb,
+        -ca / cb, 0.0, -sa / cb,
     )  # fmt: skip
 
 
@@ -286,14 +291,6 @@ def _n_times(th, w):
         n[3] * w[0] + n[4] * w[1] + n[5] * w[2],
         n[6] * w[0] + n[7] * w[1] + n[8] * w[2],
     )
-
-
-@njit(cache=True)
-def _n_inverse_times(th, v):
-    """N(theta)^-1 v (eq. 5.21)."""
-    sa, ca = math.sin(th[0]), math.cos(th[0])
-    sb, cb = math.sin(th[1]), math.cos(th[1])
-    return (sa * v[1] - cb * ca * v[2], v[0] - sb * v[2], -ca * v[1] - cb * sa * v[2])
 
 
 @njit(cache=True)
@@ -309,13 +306,9 @@ def _ndi_moment(p, H, th, w, ref, m_aero):
     h = 1e-6
     drift = [0.0, 0.0, 0.0]
     for c in range(3):
-        tp = (th[0] + (h if c == 0 else 0.0), th[1] + (h if c == 1 else 0.0), th[2])
-        tm = (th[0] - (h if c == 0 else 0.0), th[1] - (h if c == 1 else 0.0), th[2])
-        if c == 2:
-            tp = (th[0], th[1], th[2] + h)
-            tm = (th[0], th[1], th[2] - h)
-        fp = _n_times(tp, w)
-        fm = _n_times(tm, w)
+        d = (h if c == 0 else 0.0, h if c == 1 else 0.0, h if c == 2 else 0.0)
+        fp = _n_times((th[0] + d[0], th[1] + d[1], th[2] + d[2]), w)
+        fm = _n_times((th[0] - d[0], th[1] - d[1], th[2] - d[2]), w)
         for a in range(3):
             drift[a] += (fp[a] - fm[a]) / (2.0 * h) * th_dot[c]
     w_dot = _n_inverse_times(th, (v[0] - drift[0], v[1] - drift[1], v[2] - drift[2]))
@@ -384,8 +377,9 @@ def _start_row(fresh, r, mem):
 @njit(cache=True)
 def _scratch(dr):
     """Work arrays of the nominal model's evaluations: held values, diagnostics, a derivative,
-    and a zero command."""
-    return np.empty(EQ.N_HELD), np.empty(EQ.N_DIAG), np.empty(dr.x.shape[1]), np.zeros(7)
+    a state, and a zero command."""
+    nx = dr.x.shape[1]
+    return np.empty(EQ.N_HELD), np.empty(EQ.N_DIAG), np.empty(nx), np.empty(nx), np.zeros(7)
 
 
 @njit(cache=True)
@@ -396,7 +390,7 @@ def indi_moments(obs, rows, o_angles, o_cmd, design, fresh, PR, dr, MEM, slosh, 
     ``fresh[r]`` starts its increment from the nominal trim moment of the measured attitude
     (and its allocator from a zero command). ``slosh``: None for rigid nominal plants, True
     with slosh states. The moments go to ``M``."""
-    H, D, dx, u_zero = _scratch(dr)
+    H, D, dx, x, u_zero = _scratch(dr)
     for k in range(obs.shape[0]):
         r = rows[k]
         d = design[r]
@@ -406,10 +400,10 @@ def indi_moments(obs, rows, o_angles, o_cmd, design, fresh, PR, dr, MEM, slosh, 
         start = _start_row(fresh, r, mem)
         if start:
             # the nominal model's aerodynamic moment at zero command
-            _nominal_moments(dr, d, th, w, u_zero, slosh, H, D, dx)
+            _nominal_moments(dr, d, th, w, u_zero, slosh, H, D, dx, x)
             m_aero = (D[EQ.D_M_AERO], D[EQ.D_M_AERO + 1], D[EQ.D_M_AERO + 2])
         # the nominal inertia at the trim command
-        _nominal_moments(dr, d, th, w, dr.u[d], slosh, H, D, dx)
+        _nominal_moments(dr, d, th, w, dr.u[d], slosh, H, D, dx, x)
         if start:
             m0 = _gyro_less_aero(H, w, m_aero)
             for a in range(3):
@@ -436,16 +430,16 @@ def indi_moments(obs, rows, o_angles, o_cmd, design, fresh, PR, dr, MEM, slosh, 
 def ndi_moments(tss, obs, rows, o_angles, o_cmd, design, fresh, PR, dr, MEM, slosh, M):
     """NDI (6.1) or, ``tss`` True, NDI with time-scale separation (6.2) for every row (the
     arguments as :func:`indi_moments`; ``tss`` None or True, a compile-time switch)."""
-    H, D, dx, u_zero = _scratch(dr)
+    H, D, dx, x, u_zero = _scratch(dr)
     for k in range(obs.shape[0]):
         r = rows[k]
         d = design[r]
         p = PR[d]
         th, w, _, ref = _row_inputs(obs[k], o_angles, o_cmd)
         _start_row(fresh, r, MEM[r])
-        _nominal_moments(dr, d, th, w, u_zero, slosh, H, D, dx)
+        _nominal_moments(dr, d, th, w, u_zero, slosh, H, D, dx, x)
         m_aero = (D[EQ.D_M_AERO], D[EQ.D_M_AERO + 1], D[EQ.D_M_AERO + 2])
-        _nominal_moments(dr, d, th, w, dr.u[d], slosh, H, D, dx)
+        _nominal_moments(dr, d, th, w, dr.u[d], slosh, H, D, dx, x)
         if tss is None:
             m = _ndi_moment(p, H, th, w, ref, m_aero)
         else:
@@ -458,14 +452,14 @@ def ndi_moments(tss, obs, rows, o_angles, o_cmd, design, fresh, PR, dr, MEM, slo
 def lqr_moments(fractions, obs, rows, o_angles, o_cmd, design, fresh, PR, dr, MEM, slosh, M):
     """The LQR (App. D.3) or, ``fractions`` True, the moment-fraction LQR (App. D.4) for every
     row (the arguments as :func:`indi_moments`; ``fractions`` None or True)."""
-    H, D, dx, u_zero = _scratch(dr)
+    H, D, dx, x, u_zero = _scratch(dr)
     for k in range(obs.shape[0]):
         r = rows[k]
         d = design[r]
         th, w, _, ref = _row_inputs(obs[k], o_angles, o_cmd)
         _start_row(fresh, r, MEM[r])
         # the trim at the reference: minus the nominal aerodynamic moment there, at rest
-        _nominal_moments(dr, d, ref, (0.0, 0.0, 0.0), u_zero, slosh, H, D, dx)
+        _nominal_moments(dr, d, ref, (0.0, 0.0, 0.0), u_zero, slosh, H, D, dx, x)
         m_trim = (-D[EQ.D_M_AERO], -D[EQ.D_M_AERO + 1], -D[EQ.D_M_AERO + 2])
         m = _lqr_moment(PR[d], th, w, ref, m_trim, fractions is not None)
         for a in range(3):
@@ -490,9 +484,9 @@ def _gimbal_actions(p, u, out, k):
 
 
 @njit(cache=True)
-def _commanded(p, M, k):
-    """The allocator's input clip(eta) * moment_max_b, as Allocator.__call__ forms it."""
-    m_cmd = np.empty(3)
+def _commanded(p, M, k, m_cmd):
+    """The allocator's input clip(eta) * moment_max_b into ``m_cmd``, as Allocator.__call__
+    forms it."""
     for a in range(3):
         eta = min(max(M[k, a] / p[PR_MMAX + a], -1.0), 1.0)
         m_cmd[a] = eta * p[PR_MMAX + a]
@@ -504,10 +498,11 @@ def thesis_allocation(M, rows, design, PR, MEM, out):
     """The thesis assignment of every row's moment (gimbal actions as fractions of the
     limits into ``out``; the command kept in MEM)."""
     u = np.empty(7)
+    m_cmd = np.empty(3)
     for k in range(M.shape[0]):
         r = rows[k]
         p = PR[design[r]]
-        _thesis_allocate(p, _commanded(p, M, k), u)
+        _thesis_allocate(p, _commanded(p, M, k, m_cmd), u)
         for j in range(7):
             MEM[r, MEM_U_PREV + j] = u[j]
         _gimbal_actions(p, u, out, k)
@@ -518,13 +513,14 @@ def roll_tvc_allocation(M, rows, design, PR, MEM, iterations, reg, out):
     """The roll-capable assignment of every row's moment, from the row's previous command."""
     u = np.empty(7)
     wgt = np.empty(3)
+    m_cmd = np.empty(3)
     for k in range(M.shape[0]):
         r = rows[k]
         p = PR[design[r]]
         for a in range(3):
             wgt[a] = 1.0 / p[PR_MMAX + a]
         u_prev = MEM[r, MEM_U_PREV : MEM_U_PREV + 7]
-        _roll_tvc_allocate(p, wgt, _commanded(p, M, k), u_prev, iterations, reg, u)
+        _roll_tvc_allocate(p, wgt, _commanded(p, M, k, m_cmd), u_prev, iterations, reg, u)
         for j in range(7):
             MEM[r, MEM_U_PREV + j] = u[j]
         _gimbal_actions(p, u, out, k)

@@ -138,29 +138,18 @@ class ClassicPolicy:
     def _controller(self, i: int, mach: float):
         import copy
 
-        from baselines.simulate import make_controller
-
         while len(self._ctrl) <= i:
             self._ctrl.append(None)
             self._alloc.append(None)
             self._mach.append(float("nan"))
         key = round(float(mach), 6)
         if self._ctrl[i] is None or self._mach[i] != key:
-            model = self._model(key)
-            ck = (self.name, key, self.allocation, self.slosh, str(self.plant_config))
-            shareable = self.controller_config is None
-            proto = _PROTOTYPES.get(ck) if shareable else self._protos.get(key)
-            if proto is None:
-                # Gain design (e.g. the LQR's Riccati search) runs once per design point; each
-                # sub-env gets its own shallow copy with fresh memory.
-                proto = make_controller(self.name, model, self.controller_config)
-                if shareable:
-                    _PROTOTYPES[ck] = proto
-                else:
-                    self._protos[key] = proto
-            ctrl = copy.copy(proto)
+            # each sub-env gets its own shallow copy of the design point's controller, with
+            # fresh memory
+            ctrl = copy.copy(self._controller_proto(key))
             ctrl.reset()
             self._ctrl[i] = ctrl
+            model = self._model(key)
             self._alloc[i] = model.make_allocator() if self.action_mode == "gimbal" else None
             self._mach[i] = key
         return self._ctrl[i]
@@ -269,7 +258,7 @@ class ClassicPolicy:
         else:
             self._alloc_opts = (alloc.iterations, alloc.regularisation)
         plant = model.plant
-        from spaceplane_env.dynamics.layout import P_LAG_GAIN, P_RATE_LIMIT
+        from spaceplane_env.dynamics.plant import ideal_actuator
 
         P = plant.params
         self._design_list.append(
@@ -280,7 +269,7 @@ class ClassicPolicy:
                 plant.mass_table,
                 model.x_nom,
                 model.u_trim,
-                P[P_LAG_GAIN] == 1.0 and P[P_RATE_LIMIT] <= 0.0,
+                ideal_actuator(P),
             )
         )
         self._stack_designs()
@@ -312,7 +301,8 @@ class ClassicPolicy:
         )
 
     def _controller_proto(self, mach: float):
-        """The designed controller of design point ``mach`` (shared, never stepped)."""
+        """The designed controller of design point ``mach`` (shared, never stepped): the gain
+        design (e.g. the LQR's Riccati search) runs once per design point."""
         from baselines.simulate import make_controller
 
         ck = (self.name, mach, self.allocation, self.slosh, str(self.plant_config))

@@ -90,7 +90,6 @@ class ResidualVecEnv(VecEnvWrapper):
                 pol.predict(obs[rows], episode_start=np.ones(rows.size, bool), rows=rows)[0],
                 np.float32,
             )
-            base_final = base_final.copy()
             base_final[rows] = start
         self._base = base_final
         if self.residual.penalty > 0.0:

@@ -165,6 +165,12 @@ def _check_propellant(x, P) -> None:
             )
 
 
+def ideal_actuator(P) -> bool:
+    """Whether parameter row ``P`` has the ideal actuator (no lag, no rate limit): the gimbal
+    angles that act are then the saturated (or stuck) targets of the command."""
+    return bool(P[P_LAG_GAIN] == 1.0 and P[P_RATE_LIMIT] <= 0.0)
+
+
 def _diag(plant, x, u, P=None):
     x = _check_vector(x, "x", plant.n_x, _STATE_NAMES)
     u = _check_vector(np.zeros(N_CONTROL) if u is None else u, "u", N_CONTROL, _CONTROL_NAMES)
@@ -172,7 +178,7 @@ def _diag(plant, x, u, P=None):
     dx = np.empty(plant.n_x)
     D = np.empty(equations.N_DIAG)
     H = np.empty(equations.N_HELD)
-    ideal = P[P_LAG_GAIN] == 1.0 and P[P_RATE_LIMIT] <= 0.0
+    ideal = ideal_actuator(P)
     slosh = None if x.shape[0] == N_RIGID else True
     equations.evaluate(x, u, P, plant.aero_table, plant.mass_table, ideal, dx, D, H, slosh)
     return dx, D, H
@@ -485,7 +491,7 @@ class Plant:
     def applied_gimbal(self, x, u) -> np.ndarray:
         """Gimbal angles (6,) [rad] that act at ``x`` under command ``u`` (see derivative)."""
         P = self.params
-        ideal = P[P_LAG_GAIN] == 1.0 and P[P_RATE_LIMIT] <= 0.0
+        ideal = ideal_actuator(P)
         g = np.asarray(x, dtype=float)[X_GIMBAL : X_GIMBAL + 6].copy()
         if ideal:
             u = np.ascontiguousarray(u, dtype=np.float64)
@@ -637,6 +643,7 @@ __all__ = [
     "Plant",
     "aero_table",
     "build_param_row",
+    "ideal_actuator",
     "stack_plants",
 ]
 
