@@ -16,5 +16,6 @@ if [[ ! -f $stamp ]]; then
     rm -f .venv/.bootstrap-*
     touch "$stamp"
 fi
-# Compile the kernels a first run needs into numba's cache (a line per step, with its time).
-.venv/bin/spaceplane warm-up
+# Compile the kernels a first run needs into numba's cache (a line per step, with its time);
+# arguments go to the warm-up (the test command passes --all: the suite steps every path).
+.venv/bin/spaceplane warm-up "$@"

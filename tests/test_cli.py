@@ -33,6 +33,11 @@ def test_warm_up_prints_a_line_per_step(capsys):
     assert "warm-up done in" in out
 
 
+def test_warm_up_names_a_bad_jobs_count(capsys):
+    assert main(["warm-up", "--all", "--jobs", "0"]) == 2
+    assert "--jobs must be >= 1, got 0" in capsys.readouterr().err
+
+
 def test_error_line_names_the_sub_command(capsys):
     """``evaluate`` has its own --command option; the error line still names the sub-command."""
     assert main(["evaluate", "--command", "alpha=1", "--mach", "25"]) == 2

@@ -86,14 +86,12 @@ def slosh_rhs_lanes(n_modes, n_lanes, M, S, Q, A, T, shared):
     normal, and :func:`lane_shared_sums` must have filled the modes' sums. A few lanes run
     its statements one lane at a time.
     """
-    if n_lanes >= LANES_VECTOR_MIN:
-        if shared:
-            _lanes_body(n_modes, 0, n_lanes, M, S, Q, A, True)
-        else:
-            _lanes_body(n_modes, 0, n_lanes, M, S, Q, A, None)
-    elif shared:
-        for l in range(n_lanes):
-            _lanes_body(n_modes, l, l + 1, M, S, Q, A, True)
+    if shared:
+        # every group size through one copy of the shared-plane body (a copy per call site
+        # costs a third of the lockstep compile; the one-lane loops would gain little here)
+        _lanes_body(n_modes, 0, n_lanes, M, S, Q, A, True)
+    elif n_lanes >= LANES_VECTOR_MIN:
+        _lanes_body(n_modes, 0, n_lanes, M, S, Q, A, None)
     else:
         # a few lanes: each through _coupled_core on a contiguous copy of its column, the
         # same statements in the same order with the sums in registers (the vector loops
