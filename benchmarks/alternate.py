@@ -27,63 +27,38 @@ from pathlib import Path
 
 from side_by_side import checkouts_of, run_in
 
+# The slosh batch kernel on 256 vehicles at Mach 15, through the driver named DRIVER.
+_SLOSH_BATCH = r"""
+import time, numpy as np
+try:
+    from spaceplane_env.dynamics import batch as B
+except ImportError:  # before the plant was split into layers
+    from spaceplane_env.dynamics import kernel as B
+from spaceplane_env.dynamics import Plant
+try:
+    from spaceplane_env.dynamics.layout import N_AUX
+except ImportError:
+    from spaceplane_env.dynamics.kernel import N_AUX
+p = Plant.from_config(15.0, slosh=True)
+n = 256
+X = np.tile(p.initial_state(), (n, 1)); U = np.zeros((n, 7))
+P = p.batch_params(n); AT, MT = p._tables(n); IDX = np.zeros(n, np.int64)
+XO = np.empty_like(X); AUX = np.empty((n, N_AUX)); X0 = X.copy()
+B.DRIVER(X, U, P, AT, MT, IDX, XO, AUX)
+best = cpu = 0.0
+for _ in range(9):
+    t0 = time.perf_counter(); c0 = time.process_time()
+    for _ in range(10):
+        B.DRIVER(X, U, P, AT, MT, IDX, XO, AUX)
+        X[:] = XO
+    X[:] = X0
+    best = max(best, 10 * n / (time.perf_counter() - t0))
+    cpu = max(cpu, 10 * n / (time.process_time() - c0))
+print(f"{best:.0f} {cpu:.0f}")
+"""
 _CASES = {
-    "slosh-serial": r"""
-import time, numpy as np
-try:
-    from spaceplane_env.dynamics import batch as B
-except ImportError:  # before the plant was split into layers
-    from spaceplane_env.dynamics import kernel as B
-from spaceplane_env.dynamics import Plant
-try:
-    from spaceplane_env.dynamics.layout import N_AUX
-except ImportError:
-    from spaceplane_env.dynamics.kernel import N_AUX
-p = Plant.from_config(15.0, slosh=True)
-n = 256
-X = np.tile(p.initial_state(), (n, 1)); U = np.zeros((n, 7))
-P = p.batch_params(n); AT, MT = p._tables(n); IDX = np.zeros(n, np.int64)
-XO = np.empty_like(X); AUX = np.empty((n, N_AUX)); X0 = X.copy()
-B.step_batch_indexed_serial(X, U, P, AT, MT, IDX, XO, AUX)
-best = cpu = 0.0
-for _ in range(9):
-    t0 = time.perf_counter(); c0 = time.process_time()
-    for _ in range(10):
-        B.step_batch_indexed_serial(X, U, P, AT, MT, IDX, XO, AUX)
-        X[:] = XO
-    X[:] = X0
-    best = max(best, 10 * n / (time.perf_counter() - t0))
-    cpu = max(cpu, 10 * n / (time.process_time() - c0))
-print(f"{best:.0f} {cpu:.0f}")
-""",
-    "slosh-prange": r"""
-import time, numpy as np
-try:
-    from spaceplane_env.dynamics import batch as B
-except ImportError:  # before the plant was split into layers
-    from spaceplane_env.dynamics import kernel as B
-from spaceplane_env.dynamics import Plant
-try:
-    from spaceplane_env.dynamics.layout import N_AUX
-except ImportError:
-    from spaceplane_env.dynamics.kernel import N_AUX
-p = Plant.from_config(15.0, slosh=True)
-n = 256
-X = np.tile(p.initial_state(), (n, 1)); U = np.zeros((n, 7))
-P = p.batch_params(n); AT, MT = p._tables(n); IDX = np.zeros(n, np.int64)
-XO = np.empty_like(X); AUX = np.empty((n, N_AUX)); X0 = X.copy()
-B.step_batch_indexed_parallel(X, U, P, AT, MT, IDX, XO, AUX)
-best = cpu = 0.0
-for _ in range(9):
-    t0 = time.perf_counter(); c0 = time.process_time()
-    for _ in range(10):
-        B.step_batch_indexed_parallel(X, U, P, AT, MT, IDX, XO, AUX)
-        X[:] = XO
-    X[:] = X0
-    best = max(best, 10 * n / (time.perf_counter() - t0))
-    cpu = max(cpu, 10 * n / (time.process_time() - c0))
-print(f"{best:.0f} {cpu:.0f}")
-""",
+    "slosh-serial": _SLOSH_BATCH.replace("DRIVER", "step_batch_indexed_serial"),
+    "slosh-prange": _SLOSH_BATCH.replace("DRIVER", "step_batch_indexed_parallel"),
     "lockstep-env": r"""
 import time, numpy as np
 from spaceplane_env.envs import TVCAttitudeVectorEnv
