@@ -28,38 +28,24 @@ from side_by_side import run_in
 
 ROOT = Path(__file__).resolve().parents[1]
 
-# Runs in the child interpreter; prints one JSON line.
+# Runs in the child interpreter (BENCH: this script's folder, for compile_events); prints one
+# JSON line.
 _CHILD = r"""
-import collections, json, sys, time
+import json, sys, time
 t0 = time.perf_counter()
-from numba.core import event
-own = collections.defaultdict(float)
-stack = []
-phase = ["import"]
-by_phase = collections.defaultdict(float)
-class Listener(event.Listener):
-    def on_start(self, ev):
-        stack.append([time.perf_counter(), 0.0])
-    def on_end(self, ev):
-        start, nested = stack.pop()
-        dur = time.perf_counter() - start
-        f = ev.data["dispatcher"].py_func
-        own[f.__module__ + "." + f.__qualname__] += dur - nested
-        if stack:
-            stack[-1][1] += dur
-        else:
-            by_phase[phase[0]] += dur
-event.register("numba:compile", Listener())
+sys.path.insert(0, BENCH)
+from compile_events import CompileRecorder
+rec = CompileRecorder.install()
 import gymnasium as gym
 import spaceplane_env  # noqa: F401
 from baselines.policies import make_policy
-t1 = time.perf_counter(); phase[0] = "make+reset"
+t1 = time.perf_counter(); rec.phase = "make+reset"
 env = gym.make("spaceplane_env/TVCAttitude-v0", mach=15.0, slosh=SLOSH)
 obs, _ = env.reset(seed=0)
-t2 = time.perf_counter(); phase[0] = "policy"
+t2 = time.perf_counter(); rec.phase = "policy"
 policy = make_policy("indi", env)
 action, _ = policy.predict(obs)
-t3 = time.perf_counter(); phase[0] = "first step"
+t3 = time.perf_counter(); rec.phase = "first step"
 env.step(action)
 t4 = time.perf_counter()
 phases = {"import": t1 - t0, "make+reset": t2 - t1, "policy": t3 - t2, "first step": t4 - t3}
@@ -67,15 +53,15 @@ if LOCKSTEP:
     # the plant's lockstep batch of slosh vehicles (the lane code), after the env step
     import numpy as np
     from spaceplane_env.dynamics import Plant
-    phase[0] = "lockstep batch"
+    rec.phase = "lockstep batch"
     p = Plant.from_config(15.0, slosh=True)
     p.step_batch(np.tile(p.initial_state(), (5, 1)), np.zeros((5, 7)))
     phases["lockstep batch"] = time.perf_counter() - t4
 phases["total"] = time.perf_counter() - t0
 print(json.dumps({
     "phases": phases,
-    "compile": dict(by_phase),
-    "own": sorted(own.items(), key=lambda kv: -kv[1]),
+    "compile": dict(rec.by_phase),
+    "own": rec.own_by_function(),
 }))
 """
 
@@ -83,7 +69,11 @@ print(json.dumps({
 def measure(checkout: Path, slosh: bool, lockstep: bool = False) -> dict:
     """One cold measurement of ``checkout`` in a fresh interpreter and an empty numba cache."""
     with tempfile.TemporaryDirectory(prefix="numba-cold-") as cache:
-        code = _CHILD.replace("SLOSH", repr(bool(slosh))).replace("LOCKSTEP", repr(lockstep))
+        code = (
+            _CHILD.replace("BENCH", repr(str(Path(__file__).resolve().parent)))
+            .replace("SLOSH", repr(bool(slosh)))
+            .replace("LOCKSTEP", repr(lockstep))
+        )
         out = run_in(checkout, ["-c", code], "the cold run", NUMBA_CACHE_DIR=cache)
     return json.loads(out.strip().splitlines()[-1])
 

@@ -64,23 +64,30 @@ def _batched_policies() -> None:
         venv.close()
 
 
-#: (what the line says, the function, its keyword arguments, its group): the order of the
-#: lines of a one-process run. The steps of a group share most of their kernels and run one
-#: after the other in one process; groups are independent and may run at once.
+#: (what the line says, the function, its keyword arguments, its group, the option that asks
+#: for it: None for every warm-up, "slosh" for --slosh or --all, "all" for --all only), in
+#: the order of the lines of a one-process run. The steps of a group share most of their
+#: kernels and run one after the other in one process; groups are independent and may run at
+#: once.
 STEPS = (
-    ("plant, trim and the env step (rigid)", _env_step, {}, "rigid"),
-    ("the vector env step (rigid)", _vector_step, {}, "rigid"),
-    ("the env step with slosh", _env_step, {"slosh": True}, "rigid"),
+    ("plant, trim and the env step (rigid)", _env_step, {}, "rigid", None),
+    ("the vector env step (rigid)", _vector_step, {}, "rigid", None),
+    ("the env step with slosh", _env_step, {"slosh": True}, "rigid", "slosh"),
     (
         "the vector env's lockstep slosh step",
         _vector_step,
         {"slosh": True, "slosh_lockstep": True},
         "lockstep",
+        "slosh",
     ),
-    ("the batched classic policies (training's residual bases)", _batched_policies, {}, "rigid"),
+    (
+        "the batched classic policies (training's residual bases)",
+        _batched_policies,
+        {},
+        "rigid",
+        "all",
+    ),
 )
-_SLOSH = ("the env step with slosh", "the vector env's lockstep slosh step")
-_ALL = _SLOSH + ("the batched classic policies (training's residual bases)",)
 
 
 def _run_steps(indices: list[int]) -> list[tuple[int, float]]:
@@ -88,7 +95,7 @@ def _run_steps(indices: list[int]) -> list[tuple[int, float]]:
     process: a module-level function)."""
     times = []
     for index in indices:
-        _, fn, kwargs, _ = STEPS[index]
+        _, fn, kwargs, _, _ = STEPS[index]
         t0 = time.perf_counter()
         fn(**kwargs)
         times.append((index, time.perf_counter() - t0))
@@ -99,8 +106,8 @@ def run(args: argparse.Namespace) -> int:
     if args.jobs is not None and args.jobs < 1:
         raise ValueError(f"--jobs must be >= 1, got {args.jobs}")
     t_all = time.perf_counter()
-    extra = _ALL if args.all else _SLOSH if args.slosh else ()
-    chosen = [k for k, step in enumerate(STEPS) if step[0] in extra or step[0] not in _ALL]
+    wanted = {None, "slosh", "all"} if args.all else {None, "slosh"} if args.slosh else {None}
+    chosen = [k for k, step in enumerate(STEPS) if step[4] in wanted]
     groups: dict[str, list[int]] = {}
     for k in chosen:
         groups.setdefault(STEPS[k][3], []).append(k)

@@ -31,7 +31,7 @@ from .vec3 import add_sym, cross3, sub_outer
 # scalar remainder, so with it a vehicle's last bits depended on its column for some mode
 # layouts. The price is a few per cent of a slosh batch's speed (docs/history.md).
 _FAST_LANES = {"arcp", "nsz", "afn"}
-# Fewer lanes than this run one at a time (see slosh_rhs_lanes).
+# Fewer lanes than this run one at a time (see slosh_rhs_lanes; the general form only).
 LANES_VECTOR_MIN = 8
 
 # Structure-of-arrays layout of slosh_rhs_lanes: LANES columns (vehicles), one row per quantity.
@@ -83,8 +83,9 @@ def slosh_rhs_lanes(n_modes, n_lanes, M, S, Q, A, T, shared):
     ``shared`` True: every lane's modes share one slosh plane (the same directions e1, e2 in
     every mode of a lane, bit for bit: :func:`modes_share_plane`), and the shared-plane form
     of the solve runs (:func:`_lanes_body`); ``LR_UX`` .. ``LR_UZ`` then hold the plane's
-    normal, and :func:`lane_shared_sums` must have filled the modes' sums. A few lanes run
-    its statements one lane at a time.
+    normal, and :func:`lane_shared_sums` must have filled the modes' sums. It runs as one
+    vector pass for any number of lanes; the general form runs fewer than
+    ``LANES_VECTOR_MIN`` lanes one at a time through :func:`_coupled_core`.
     """
     if shared:
         # every group size through one copy of the shared-plane body (a copy per call site
