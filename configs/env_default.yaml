@@ -47,3 +47,18 @@ termination:
 accommodation:
   margin: 0.1
   shutdown_delay_s: 0.2
+
+# TVCAttitude-v1's sensors (v0 reads none of this). The angular acceleration is derived from the
+# rate gyro, sampled at every integration substep: a second-order Butterworth low-pass at
+# gyro_filter_hz, then a backward difference (spaceplane_env/envs/_sensors.py; group delay
+# sqrt(2) / (2 pi f_c) + half a sample: 20 ms at 15 Hz).
+sensors:
+  gyro_filter_hz: 15.0
+
+# TVCAttitude-v1's engine cutoff (action_mode "gimbal_cutoff"): a cut engine's thrust decays as
+# exp(-t / tail_off_tau_s) from the start of the control step that commands it (each step
+# holds the mean over the step) and is zero from the first step whose mean falls below
+# off_below of nominal; a cut is irreversible within the episode.
+engine_cutoff:
+  tail_off_tau_s: 0.1
+  off_below: 0.01

@@ -26,6 +26,20 @@ the thesis ignores. :class:`SuccessEnvelope` holds the numbers (defaults below, 
 * the off-axis angles stay within 0.5 deg of their commanded values;
 * control not lost (:class:`LossOfControlBounds`).
 
+Recovery criterion (TVCAttitude-v1, faults that strike after the command step). The envelope
+above judges a response from its step; a fault at ``t_f`` after it disturbs a response that
+may have settled already. :class:`RecoveryCriterion` then replaces the settling and shape
+bounds (defaults overridable in ``configs/controllers.yaml``, ``recovery``):
+
+* before ``t_f``: overshoot, counter-motion and off-axis bounds of the envelope;
+* after ``t_f``: the commanded angle within 1 deg of its command and the off-axis angles
+  within 1 deg of theirs, and back inside the 2 % band for good within 3 s of the onset;
+* the response in the 2 % band for good by ``max(t_step + 5 s, t_f + 3 s)``;
+* control not lost.
+
+``recovery_time`` is the time from the onset to the last exit from the band (0 when the
+response never leaves it after the onset).
+
 Loss of control (:func:`lost_control`) is declared when any state is not finite, when an
 aerodynamic angle departs from its command by more than 10 deg, or when a body rate exceeds
 20 deg/s; these are far outside any response the thesis reports (rates below 1 deg/s).
@@ -39,6 +53,7 @@ import numpy as np
 
 __all__ = [
     "LossOfControlBounds",
+    "RecoveryCriterion",
     "StepMetrics",
     "SuccessEnvelope",
     "episode_metrics",
@@ -122,6 +137,35 @@ class SuccessEnvelope:
                 angle_error_rad=float(np.deg2rad(loss.get("angle_error_deg", 10.0))),
                 rate_radps=float(np.deg2rad(loss.get("rate_degps", 20.0))),
             ),
+        )
+
+
+@dataclass(frozen=True)
+class RecoveryCriterion:
+    """When a response hit by a fault after its step counts as recovered (module docstring).
+
+    recovery_time_s: largest time from the onset to the last exit from the settling band [s];
+    deviation_rad: largest |angle - command| of the commanded angle after the onset [rad];
+    off_axis_rad: largest deviation of the other angles after the onset [rad].
+    """
+
+    recovery_time_s: float = 3.0
+    deviation_rad: float = float(np.deg2rad(1.0))
+    off_axis_rad: float = float(np.deg2rad(1.0))
+
+    def __post_init__(self) -> None:
+        for name in ("recovery_time_s", "deviation_rad", "off_axis_rad"):
+            value = getattr(self, name)
+            if not (np.isfinite(value) and value > 0.0):
+                raise ValueError(f"{name} must be finite and > 0, got {value}")
+
+    @classmethod
+    def from_dict(cls, d: dict) -> RecoveryCriterion:
+        """Build from a config mapping with angles in degrees."""
+        return cls(
+            recovery_time_s=float(d.get("recovery_time_s", 3.0)),
+            deviation_rad=float(np.deg2rad(d.get("deviation_deg", 1.0))),
+            off_axis_rad=float(np.deg2rad(d.get("off_axis_deg", 1.0))),
         )
 
 
@@ -250,6 +294,8 @@ def episode_metrics(
     gimbal_trim_rad: np.ndarray | None = None,
     envelope: SuccessEnvelope | None = None,
     t_step_s: float = 0.0,
+    fault_onset_s: float | None = None,
+    recovery: RecoveryCriterion | None = None,
 ) -> dict:
     """All metrics of one step-command episode, as a JSON-friendly dict.
 
@@ -265,6 +311,12 @@ def episode_metrics(
     ``int_psi_deg_s`` (per engine, deg s), ``max_gimbal_deg``, ``saturation_fraction`` (fraction
     of samples with a gimbal within 1e-3 deg of its limit or |eta| >= 1), ``off_axis_max_deg``,
     ``lost_control``, ``success``.
+
+    fault_onset_s: the first onset of a fault after the step [s] (None: none, or every fault
+    struck by the step): ``success`` is then judged by ``recovery`` (a
+    :class:`RecoveryCriterion`, default one), and the keys ``fault_onset_s``,
+    ``recovery_time``, ``post_fault_deviation_deg``, ``post_fault_off_axis_deg`` and
+    ``recovered`` are added.
     """
     if axis not in (0, 1, 2):
         raise ValueError(f"axis must be 0, 1 or 2, got {axis}")
@@ -309,6 +361,11 @@ def episode_metrics(
     off_dev = float(np.max(err[:, off])) if np.all(np.isfinite(err)) else float("inf")
     out["off_axis_max_deg"] = float(np.rad2deg(off_dev))
     out["lost_control"] = bool(lost)
+    if fault_onset_s is not None and fault_onset_s > t_step_s:
+        out.update(
+            _recovery(t, th, tc, axis, y0, float(fault_onset_s), t_step_s, env, recovery, lost)
+        )
+        return out
     out["success"] = bool(
         not lost
         and sm.settling_time <= env.settling_time_s
@@ -317,3 +374,58 @@ def episode_metrics(
         and off_dev <= env.off_axis_rad
     )
     return out
+
+
+def _recovery(t, th, tc, axis, y0, t_f, t_step, env, crit, lost) -> dict:
+    """The recovery keys of :func:`episode_metrics` for a fault at ``t_f`` after the step."""
+    crit = RecoveryCriterion() if crit is None else crit
+    if not np.all(np.isfinite(th)):
+        inf = float("inf")
+        return dict(
+            fault_onset_s=t_f,
+            recovery_time=inf,
+            post_fault_deviation_deg=inf,
+            post_fault_off_axis_deg=inf,
+            recovered=False,
+            success=False,
+        )
+    y_cmd = float(tc[-1, axis])
+    step = y_cmd - y0
+    yn = (th[:, axis] - y0) / step
+    off = [k for k in range(3) if k != axis]
+    err = np.abs(tc - th)
+    pre = (t >= t_step) & (t < t_f)
+    post = t >= t_f
+    pre_ok = True
+    if pre.any():
+        pre_ok = (
+            max(0.0, float(yn[pre].max()) - 1.0) <= env.overshoot_max
+            and max(0.0, -float(yn[pre].min())) <= env.undershoot_max
+            and float(err[pre][:, off].max()) <= env.off_axis_rad
+        )
+    # settled from the first sample after the last one outside the band (inf: never)
+    outside = np.flatnonzero(np.abs(yn - 1.0) > env.settling_band)
+    if outside.size == 0:
+        settled_at, recovery_time = float(t[0]), 0.0
+    elif outside[-1] == t.size - 1:
+        settled_at = recovery_time = float("inf")
+    else:
+        settled_at = float(t[outside[-1] + 1])
+        recovery_time = max(0.0, settled_at - t_f) if t[outside[-1]] >= t_f else 0.0
+    dev = float(err[post, axis].max()) if post.any() else 0.0
+    off_dev = float(err[post][:, off].max()) if post.any() else 0.0
+    recovered = bool(
+        not lost
+        and recovery_time <= crit.recovery_time_s
+        and dev <= crit.deviation_rad
+        and off_dev <= crit.off_axis_rad
+    )
+    settles = settled_at <= max(t_step + env.settling_time_s, t_f + crit.recovery_time_s)
+    return dict(
+        fault_onset_s=t_f,
+        recovery_time=recovery_time,
+        post_fault_deviation_deg=float(np.rad2deg(dev)),
+        post_fault_off_axis_deg=float(np.rad2deg(off_dev)),
+        recovered=recovered,
+        success=bool(recovered and pre_ok and settles),
+    )

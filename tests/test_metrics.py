@@ -136,3 +136,58 @@ def test_envelope_validation_and_config():
     env = SuccessEnvelope.from_dict({"settling_time_s": 4.0, "off_axis_deg": 1.0})
     assert env.settling_time_s == 4.0
     assert env.off_axis_rad == pytest.approx(np.deg2rad(1.0))
+
+
+def _late_fault_record(kick_deg, decay_s, onset_s=6.0, n=2001, t_end=10.0):
+    """A 1 deg alpha step settled by ~3 s (first order, tau 0.5 s), then a fault at ``onset_s``
+    kicks it by ``kick_deg`` which decays as exp(-(t - onset) / decay_s)."""
+    t = np.linspace(0.0, t_end, n)
+    step = np.deg2rad(1.0)
+    y = step * first_order(t, 0.5)
+    after = t >= onset_s
+    y[after] += np.deg2rad(kick_deg) * np.exp(-(t[after] - onset_s) / decay_s)
+    th = np.zeros((n, 3))
+    th[:, 0] = y
+    tc = np.zeros((n, 3))
+    tc[:, 0] = step
+    z3 = np.zeros((n, 3))
+    return t, th, tc, z3, np.zeros((n, 7))
+
+
+def test_recovery_criterion_closed_form():
+    """A kick of k deg decaying with time constant T re-enters the 2 % band (0.02 deg) at
+    T ln(k / 0.02) after the onset: recovered when that is <= 3 s and k <= 1 deg."""
+    from spaceplane_env.metrics import RecoveryCriterion
+
+    for kick, decay in ((0.5, 0.5), (0.5, 1.2), (1.5, 0.3), (0.01, 1.0)):
+        t, th, tc, om, u = _late_fault_record(kick, decay)
+        m = episode_metrics(t, th, tc, om, om, u, axis=0, fault_onset_s=6.0)
+        t_rec = decay * np.log(kick / 0.02) if kick > 0.02 else 0.0
+        assert m["recovery_time"] == pytest.approx(t_rec, abs=0.01)
+        assert m["post_fault_deviation_deg"] == pytest.approx(kick, rel=1e-3)
+        assert m["recovered"] == (t_rec <= 3.0 and kick <= 1.0)
+        assert m["success"] == m["recovered"]
+    # without the onset, the same record is judged by the envelope (the kick ends after 5 s:
+    # the response leaves the band and settling fails)
+    t, th, tc, om, u = _late_fault_record(0.5, 0.5)
+    assert not episode_metrics(t, th, tc, om, om, u, axis=0)["success"]
+    # a stricter criterion, and a bad one
+    m = episode_metrics(
+        t, th, tc, om, om, u, axis=0, fault_onset_s=6.0, recovery=RecoveryCriterion(1.0)
+    )
+    assert not m["recovered"]  # 0.5 ln 25 = 1.6 s > 1 s
+    with pytest.raises(ValueError, match="recovery_time_s"):
+        RecoveryCriterion(recovery_time_s=0.0)
+
+
+def test_recovery_off_axis_and_early_onset():
+    """Off-axis motion after the onset beyond 1 deg fails; a fault during the step response
+    (onset 1 s) must still let it settle by max(5 s, onset + 3 s)."""
+    t, th, tc, om, u = _late_fault_record(0.3, 0.3)
+    th[t >= 6.0, 1] = np.deg2rad(1.2)
+    m = episode_metrics(t, th, tc, om, om, u, axis=0, fault_onset_s=6.0)
+    assert m["post_fault_off_axis_deg"] == pytest.approx(1.2)
+    assert not m["recovered"] and not m["success"]
+    t, th, tc, om, u = _late_fault_record(0.3, 0.3, onset_s=1.0)
+    m = episode_metrics(t, th, tc, om, om, u, axis=0, fault_onset_s=1.0)
+    assert m["success"]

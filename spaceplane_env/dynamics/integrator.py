@@ -43,11 +43,13 @@ from .layout import (
     A_AERO_OOR,
     A_COM,
     A_FSPEC,
+    A_GYRO,
     A_INCL,
     A_MASS,
     A_MOMENT,
     A_OMEGA_DOT,
     A_STATUS,
+    N_GYRO_SAMPLES,
     P_BETA_LIMIT,
     P_DT,
     P_MASS_UPDATE,
@@ -137,6 +139,24 @@ def substep_actuators(xo, u, P, H, xt, first):
 
 
 @njit(cache=True, inline="always")
+def gyro_sample(aux, s, xo):
+    """The body rates after substep ``s`` into the gyro slots of ``aux`` (layout A_GYRO)."""
+    if s < N_GYRO_SAMPLES:
+        for i in range(3):
+            aux[A_GYRO + 3 * s + i] = xo[X_P + i]
+
+
+@njit(cache=True, inline="always")
+def gyro_fill(aux, done, xo):
+    """The gyro slots from ``done`` on (substeps that did not run: the step ran fewer
+    substeps than there are slots, or an invalid state stopped it) repeat the rates of
+    ``xo``, the state the step ends with."""
+    for s in range(done, N_GYRO_SAMPLES):
+        for i in range(3):
+            aux[A_GYRO + 3 * s + i] = xo[X_P + i]
+
+
+@njit(cache=True, inline="always")
 def write_aux(aux, status, K, H, D):
     """The end-of-step diagnostics: status, specific force, angular acceleration (``K[0]``),
     moment, COM, mass, liquid inclination and the aero table's out-of-range flag."""
@@ -192,6 +212,7 @@ def _advance_one(x, u, P, AT, MT, xo, aux, K, H, D, W0):
     # sine and cosine of alpha and beta at the step's start: every later evaluation in the step
     # is near it (see _sincos_near)
     _trig_base(xo, H)
+    n_gyro = 0
     if status == STATUS_OK:
         for _s in range(nsub):
             bmax = 0.0
@@ -230,6 +251,9 @@ def _advance_one(x, u, P, AT, MT, xo, aux, K, H, D, W0):
                 break
             for i in range(n):
                 xo[i] = xt[i]
+            gyro_sample(aux, _s, xo)
+            n_gyro = _s + 1
+    gyro_fill(aux, min(n_gyro, N_GYRO_SAMPLES), xo)
     # end-of-step diagnostics (the INDI sensor's angular acceleration, the specific force);
     # the gimbal angles last moved at the start of a substep, where the directions in H were
     # recomputed, so they are current unless no substep ran

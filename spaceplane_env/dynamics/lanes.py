@@ -70,6 +70,8 @@ from .integrator import (
     B6,
     _advance_one,
     _state_status,
+    gyro_fill,
+    gyro_sample,
     keep_alive,
     substep_actuators,
     write_aux,
@@ -677,6 +679,8 @@ def _advance_lanes(X, U, P, AT, MT, XO, AUX, rows, mrow, nl, WS, wsz, ls, ints, 
         nsub[l] = int(p[L.P_NSUB])
         if status[l] == L.STATUS_OK and nsub[l] > ns_max:
             ns_max = nsub[l]
+        if status[l] != L.STATUS_OK:
+            gyro_fill(row1(AUX, b), 0, xo)
     for i in range(14 * nm):
         for l in range(nl):
             LM[_ix(i, l)] = WS[l * wsz + wo + i]
@@ -728,12 +732,14 @@ def _advance_lanes(X, U, P, AT, MT, XO, AUX, rows, mrow, nl, WS, wsz, ls, ints, 
             if sn == L.STATUS_OK and LB[_ix(LB_BMAX, l)] > lim:
                 # an intermediate stage crossed the singular region: the step is meaningless
                 sn = L.STATUS_BETA_SINGULAR
+            xo = row1(XO, b)
             if sn != L.STATUS_OK:
                 status[l] = sn
+                gyro_fill(row1(AUX, b), s, xo)  # the last valid rates from here on
                 continue
-            xo = row1(XO, b)
             for i in range(L.N_RIGID):
                 xo[i] = LS[_ix(i, l)]
+            gyro_sample(row1(AUX, b), s, xo)
         # lanes that did not run or failed keep their state: back into LS (rare), then LS is
         # the next substep's start for every lane
         for l in range(nl):
@@ -757,6 +763,8 @@ def _advance_lanes(X, U, P, AT, MT, XO, AUX, rows, mrow, nl, WS, wsz, ls, ints, 
     for l in range(nl):
         K, H, D, W = _lane_views(WS, l, wsz, n)
         aux = row1(AUX, rows[l])
+        if status[l] == L.STATUS_OK:
+            gyro_fill(aux, min(nsub[l], L.N_GYRO_SAMPLES), row1(XO, rows[l]))
         write_aux(aux, status[l], K, H, D)
 
 

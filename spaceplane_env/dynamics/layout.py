@@ -66,7 +66,13 @@ A_MASS = 10
 A_COM = 11
 A_INCL = 14
 A_AERO_OOR = 15
-N_AUX = 16
+# the body rates at the end of each integration substep (what a rate gyro sampled at the
+# integration step reads; TVCAttitude-v1's angular-acceleration sensor differentiates them):
+# substep s in entries A_GYRO + 3 s .. + 2; substeps that did not run (an invalid state
+# froze the vehicle, or fewer than N_GYRO_SAMPLES substeps) repeat the last valid rates
+A_GYRO = 16
+N_GYRO_SAMPLES = 8
+N_AUX = A_GYRO + 3 * N_GYRO_SAMPLES
 
 STATUS_OK = 0
 STATUS_BETA_SINGULAR = 1

@@ -44,6 +44,7 @@ from spaceplane_env.dynamics.layout import (
     X_P,
     X_TIME,
 )
+from spaceplane_env.envs._sensors import sense_row
 from spaceplane_env.envs.layout import (
     AC_DE,
     AC_DP,
@@ -65,6 +66,7 @@ from spaceplane_env.envs.layout import (
     O_RCS,
     RC_ANGLE_SCALE,
     RC_ERR_MAX,
+    RC_N_EFFORT,
     RC_PENALTY,
     RC_RATE_MAX,
     RC_W_EFFORT,
@@ -230,10 +232,12 @@ def _observe_row(
         obs[k, O_CMD + j] = cmd[k, j]
         obs[k, O_ERR + j] = e
     eff = 0.0
+    ne = int(rc[RC_N_EFFORT])
     for j in range(m):
-        eff += action[k, j] * action[k, j]
+        if j < ne:
+            eff += action[k, j] * action[k, j]
         obs[k, O_PREV + j] = action[k, j]
-    r = -(rc[RC_W_TRACK] * math.tanh(tr) + rc[RC_W_EFFORT] * eff / m)
+    r = -(rc[RC_W_TRACK] * math.tanh(tr) + rc[RC_W_EFFORT] * eff / ne)
     if bad:
         r -= rc[RC_PENALTY]
     reward[k] = r
@@ -252,9 +256,13 @@ def _observe_row(
         obs[k, j] = v
 
 
-def observation_bounds(n_action: int, gimbal_limit_rad: float) -> tuple[np.ndarray, np.ndarray]:
-    """Finite (low, high) float32 bounds of the observation vector (values are clipped)."""
-    n = N_OBS_BASE + n_action
+def observation_bounds(
+    n_action: int, gimbal_limit_rad: float, n_extra: int = 0
+) -> tuple[np.ndarray, np.ndarray]:
+    """Finite (low, high) float32 bounds of the observation vector (values are clipped);
+    ``n_extra`` = N_OBS_V1 for TVCAttitude-v1's thrust fractions (0 to 2) and cut states (0 or
+    1) after the previous action."""
+    n = N_OBS_BASE + n_action + n_extra
     lo = np.empty(n, dtype=np.float32)
     hi = np.empty(n, dtype=np.float32)
     pi = np.float32(math.pi)
@@ -271,6 +279,10 @@ def observation_bounds(n_action: int, gimbal_limit_rad: float) -> tuple[np.ndarr
     hi[O_GIMBAL : O_GIMBAL + 6] = np.float32(gimbal_limit_rad)
     lo[O_RCS], hi[O_RCS] = -1.0, 1.0
     lo[O_PREV:], hi[O_PREV:] = -1.0, 1.0
+    if n_extra:
+        o = O_PREV + n_action
+        lo[o : o + 3], hi[o : o + 3] = 0.0, 2.0
+        lo[o + 3 : o + 6], hi[o + 3 : o + 6] = 0.0, 1.0
     return lo, hi
 
 
@@ -478,7 +490,20 @@ def _corrupt_row(k, active_k, steps, faults, readings):
 
 @njit(cache=True, nogil=True)
 def step_rows(
-    a_in, active, plant, actions, clock, readings, config, trace, faults, lockstep, slosh, b0, b1
+    a_in,
+    active,
+    plant,
+    actions,
+    clock,
+    readings,
+    config,
+    trace,
+    faults,
+    lockstep,
+    slosh,
+    sensors,
+    b0,
+    b1,
 ):
     """One env step of rows b0 <= k < b1, without the GIL: action and plant command, the plant
     step, clock, command and exact sensors, the sensor faults, observation, reward and trace row,
@@ -496,7 +521,10 @@ def step_rows(
     (``lanes.run_lanes``: groups of up to 32 vehicles, the coupled slosh kernel vectorised
     across them; a row's result does not depend on its group), then the rest row by row. The
     plant results then equal the one-vehicle path (the single env's) to round-off, not bit for
-    bit. ``slosh``: None for rigid vehicles, True with slosh states.
+    bit. ``slosh``: None for rigid vehicles, True with slosh states. ``sensors``: None (v0:
+    exact angular acceleration) or TVCAttitude-v1's :class:`~._sensors.SensorRows` as a tuple
+    (the gyro-derived angular acceleration, the thrust sensors and the cut states, before the
+    sensor faults act).
 
     Both switches are None or True, not False: numba drops the branches of a None argument
     before it compiles, so an env without lockstep never compiles the lane code and a rigid
@@ -520,6 +548,8 @@ def step_rows(
             _pre_row(k, a_in, active, actions, u)
             advance_row(x, u, p, at, mt, mt_index[k], xo, aux, k, K, H, D, W)
         _post_row(k, active, plant, clock, readings)
+        if sensors is not None:
+            sense_row(k, active[k], x, p, aux, readings[1], readings[3], sensors)
         if corrupt:
             _corrupt_row(k, active[k], clock[0], faults, readings)  # clock[0]: ClockRows.steps
         if active[k]:

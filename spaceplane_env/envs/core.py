@@ -23,10 +23,11 @@ from spaceplane_env.dynamics import drivers
 from spaceplane_env.dynamics import layout as L
 from spaceplane_env.dynamics.threads import run_rows
 from spaceplane_env.envs import _kernels as K
+from spaceplane_env.envs import _sensors as S
 from spaceplane_env.envs import layout as EL
 from spaceplane_env.envs._vehicle import VehicleRows, build_vehicle, step_function
 from spaceplane_env.envs.fault_interface import FaultInterface
-from spaceplane_env.faults import FaultSpec, parse_fault
+from spaceplane_env.faults import FaultSpec, check_engine, parse_fault
 from spaceplane_env.mission import MACH_MAX, MACH_MIN
 from spaceplane_env.resources import config_path
 
@@ -34,6 +35,10 @@ MACH_RANGE = (MACH_MIN, MACH_MAX)
 AXES = ("alpha", "beta", "sigma")
 _AXIS_ALIASES = {"alpha": 0, "beta": 1, "sigma": 2, "bank": 2}
 ACTION_MODES = ("moment_fractions", "gimbal")
+#: TVCAttitude-v1 adds the six gimbal angles, the roll torque and one cutoff channel per engine.
+V1_ACTION_MODES = (*ACTION_MODES, "gimbal_cutoff")
+N_ACTION = {"moment_fractions": 3, "gimbal": 7, "gimbal_cutoff": 10}
+ENV_VERSIONS = (0, 1)
 ALLOCATIONS = ("thesis", "roll-tvc")
 MAX_SEGMENTS = 64  # command segments precomputed per episode (random task)
 HISTORY = 64  # sensor-delay ring buffer length [control steps]
@@ -113,6 +118,15 @@ def _check_config(cfg: dict) -> None:
     acc = cfg["accommodation"]
     _config_number("config['accommodation']['margin']", acc["margin"], 0.0, 0.99)
     _config_number("config['accommodation']['shutdown_delay_s']", acc["shutdown_delay_s"], 0, 60)
+    for key in ("sensors", "engine_cutoff"):
+        if not isinstance(cfg[key], Mapping):
+            raise ValueError(f"config[{key!r}] must be a mapping, got {cfg[key]!r}")
+    _config_number(
+        "config['sensors']['gyro_filter_hz']", cfg["sensors"]["gyro_filter_hz"], 0.0, 1e4, True
+    )
+    ec = cfg["engine_cutoff"]
+    _config_number("config['engine_cutoff']['tail_off_tau_s']", ec["tail_off_tau_s"], 0, 10, True)
+    _config_number("config['engine_cutoff']['off_below']", ec["off_below"], 0.0, 1.0, True)
 
 
 def _task_number(key: str, value) -> float:
@@ -251,6 +265,9 @@ class Fleet:
             within ``cfg["accommodation"]["margin"]`` of their ranges is shut down
             ``shutdown_delay_s`` after its onset (:func:`spaceplane_env.allocation.
             plan_shutdowns`); :attr:`shut_down` lists them per vehicle.
+        version: 0 (TVCAttitude-v0: exact angular acceleration) or 1 (TVCAttitude-v1: the
+            gyro-derived angular acceleration, thrust sensors and cut states of
+            :mod:`._sensors`, and the ``gimbal_cutoff`` action mode).
     """
 
     def __init__(
@@ -266,9 +283,15 @@ class Fleet:
         slosh_lockstep: bool = False,
         fault_aware: bool = False,
         fault_shutdown: bool = True,
+        version: int = 0,
     ):
-        if action_mode not in ACTION_MODES:
-            raise ValueError(f"action_mode must be one of {ACTION_MODES}, got {action_mode!r}")
+        if version not in ENV_VERSIONS or isinstance(version, bool):
+            raise ValueError(f"version must be one of {ENV_VERSIONS}, got {version!r}")
+        modes = V1_ACTION_MODES if version == 1 else ACTION_MODES
+        if action_mode not in modes:
+            raise ValueError(
+                f"action_mode must be one of {modes} in TVCAttitude-v{version}, got {action_mode!r}"
+            )
         if allocation not in ALLOCATIONS:
             raise ValueError(f"allocation must be one of {ALLOCATIONS}, got {allocation!r}")
         for name, flag in (
@@ -290,18 +313,19 @@ class Fleet:
         self.record_trace = bool(record_trace)
         self.fault_aware = bool(fault_aware)
         self.fault_shutdown = bool(fault_shutdown)
-        if self.fault_aware and action_mode == "gimbal":
+        if self.fault_aware and action_mode != "moment_fractions":
             raise ValueError(
-                "fault_aware tells the env's allocator of the faults; action_mode='gimbal' "
-                "bypasses it (use action_mode='moment_fractions')"
+                f"fault_aware tells the env's allocator of the faults; action_mode="
+                f"{action_mode!r} bypasses it (use action_mode='moment_fractions')"
             )
+        self.version = int(version)
         self.grid_step = float(cfg["mach_grid_step"])
         self._cache: dict[float, VehicleRows] = {}
         first = self.vehicle(self.mach_ranges[0][0])
         self.nx = first.x0.size
         self.dt_s = first.control_dt_s
         self.gimbal_limit_rad = first.gimbal_limit_rad
-        self.n_action = 3 if action_mode == "moment_fractions" else 7
+        self.n_action = N_ACTION[action_mode]
         n, nx = self.n, self.nx
         self.X = np.zeros((n, nx))
         self.XO = np.zeros((n, nx))
@@ -334,10 +358,13 @@ class Fleet:
         self._steps_bound = 0
         self.rates_meas = np.zeros((n, 3))
         self.acc_meas = np.zeros((n, 3))
-        self.obs = np.zeros((n, EL.N_OBS_BASE + self.n_action), dtype=np.float32)
+        n_extra = EL.N_OBS_V1 if self.version == 1 else 0
+        self.obs = np.zeros((n, EL.N_OBS_BASE + self.n_action + n_extra), dtype=np.float32)
         self.reward = np.zeros(n)
         self.lost = np.zeros(n, dtype=np.bool_)
-        self.obs_low, self.obs_high = K.observation_bounds(self.n_action, self.gimbal_limit_rad)
+        self.obs_low, self.obs_high = K.observation_bounds(
+            self.n_action, self.gimbal_limit_rad, n_extra
+        )
         rw, tm = cfg["reward"], cfg["termination"]
         self.RC = np.zeros(EL.N_RC)
         self.RC[EL.RC_ANGLE_SCALE] = math.radians(float(rw["angle_scale_deg"]))
@@ -346,6 +373,8 @@ class Fleet:
         self.RC[EL.RC_PENALTY] = float(rw["termination_penalty"])
         self.RC[EL.RC_ERR_MAX] = math.radians(float(tm["angle_error_deg"]))
         self.RC[EL.RC_RATE_MAX] = math.radians(float(tm["rate_dps"]))
+        # the cutoff channels are commands to cut, not control effort
+        self.RC[EL.RC_N_EFFORT] = 7 if action_mode == "gimbal_cutoff" else self.n_action
         if not np.all(np.isfinite(self.RC)) or self.RC[EL.RC_ANGLE_SCALE] <= 0:
             raise ValueError("reward.angle_scale_deg must be > 0 and all reward entries finite")
         self.fi = FaultInterface(n, self.gimbal_limit_rad, self.dt_s)
@@ -388,14 +417,97 @@ class Fleet:
         )
         self.mode = (
             K.MODE_GIMBAL
-            if action_mode == "gimbal"
+            if action_mode in ("gimbal", "gimbal_cutoff")
             else K.MODE_THESIS
             if allocation == "thesis" and not self.fault_aware
             else K.MODE_EXTERNAL
         )
         self.task_static = task.type == "step" and task.time_s <= 0.0
+        self._cut_now = False  # a cut commanded within _sync_params (the oracle's shutdown)
+        self._sensors = self._v1_sensors() if self.version == 1 else None
         for k in range(n):
             self.set_vehicle(k, self.mach_ranges[k][0])
+
+    def _v1_sensors(self) -> tuple:
+        """TVCAttitude-v1's sensor bundle (:class:`._sensors.SensorRows` as a plain tuple) and the
+        engine-cutoff state; the arrays live as long as the fleet."""
+        n = self.n
+        p0 = self.vehicle(self.mach_ranges[0][0]).params
+        h = float(p0[L.P_DT])
+        self.n_sub = int(p0[L.P_NSUB])
+        if not 1 <= self.n_sub <= L.N_GYRO_SAMPLES:
+            raise ValueError(
+                f"TVCAttitude-v1's gyro samples every integration substep: the plant config's "
+                f"substeps per control step must be in [1, {L.N_GYRO_SAMPLES}], got {self.n_sub}"
+            )
+        coef = S.lowpass_coefficients(float(self.cfg["sensors"]["gyro_filter_hz"]), h)
+        ec = self.cfg["engine_cutoff"]
+        tau, dt = float(ec["tail_off_tau_s"]), self.dt_s
+        # the mean thrust over the first control step after the cut, then its decay per step
+        self._tail_first = tau / dt * -math.expm1(-dt / tau)
+        self._tail_decay = math.exp(-dt / tau)
+        self._tail_off_below = float(ec["off_below"])
+        self.cut_step = np.full((n, L.N_ENGINES), -1, dtype=np.int64)  # step of the cut, -1: on
+        self.tail = np.ones((n, L.N_ENGINES))  # thrust factor of the cut engines this step
+        self._any_cut = False
+        self._gyro_z = np.zeros((n, L.N_GYRO_SAMPLES, 3))
+        fi = self.fi
+        return tuple(
+            S.SensorRows(
+                self._gyro_z,
+                fi.noise_std,
+                fi.bias,
+                np.zeros((n, 3, S.N_FILTER)),
+                coef,
+                np.ones((n, L.N_ENGINES)),
+                np.zeros((n, L.N_ENGINES)),
+                EL.N_OBS_BASE + self.n_action,
+            )
+        )
+
+    @property
+    def thrust_frac(self) -> np.ndarray | None:
+        """(n, 3) each engine's thrust over nominal as its chamber-pressure sensor reports it
+        after the last step (TVCAttitude-v1; None in v0)."""
+        return None if self._sensors is None else self._sensors[5]
+
+    @property
+    def engine_cut(self) -> np.ndarray | None:
+        """(n, 3) 1.0 for each engine the vehicle has commanded off (v1; None in v0)."""
+        return None if self._sensors is None else self._sensors[6]
+
+    def cut_engines(self, k: int, engines) -> list[int]:
+        """Command vehicle ``k``'s ``engines`` (1-3) off from this step on (TVCAttitude-v1): the
+        thrust tails off (``config['engine_cutoff']``); a cut engine stays off until reset.
+        Returns the engines newly cut."""
+        if self._sensors is None:
+            raise ValueError("engine cutoff is part of TVCAttitude-v1 (version=1)")
+        t = self.time_s(k)
+        new = []
+        for e in engines:
+            i = check_engine(e)  # 0-based
+            if self.cut_step[k, i] >= 0:
+                continue
+            self.cut_step[k, i] = self.steps[k]
+            self._sensors[6][k, i] = 1.0
+            self.events[k].append((t, "engine_cutoff", {"engine": i + 1}))
+            self._any_cut = True
+            new.append(i + 1)
+        return new
+
+    def _update_tail(self) -> None:
+        """This step's thrust factor of every cut engine (the mean of the exponential tail-off
+        over the step; zero once below ``off_below``), into the rows' parameters."""
+        cut = self.cut_step >= 0
+        rows = np.flatnonzero((cut & (self.tail > 0.0)).any(axis=1))
+        if rows.size == 0:
+            return
+        j = self.steps[rows, None] - self.cut_step[rows]
+        f = self._tail_first * self._tail_decay ** j.astype(np.float64)
+        f[f < self._tail_off_below] = 0.0
+        self.tail[rows] = np.where(cut[rows], f, 1.0)
+        self._pnom_dirty[rows] = True
+        self._pnom_any = True
 
     # ------------------------------------------------------------------ vehicles
     def vehicle(self, mach: float) -> VehicleRows:
@@ -503,6 +615,10 @@ class Fleet:
         self.fi.clear(idx)
         if self.history is not None:
             self.history[idx] = 0.0
+        if self._sensors is not None:
+            self.cut_step[idx] = -1
+            self.tail[idx] = 1.0
+            S.reset_rows(np.atleast_1d(rows), self.X, self._sensors)
         self._observe_reset(idx)
 
     def _schedule(self, k: int, rng: np.random.Generator) -> None:
@@ -536,6 +652,8 @@ class Fleet:
         self.AUX[rows, L.A_OMEGA_DOT : L.A_OMEGA_DOT + 3] = 0.0
         self.rates_meas[rows] = self.X[rows, L.X_P : L.X_P + 3]
         self.acc_meas[rows] = 0.0
+        if self._sensors is not None:
+            S.observe_reset_rows(np.atleast_1d(rows), self.obs, self._sensors)
         self._finish(mask, False)
         self.reward[rows] = 0.0
         self.lost[rows] = False
@@ -599,10 +717,17 @@ class Fleet:
             fi.rate_limit_rps,
             fi.lag_s,
         )
+        if self._sensors is not None and self._any_cut:
+            tailing = rows[(self.cut_step[rows] >= 0).any(axis=1)]
+            for i in range(L.N_ENGINES):
+                self.P[tailing, L.engine_slot(i + 1, L.E_SCALE)] *= self.tail[tailing, i]
         if self.fault_aware:
             for k in rows.tolist():
                 self._tell(k)
-            if fi.any_dirty:  # a shutdown due at once: into the rows before this step
+            if self._cut_now:  # v1: a cut commanded now acts in this step
+                self._cut_now = False
+                self._update_tail()
+            if fi.any_dirty or self._pnom_any:  # a shutdown due at once: before this step
                 self._sync_params()
 
     def _tell(self, k: int) -> None:
@@ -610,7 +735,8 @@ class Fleet:
         out, engines stuck); with ``fault_shutdown`` plan the shutdown of stuck engines the
         others cannot hold and schedule their cut ``shutdown_delay_s`` from now."""
         fi = self.fi
-        out = tuple(e + 1 for e in range(L.N_ENGINES) if fi.thrust_scale[k, e] == 0.0)
+        cut = self.cut_step[k] >= 0 if self._sensors is not None else np.zeros(L.N_ENGINES, bool)
+        out = tuple(e + 1 for e in range(L.N_ENGINES) if fi.thrust_scale[k, e] == 0.0 or cut[e])
         stuck = {
             e + 1: (float(fi.stuck_rad[k, e, 0]), float(fi.stuck_rad[k, e, 1]))
             for e in range(L.N_ENGINES)
@@ -625,15 +751,23 @@ class Fleet:
             plan = plan_shutdowns(
                 self.allocation, rows.geometry, known, rows.trim_moment_b, margin=acc["margin"]
             )
-            at = self.time_s(k) + float(acc["shutdown_delay_s"])
-            cuts = [
-                parse_fault({"type": "engine_out", "engine": e, "onset_s": at})
-                for e in plan.shutdown
-            ]
             self.shut_down[k].extend(plan.shutdown)
             known = plan.faults
-            if cuts:
-                fi.schedule(cuts, index=k)
+            if plan.shutdown and self._sensors is not None:
+                # v1: the vehicle's own cutoff, from this step on, with its tail-off
+                if self.cut_engines(k, plan.shutdown):
+                    self._cut_now = True
+            elif plan.shutdown:
+                # v0: the cut as one step change shutdown_delay_s from now (latency and
+                # tail-off in one)
+                at = self.time_s(k) + float(acc["shutdown_delay_s"])
+                fi.schedule(
+                    [
+                        parse_fault({"type": "engine_out", "engine": e, "onset_s": at})
+                        for e in plan.shutdown
+                    ],
+                    index=k,
+                )
         self._told[k] = known
         self._alloc[k] = make_allocator(self.allocation, rows.geometry, known)
 
@@ -671,6 +805,13 @@ class Fleet:
             self.check_actions(a, act)
         if self.fi.pending_any:
             self.apply_due(active)
+        if self.action_mode == "gimbal_cutoff":
+            # a cutoff channel > 0 cuts its engine (irreversible; NaN was rejected above)
+            cut = (a[:, 7:10] > 0.0) & act[:, None] & (self.cut_step < 0)
+            for k in np.flatnonzero(cut.any(axis=1)).tolist():
+                self.cut_engines(k, (np.flatnonzero(cut[k]) + 1).tolist())
+        if self._sensors is not None and self._any_cut:
+            self._update_tail()
         if self._pnom_any or self.fi.any_dirty:
             self._sync_params()
         if self.record_trace and self._steps_bound + 1 >= self.tbuf.shape[1]:
@@ -700,8 +841,19 @@ class Fleet:
                 self.history = np.zeros((self.n, HISTORY, 2, 3))
             # this step's noise, drawn from each noisy active row's generator in row order
             # before the compiled pass (the plant step draws nothing)
-            for k in np.flatnonzero(fi.noise_std.reshape(self.n, 6).any(axis=1) & act):
-                self._noise_z[k] = self.rngs[k].standard_normal(6).reshape(2, 3)
+            noisy = np.flatnonzero(fi.noise_std.reshape(self.n, 6).any(axis=1) & act)
+            if self._sensors is None:
+                for k in noisy:
+                    self._noise_z[k] = self.rngs[k].standard_normal(6).reshape(2, 3)
+            else:
+                # v1: the gyro's noise on each substep sample (the reported rate is the last
+                # sample), then the derived angular acceleration's own noise
+                ns = self.n_sub
+                for k in noisy:
+                    z = self.rngs[k].standard_normal(3 * ns + 3)
+                    self._gyro_z[k, :ns] = z[: 3 * ns].reshape(ns, 3)
+                    self._noise_z[k, 0] = self._gyro_z[k, ns - 1]
+                    self._noise_z[k, 1] = z[3 * ns :]
             history = self.history if self.history is not None else self._no_history
             use_delay = bool(K.any_delay(fi.delay_steps))
             faults = tuple(
@@ -711,7 +863,15 @@ class Fleet:
             )
         else:
             faults = self._no_sensor_faults
-        args = (a, act, *self._bundles(), (self.record_trace, self.tbuf), faults, *self._switches)
+        args = (
+            a,
+            act,
+            *self._bundles(),
+            (self.record_trace, self.tbuf),
+            faults,
+            *self._switches,
+            self._sensors,
+        )
         if self.parallel:
             run_rows(K.step_rows, self.n, *args)
         else:
@@ -765,7 +925,8 @@ class Fleet:
 
     def episode_metrics(self, k: int) -> dict:
         """Response metrics (:func:`spaceplane_env.metrics.episode_metrics`) of vehicle ``k``'s
-        step-command episode so far, from its trace buffer (needs ``record_trace=True``)."""
+        step-command episode so far, from its trace buffer (needs ``record_trace=True``); in v1 a
+        fault after the step is judged by the recovery criterion (``metrics.RecoveryCriterion``)."""
         if not self.record_trace:
             raise ValueError("episode_metrics needs record_trace=True")
         from spaceplane_env.metrics import episode_metrics
@@ -784,7 +945,16 @@ class Fleet:
             theta_0_rad=float(ang[0, self.task.axis]),
             gimbal_limit_rad=self.gimbal_limit_rad,
             t_step_s=self.task.time_s,
+            fault_onset_s=self.late_fault_onset(k) if self.version == 1 else None,
         )
+
+    def late_fault_onset(self, k: int) -> float | None:
+        """The first onset [s] of vehicle ``k``'s faults that struck after the command step
+        (None: none did); TVCAttitude-v1 judges such episodes by the recovery criterion."""
+        late = [
+            f["applied_at_s"] for f in self.fi.active[k] if f["applied_at_s"] > self.task.time_s
+        ]
+        return min(late) if late else None
 
     def trace(self, k: int):
         """The :class:`~spaceplane_env.trace.EpisodeTrace` of vehicle ``k``'s episode so far

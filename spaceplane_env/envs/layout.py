@@ -15,8 +15,11 @@ O_MACH = 15
 O_QBAR = 16  # [Pa]
 O_GIMBAL = 17  # actual gimbal angles eps_1, psi_1, ..., psi_3 [rad]
 O_RCS = 23  # roll-thruster torque command / limit [-]
-O_PREV = 24  # previous action (3 or 7 entries, each in [-1, 1])
+O_PREV = 24  # previous action (3, 7 or 10 entries, each in [-1, 1])
 N_OBS_BASE = 24
+# TVCAttitude-v1 appends, after the previous action: thrust_frac_1..3 (thrust over nominal, from
+# the chamber-pressure sensors) and engine_cut_1..3 (1 for an engine commanded off)
+N_OBS_V1 = 6
 
 # Allocation constants per vehicle (thesis assignment, eq. 5.11 summed over engines).
 AC_MMAX = 0  # 3: moment_max_b (x, y, z) [N m]
@@ -35,4 +38,5 @@ RC_W_EFFORT = 2
 RC_PENALTY = 3
 RC_ERR_MAX = 4  # loss of control: |angle - command| [rad]
 RC_RATE_MAX = 5  # loss of control: |p|, |q|, |r| [rad/s]
-N_RC = 6
+RC_N_EFFORT = 6  # the effort term's mean runs over the first this many actions (not the cutoffs)
+N_RC = 7

@@ -36,7 +36,18 @@ OBSERVATION_NAMES = (
     "eps_3",
     "psi_3",
     "m_rcs_frac",
-)  # followed by the previous action (3 or 7 entries)
+)  # followed by the previous action (3, 7 or 10 entries); in v1 then V1_OBSERVATION_NAMES
+
+#: TVCAttitude-v1's columns after the previous action (layout ``N_OBS_V1``).
+V1_OBSERVATION_NAMES = tuple(f"thrust_frac_{e}" for e in (1, 2, 3)) + tuple(
+    f"engine_cut_{e}" for e in (1, 2, 3)
+)
+
+
+def observation_names(n_action: int, version: int = 0) -> tuple[str, ...]:
+    """The observation's column names for ``n_action`` actions in TVCAttitude-v``version``."""
+    names = OBSERVATION_NAMES + tuple(f"prev_action_{i}" for i in range(n_action))
+    return names + V1_OBSERVATION_NAMES if version == 1 else names
 
 
 class TVCAttitudeEnv(gym.Env):
@@ -148,6 +159,8 @@ class TVCAttitudeEnv(gym.Env):
     """
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 25}
+    #: the env version (the Fleet's sensors, action modes and observation columns follow it)
+    version = 0
 
     def __init__(
         self,
@@ -186,6 +199,7 @@ class TVCAttitudeEnv(gym.Env):
             record_trace=record_trace,
             fault_aware=fault_aware,
             fault_shutdown=fault_shutdown,
+            version=self.version,
         )
         self.action_mode = action_mode
         n_act = self.fleet.n_action
@@ -193,7 +207,7 @@ class TVCAttitudeEnv(gym.Env):
         self.observation_space = spaces.Box(
             self.fleet.obs_low, self.fleet.obs_high, dtype=np.float32
         )
-        self.observation_names = OBSERVATION_NAMES + tuple(f"prev_action_{i}" for i in range(n_act))
+        self.observation_names = observation_names(n_act, self.version)
         self.state_names = L.STATE_NAMES + tuple(
             f"slosh_{i}" for i in range(self.fleet.nx - len(L.STATE_NAMES))
         )
@@ -288,3 +302,78 @@ class TVCAttitudeEnv(gym.Env):
 
     def close(self):
         pass
+
+
+class TVCAttitudeV1Env(TVCAttitudeEnv):
+    """Attitude control of the FSSC-12 upper stage by thrust vectoring, with the information a
+    vehicle has: its own sensors, and the means to cut an engine.
+
+    ## Description
+    The vehicle, plant, task, reward and episode end of ``TVCAttitude-v0`` (see
+    :class:`TVCAttitudeEnv`), with three changes that pose fault tolerance without an oracle:
+
+    1. The angular acceleration is not the plant's exact value: it is derived from the rate
+       gyro, sampled at every integration substep (0.01 s), through a second-order Butterworth
+       low-pass (``config["sensors"]["gyro_filter_hz"]``, 15 Hz) and a backward difference
+       (:mod:`spaceplane_env.envs._sensors`; about 20 ms of delay). Gyro noise and bias (the
+       ``rates`` signal of the sensor-fault wrappers) act on every sample and so reach the
+       derived acceleration; the ``angular_acceleration`` signal's noise, bias and delay act
+       on the derived value on top.
+    2. Each engine's thrust as its chamber-pressure sensor reports it (``thrust_frac_1..3``,
+       thrust over nominal: an engine out reads 0, a -20 % deviation 0.8) and whether the
+       vehicle has commanded it off (``engine_cut_1..3``).
+    3. The action mode ``"gimbal_cutoff"``: the seven gimbal-mode actions and one cutoff channel
+       per engine.
+
+    ## Action Space
+    ``"moment_fractions"`` (3) and ``"gimbal"`` (7) as in v0. ``"gimbal_cutoff"``:
+    ``Box(-1, 1, (10,), float32)``: indices 0-6 as ``"gimbal"``, then ``cut_1``, ``cut_2``,
+    ``cut_3``: a value > 0 cuts that engine for the rest of the episode. Its thrust then tails
+    off as ``exp(-t / tau)`` from the start of the step that commands it (``tau`` =
+    ``config["engine_cutoff"]["tail_off_tau_s"]``, 0.1 s; each control step holds the mean over
+    the step) and is zero from the first step whose mean is below ``off_below`` (1 %) of
+    nominal, 0.48 s after the command by default. Cutting is irreversible, as on the vehicle.
+    The cutoff channels are commands, not control effort: the reward's effort term averages
+    the first seven actions only.
+
+    ## Observation Space
+    ``Box(low, high, (24 + n_action + 6,), float32)``: v0's columns (angular acceleration as
+    above; p, q, r the gyro's last sample; the gimbal angles as the gimbal position sensors
+    report them), the previous action, then
+
+    | index | observation | unit | bounds |
+    |---|---|---|---|
+    | 24 + n_action + 0-2 | thrust_frac_1..3: thrust / nominal thrust | - | 0-2 |
+    | 24 + n_action + 3-5 | engine_cut_1..3: 1 once commanded off, else 0 | - | 0-1 |
+
+    Names in :attr:`observation_names`. An engine that fails by itself is not "cut": it shows
+    in its thrust only, which is what onboard fault detection has to work from.
+
+    ## Rewards, Starting State, Episode End
+    As v0. Faults that strike after the command step are judged by the recovery criterion of
+    :func:`spaceplane_env.metrics.recovery_metrics`.
+
+    ## Info
+    As v0, plus ``thrust_frac`` and ``engine_cut`` (3 entries each) and, once any engine is
+    cut, ``cutoffs``: the engines cut (1-3) in order.
+
+    ## Arguments
+    As v0; ``action_mode`` also takes ``"gimbal_cutoff"``.
+
+    ## Version History
+    - v1: gyro-derived angular acceleration, thrust sensors and cut states in the observation,
+      the ``gimbal_cutoff`` action mode (engine cutoff with tail-off).
+    - v0: initial version (exact angular acceleration, no cutoff), kept unchanged.
+    """
+
+    version = 1
+
+    def _info(self, end: bool) -> dict:
+        info = super()._info(end)
+        fl = self.fleet
+        info["thrust_frac"] = fl.thrust_frac[0].copy()
+        info["engine_cut"] = fl.engine_cut[0].copy()
+        cuts = [d["engine"] for _, name, d in fl.events[0] if name == "engine_cutoff"]
+        if cuts:
+            info["cutoffs"] = cuts
+        return info

@@ -47,6 +47,8 @@ class TVCAttitudeVectorEnv(VectorEnv):
     """
 
     metadata = {"autoreset_mode": AutoresetMode.NEXT_STEP, "render_modes": []}
+    #: the env version whose sub-envs this batches (TVCAttitude-v0)
+    version = 0
 
     def __init__(
         self,
@@ -100,6 +102,7 @@ class TVCAttitudeVectorEnv(VectorEnv):
             slosh_lockstep=slosh_lockstep,
             fault_aware=fault_aware,
             fault_shutdown=fault_shutdown,
+            version=self.version,
         )
         lim = self.fleet.gimbal_limit_rad
         self._suite: FaultSuite | None = None
@@ -220,3 +223,11 @@ class TVCAttitudeVectorEnv(VectorEnv):
 
     def close_extras(self, **kwargs):
         pass
+
+
+class TVCAttitudeV1VectorEnv(TVCAttitudeVectorEnv):
+    """``num_envs`` copies of :class:`~spaceplane_env.envs.TVCAttitudeV1Env` in one batch (the
+    arguments, autoreset and equality with the single env as for
+    :class:`TVCAttitudeVectorEnv`; ``action_mode`` also takes ``"gimbal_cutoff"``)."""
+
+    version = 1
