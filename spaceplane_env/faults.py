@@ -37,7 +37,20 @@ the suites and the campaigns take it; angles in deg, times in s, ``@T`` sets the
     {"type": ...}           a JSON spec as above
 
 A *scenario* is a list of specs; a *suite* (``configs/faults/NAME.yaml``) is a named list of
-scenarios with optional weights.
+scenarios with optional weights. A suite may also *generate* scenarios: each entry of its
+``generate`` list is a scenario whose values may be draws, ``{uniform: [LO, HI]}`` or
+``{choice: [A, B, ...]}``, expanded ``count`` times at load time from the suite's ``seed``
+(so a suite is still a fixed, reproducible list: ``NAME_000``, ``NAME_001``, ...; the
+entry's ``weight`` is shared among its copies)::
+
+    seed: 19
+    generate:
+      - name: stuck_any
+        count: 100
+        weight: 3.0
+        faults:
+          - {type: stuck_nozzle, engine: {choice: [1, 2, 3]}, eps_deg: {uniform: [-4, 4]},
+             psi_deg: {uniform: [-4, 4]}, onset_s: {uniform: [0.0, 6.0]}}
 """
 
 from __future__ import annotations
@@ -485,6 +498,62 @@ class FaultSuite:
         return len(self.scenarios)
 
 
+_DRAWS = ("uniform", "choice")
+
+
+def _draw_value(value: Any, rng: np.random.Generator, where: str) -> Any:
+    """A generated scenario's value: a draw (``{uniform: [lo, hi]}``, ``{choice: [...]}``) from
+    ``rng``, or the value itself (lists too: a per-engine scale is a literal list)."""
+    if not isinstance(value, Mapping):
+        return value
+    if len(value) != 1 or next(iter(value)) not in _DRAWS:
+        raise ValueError(
+            f"{where}: a drawn value is {{uniform: [LO, HI]}} or {{choice: [A, B, ...]}}, "
+            f"got {dict(value)!r}"
+        )
+    kind, arg = next(iter(value.items()))
+    if not isinstance(arg, Sequence) or isinstance(arg, str) or len(arg) < 1:
+        raise ValueError(f"{where}: {kind} needs a list, got {arg!r}")
+    if kind == "uniform":
+        if len(arg) != 2:
+            raise ValueError(f"{where}: uniform needs [LO, HI], got {arg!r}")
+        lo = _finite(arg[0], f"{where} uniform LO")
+        hi = _finite(arg[1], f"{where} uniform HI", lo)
+        return float(rng.uniform(lo, hi))
+    pick = arg[int(rng.integers(len(arg)))]
+    return pick.item() if isinstance(pick, np.generic) else pick
+
+
+def _generated(entry: Mapping, i: int, rng: np.random.Generator, gimbal_limit_deg: float):
+    """The scenarios of generator ``i`` of a suite: (names, scenarios, weights)."""
+    where = f"generate[{i}]"
+    if not isinstance(entry, Mapping):
+        raise ValueError(f"{where} must be a mapping (name, count, weight, faults)")
+    unknown = set(entry) - {"name", "count", "weight", "faults"}
+    if unknown:
+        raise ValueError(f"{where}: unknown keys {sorted(unknown)}")
+    name = str(entry.get("name", f"generated_{i}"))
+    count = entry.get("count", 1)
+    if isinstance(count, bool) or not isinstance(count, int) or not 1 <= count <= 100_000:
+        raise ValueError(f"{where}.count must be an integer in [1, 100000], got {count!r}")
+    weight = _finite(entry.get("weight", 1.0), f"{where}.weight", 0.0)
+    faults = entry.get("faults") or []
+    if not isinstance(faults, list) or not all(isinstance(f, Mapping) for f in faults):
+        raise ValueError(f"{where}.faults must be a list of fault mappings")
+    names, scenarios = [], []
+    for c in range(count):
+        drawn = [
+            {k: _draw_value(v, rng, f"{where}.faults[{j}].{k}") for k, v in f.items()}
+            for j, f in enumerate(faults)
+        ]
+        try:
+            scenarios.append(parse_scenario(drawn, gimbal_limit_deg))
+        except ValueError as exc:
+            raise ValueError(f"{where} ({name}), copy {c}: {exc}") from None
+        names.append(f"{name}_{c:03d}")
+    return names, scenarios, [weight / count] * count
+
+
 def load_suite(name_or_path: str | Path, gimbal_limit_deg: float = 4.0) -> FaultSuite:
     """Load a suite by name (``configs/faults/NAME.yaml``) or by path; validate every fault."""
     import yaml
@@ -498,18 +567,36 @@ def load_suite(name_or_path: str | Path, gimbal_limit_deg: float = 4.0) -> Fault
         known = sorted(p.stem for p in config_path("faults").glob("*.yaml"))
         raise ValueError(f"fault suite {name_or_path!r} not found; known suites: {known}")
     data = yaml.safe_load(path.read_text())
-    entries = data.get("scenarios") if isinstance(data, Mapping) else None
-    if not entries:
-        raise ValueError(f"fault suite {path} has no 'scenarios'")
+    entries = data.get("scenarios", []) if isinstance(data, Mapping) else None
+    generators = data.get("generate", []) if isinstance(data, Mapping) else []
+    if not entries and not generators:
+        raise ValueError(f"fault suite {path} has no 'scenarios' and no 'generate'")
     if not isinstance(entries, list) or not all(isinstance(e, Mapping) for e in entries):
         raise ValueError(
             f"fault suite {path}: 'scenarios' must be a list of mappings (name, faults, weight)"
         )
+    if not isinstance(generators, list):
+        raise ValueError(f"fault suite {path}: 'generate' must be a list of generators")
     names, scenarios, weights = [], [], []
     for i, entry in enumerate(entries):
         names.append(str(entry.get("name", f"scenario_{i}")))
         scenarios.append(parse_scenario(entry.get("faults") or [], gimbal_limit_deg))
         weights.append(_finite(entry.get("weight", 1.0), f"scenarios[{i}].weight", 0.0))
+    if generators:
+        seed = data.get("seed")
+        if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
+            raise ValueError(
+                f"fault suite {path}: a suite that generates needs 'seed', an integer >= 0"
+            )
+        rng = np.random.default_rng(seed)
+        for i, entry in enumerate(generators):
+            try:
+                g = _generated(entry, i, rng, gimbal_limit_deg)
+            except ValueError as exc:
+                raise ValueError(f"fault suite {path}: {exc}") from None
+            names += g[0]
+            scenarios += g[1]
+            weights += g[2]
     w = np.asarray(weights)
     if w.sum() <= 0:
         raise ValueError(f"fault suite {path}: weights must not all be zero")

@@ -83,6 +83,8 @@ def load_hyperparams(path: str | Path, env_id: str) -> dict[str, Any]:
 
 #: The suite the results are scored on (train.evaluate's default); no checkpoint is chosen on it.
 HELDOUT_SUITE = "heldout"
+#: the held-out suites of every env version (none may select a checkpoint)
+HELDOUT_SUITES = (HELDOUT_SUITE, "v1_heldout")
 
 
 def check_eval_suite(eval_faults: str | None) -> None:
@@ -93,14 +95,16 @@ def check_eval_suite(eval_faults: str | None) -> None:
         return
     from spaceplane_env.faults import load_suite
 
-    held = load_suite(HELDOUT_SUITE)
     cand = load_suite(eval_faults)
-    if cand.name == held.name or cand.scenarios == held.scenarios:
-        raise ValueError(
-            f"eval_faults={eval_faults!r} is the held-out suite {HELDOUT_SUITE!r}, on which the "
-            "results are scored; choosing best_model.zip on it leaks the test set into the "
-            "selection. Use eval_faults: validation (configs/faults/validation.yaml) or 'none'"
-        )
+    for name in HELDOUT_SUITES:
+        held = load_suite(name)
+        if cand.name == held.name or cand.scenarios == held.scenarios:
+            raise ValueError(
+                f"eval_faults={eval_faults!r} is the held-out suite {name!r}, on which the "
+                "results are scored; choosing best_model.zip on it leaks the test set into the "
+                "selection. Use eval_faults: validation or v1_validation (configs/faults/) or "
+                "'none'"
+            )
 
 
 EVAL_SELECTIONS = ("success", "return")
