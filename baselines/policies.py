@@ -16,6 +16,13 @@ allocator of the env's assignment and come out as normalised gimbal commands.
 A Mach range env is handled by building (and caching) the nominal model at the Mach number the
 observation reports.
 
+TVCAttitude-v1's ``action_mode="gimbal_cutoff"`` takes the gimbal-mode actions and three cutoff
+channels (-1: keep the engine, +1: cut it). ``fdi="onboard"`` (gimbal modes of v1) adds onboard
+fault detection (:class:`baselines.fdi.OnboardFdi`) from v1's sensors: each row's detections
+replace the oracle in its fault-aware allocator and in the shutdown plan, whose engines the
+policy cuts through the cutoff channels. :class:`IndiFtPolicy` (``indi-ft``) is INDI so, with
+the roll-capable assignment.
+
 Every controller (and the allocators of ``action_mode="gimbal"``) runs for the whole batch in
 two compiled passes (:mod:`baselines.batch_kernels`: the controller's, then the action
 mode's), each row with its design point's parameters and its own memory; it equals the
@@ -32,6 +39,7 @@ from spaceplane_env.envs import layout as EL
 
 __all__ = [
     "ClassicPolicy",
+    "IndiFtPolicy",
     "IndiPolicy",
     "LqrPolicy",
     "MfLqrPolicy",
@@ -66,18 +74,28 @@ class ClassicPolicy:
         controller_config: dict | None = None,
         controller: str | None = None,
         batched: bool = True,
+        fdi: str = "none",
     ):
-        from spaceplane_env.envs.core import ACTION_MODES, ALLOCATIONS
+        from spaceplane_env.envs.core import ALLOCATIONS, N_ACTION, V1_ACTION_MODES
 
         name = controller or self.controller_name
         from baselines.simulate import CONTROLLERS
 
         if name not in CONTROLLERS:
             raise ValueError(f"controller must be one of {CONTROLLERS}, got {name!r}")
-        if action_mode not in ACTION_MODES:
-            raise ValueError(f"action_mode must be one of {ACTION_MODES}, got {action_mode!r}")
+        if action_mode not in V1_ACTION_MODES:
+            raise ValueError(f"action_mode must be one of {V1_ACTION_MODES}, got {action_mode!r}")
         if allocation not in ALLOCATIONS:
             raise ValueError(f"allocation must be one of {ALLOCATIONS}, got {allocation!r}")
+        if fdi not in FDI_MODES_POLICY:
+            raise ValueError(f"fdi must be one of {FDI_MODES_POLICY}, got {fdi!r}")
+        if fdi == "onboard" and action_mode == "moment_fractions":
+            raise ValueError(
+                "fdi='onboard' allocates the moments itself: it needs action_mode 'gimbal' or "
+                "'gimbal_cutoff' (TVCAttitude-v1), got 'moment_fractions'"
+            )
+        self.fdi = fdi
+        self.n_action = N_ACTION[action_mode]
         self.name = name
         self.action_mode = action_mode
         self.allocation = allocation
@@ -100,6 +118,22 @@ class ClassicPolicy:
         self._row_mach = np.zeros(0)
         self._row_design = np.zeros(0, np.int64)
         self._fresh = np.zeros(0, dtype=bool)
+        # onboard FDI (fdi="onboard"): detectors, and per row the fault-aware allocator built
+        # from the detections (None: nominal), the engines the policy cut, the last gimbal
+        # command and the last two control moments
+        self._fdi = None
+        if fdi == "onboard":
+            from baselines.fdi import FdiConfig, OnboardFdi
+            from baselines.simulate import load_controller_config
+
+            cfg = load_controller_config() if controller_config is None else controller_config
+            self._fdi = OnboardFdi(FdiConfig.from_dict(cfg.get("fdi")))
+        self._ft_alloc: list = []
+        self._iinv: dict[float, np.ndarray] = {}
+        self._acc_margin: float | None = None
+        self._cut = np.zeros((0, 3), dtype=bool)
+        self._u_cmd = np.zeros((0, 6))
+        self._m_hist = np.zeros((0, 2, 3))
 
     @classmethod
     def from_env(cls, env, controller: str | None = None, **kwargs) -> ClassicPolicy:
@@ -109,14 +143,19 @@ class ClassicPolicy:
         fleet = getattr(base, "fleet", None)
         if fleet is None:
             raise ValueError(f"from_env needs a spaceplane_env TVCAttitude env, got {base!r}")
+        kwargs.setdefault("allocation", fleet.allocation)
         pol = cls(
             action_mode=fleet.action_mode,
-            allocation=fleet.allocation,
             slosh=fleet.slosh,
             plant_config=fleet.cfg["plant_config"],
             controller=controller,
             **kwargs,
         )
+        if pol.fdi == "onboard" and fleet.version < 1:
+            raise ValueError(
+                "fdi='onboard' detects faults from TVCAttitude-v1's sensors (thrust, gimbal "
+                "positions); this env is TVCAttitude-v0"
+            )
         # Warm the model cache with the nominal vehicle(s) of the env's design point(s).
         for lo, _hi in fleet.mach_ranges[:1]:
             pol._model(lo)
@@ -150,7 +189,9 @@ class ClassicPolicy:
             ctrl.reset()
             self._ctrl[i] = ctrl
             model = self._model(key)
-            self._alloc[i] = model.make_allocator() if self.action_mode == "gimbal" else None
+            self._alloc[i] = (
+                model.make_allocator() if self.action_mode != "moment_fractions" else None
+            )
             self._mach[i] = key
         return self._ctrl[i]
 
@@ -189,7 +230,12 @@ class ClassicPolicy:
             raise ValueError(f"observation must be (n_obs,) or (n_envs, n_obs), got {obs.shape}")
         if not np.all(np.isfinite(batch)):
             raise ValueError("observation contains non-finite values")
-        n_act = 3 if self.action_mode == "moment_fractions" else 7
+        n_act = self.n_action
+        if self.fdi == "onboard" and batch.shape[1] < EL.N_OBS_BASE + n_act + EL.N_OBS_V1:
+            raise ValueError(
+                f"fdi='onboard' reads TVCAttitude-v1's thrust and cut columns: observations "
+                f"need {EL.N_OBS_BASE + n_act + EL.N_OBS_V1} entries, got {batch.shape[1]}"
+            )
         starts = (
             np.zeros(len(batch), dtype=bool)
             if episode_start is None
@@ -198,7 +244,7 @@ class ClassicPolicy:
         rows = np.arange(len(batch)) if rows is None else np.asarray(rows, dtype=np.int64)
         if rows.shape != (len(batch),) or (rows.size and rows.min() < 0):
             raise ValueError(f"rows must be {len(batch)} sub-env indices >= 0, got {rows!r}")
-        if self._batched:
+        if self._batched or self.fdi == "onboard":
             out = self._predict_batched(batch, starts, n_act, rows)
             return (out[0] if single else out), state
         actions = np.zeros((len(batch), n_act), dtype=np.float32)
@@ -219,7 +265,8 @@ class ClassicPolicy:
                 g = alloc.geometry
                 lim = np.empty(7)
                 lim[0:6:2], lim[1:6:2], lim[6] = g.eps_max_rad, g.psi_max_rad, g.rcs_max_nm
-                actions[k] = np.clip(u / lim, -1.0, 1.0)
+                actions[k, :7] = np.clip(u / lim, -1.0, 1.0)
+                actions[k, 7:] = -1.0  # gimbal_cutoff: keep every engine
         return (actions[0] if single else actions), state
 
     def __call__(self, observation):
@@ -346,7 +393,7 @@ class ClassicPolicy:
             BK.ndi_moments(True if self.name == "ndi-tss" else None, *common, *tail)
         else:
             BK.lqr_moments(True if self.name == "mf-lqr" else None, *common, *tail)
-        out = np.empty((n, n_act))
+        out = np.empty((n, min(n_act, 7)))
         if self.action_mode == "moment_fractions":
             BK.moment_fractions(M, rows, self._row_design, self._PR, out)
         elif self.allocation == "thesis":
@@ -356,7 +403,117 @@ class ClassicPolicy:
             BK.roll_tvc_allocation(
                 M, rows, self._row_design, self._PR, self._MEM, iterations, reg, out
             )
+        if n_act == 10:  # gimbal_cutoff: every engine kept unless the FDI's plan cuts it
+            out = np.concatenate([out, -np.ones((n, 3))], axis=1)
+        if self._fdi is not None:
+            self._fault_tolerant(batch, starts, rows, M, out)
         return out.astype(np.float32)
+
+    # ------------------------------------------------------------------ onboard FDI
+    def _grow_ft(self, n_rows: int) -> None:
+        m = self._cut.shape[0]
+        if n_rows <= m:
+            return
+        g = n_rows - m
+        self._ft_alloc += [None] * g
+        self._cut = np.vstack([self._cut, np.zeros((g, 3), dtype=bool)])
+        self._u_cmd = np.vstack([self._u_cmd, np.full((g, 6), np.nan)])
+        self._m_hist = np.concatenate([self._m_hist, np.full((g, 2, 3), np.nan)])
+
+    def _fault_tolerant(self, batch, starts, rows, M, out) -> None:
+        """The onboard-FDI part of a step (module docstring): update the detectors from this
+        observation, re-plan the rows whose detections changed, allocate their moments with
+        their fault-aware allocators and cut what their plans cut."""
+        from spaceplane_env.allocation import ActuatorFaults
+
+        fdi = self._fdi
+        n_rows = int(rows.max()) + 1 if rows.size else 0
+        self._grow_ft(n_rows)
+        fresh = np.flatnonzero(starts).tolist()
+        if fresh:
+            r = rows[fresh]
+            fdi.reset(r)
+            self._cut[r] = False
+            self._u_cmd[r] = np.nan
+            self._m_hist[r] = np.nan
+            for i in r.tolist():
+                self._ft_alloc[i] = None
+        o = EL.N_OBS_BASE + self.n_action
+        thrust = batch[:, o : o + 3]
+        cut_obs = batch[:, o + 3 : o + 6]
+        PR = self._PR[self._row_design[rows]]
+        from baselines import batch_kernels as BK
+
+        iinv_m = PR[:, BK.PR_MMAX : BK.PR_MMAX + 3] * self._inv_inertia_diag(rows)
+        dm = self._inv_inertia_diag(rows) * (self._m_hist[rows, 1] - self._m_hist[rows, 0])
+        changed = fdi.update(
+            rows,
+            batch[:, EL.O_GIMBAL : EL.O_GIMBAL + 6],
+            self._u_cmd[rows],
+            thrust,
+            cut_obs,
+            batch[:, EL.O_OMEGA_DOT : EL.O_OMEGA_DOT + 3],
+            dm,
+            iinv_m,
+        )
+        for k in np.flatnonzero(changed).tolist():
+            i = int(rows[k])
+            model = self._model(float(self._row_mach[i]))
+            det = fdi.known(i)
+            cut = tuple(int(e) + 1 for e in np.flatnonzero(self._cut[i]))
+            known = ActuatorFaults(
+                out=tuple(sorted(set(det.out) | set(cut))),
+                stuck={e: v for e, v in det.stuck.items() if e not in cut},
+            )
+            if known.stuck and self.action_mode == "gimbal_cutoff":
+                plan = model.plan_shutdowns(known, margin=self._margin())
+                for e in plan.shutdown:
+                    self._cut[i, e - 1] = True
+                known = plan.faults
+            self._ft_alloc[i] = model.make_allocator(known) if (known.out or known.stuck) else None
+        for k in range(len(rows)):
+            i = int(rows[k])
+            alloc = self._ft_alloc[i]
+            if alloc is not None:
+                u = alloc(np.clip(M[k] / alloc.moment_max_b, -1.0, 1.0))
+                g = alloc.geometry
+                lim = np.empty(7)
+                lim[0:6:2], lim[1:6:2], lim[6] = g.eps_max_rad, g.psi_max_rad, g.rcs_max_nm
+                out[k, :7] = np.clip(u / lim, -1.0, 1.0)
+            if out.shape[1] == 10:
+                out[k, 7:] = np.where(self._cut[i], 1.0, -1.0)
+        lim6 = np.empty((len(rows), 6))
+        lim6[:, 0::2] = PR[:, BK.PR_EPS_MAX : BK.PR_EPS_MAX + 3]
+        lim6[:, 1::2] = PR[:, BK.PR_PSI_MAX : BK.PR_PSI_MAX + 3]
+        self._u_cmd[rows] = np.clip(out[:, :6], -1.0, 1.0) * lim6
+        self._m_hist[rows, 0] = self._m_hist[rows, 1]
+        self._m_hist[rows, 1] = M
+
+    def _inv_inertia_diag(self, rows) -> np.ndarray:
+        """(m, 3) the inverse of each row's nominal inertia's diagonal at its design point
+        (the moment residual's scale; the products of inertia are small beside it)."""
+        out = np.empty((len(rows), 3))
+        for k, i in enumerate(np.asarray(rows).tolist()):
+            mach = float(self._row_mach[i])
+            d = self._iinv.get(mach)
+            if d is None:
+                model = self._model(mach)
+                inertia = model.inertia_b(model.theta_nom, np.zeros(3))
+                d = 1.0 / np.diag(inertia)
+                self._iinv[mach] = d
+            out[k] = d
+        return out
+
+    def detections(self, index: int = 0) -> list[dict]:
+        """Sub-env ``index``'s onboard detections so far (``fdi="onboard"``; else none)."""
+        return [] if self._fdi is None else self._fdi.detections(index)
+
+    def _margin(self) -> float:
+        from spaceplane_env.envs.core import load_config
+
+        if self._acc_margin is None:
+            self._acc_margin = float(load_config(None)["accommodation"]["margin"])
+        return self._acc_margin
 
 
 class IndiPolicy(ClassicPolicy):
@@ -377,6 +534,32 @@ class NdiTssPolicy(ClassicPolicy):
     controller_name = "ndi-tss"
 
 
+class IndiFtPolicy(ClassicPolicy):
+    """``indi-ft``: INDI with the roll-capable assignment, onboard fault detection from
+    TVCAttitude-v1's sensors and engine cutoff (``action_mode="gimbal_cutoff"``): a detected
+    stuck engine the others cannot hold is cut, and the allocator is told what was found."""
+
+    controller_name = "indi"
+    policy_name = "indi-ft"
+
+    def __init__(self, **kwargs):
+        kwargs.setdefault("allocation", "roll-tvc")
+        kwargs.setdefault("fdi", "onboard")
+        kwargs.setdefault("action_mode", "gimbal_cutoff")
+        super().__init__(**kwargs)
+
+    @classmethod
+    def from_env(cls, env, controller: str | None = None, **kwargs) -> ClassicPolicy:
+        fleet = getattr(env.unwrapped, "fleet", None)
+        if fleet is not None and fleet.action_mode != "gimbal_cutoff":
+            raise ValueError(
+                "indi-ft cuts engines: it needs TVCAttitude-v1 with action_mode="
+                f"'gimbal_cutoff', got action_mode={fleet.action_mode!r}"
+            )
+        kwargs.setdefault("allocation", "roll-tvc")
+        return super().from_env(env, controller, **kwargs)
+
+
 class LqrPolicy(ClassicPolicy):
     """LQR in control moments (App. D.3)."""
 
@@ -393,6 +576,9 @@ class MfLqrPolicy(ClassicPolicy):
 POLICIES = {
     c.controller_name: c for c in (IndiPolicy, NdiPolicy, NdiTssPolicy, LqrPolicy, MfLqrPolicy)
 }
+POLICIES["indi-ft"] = IndiFtPolicy
+#: where a policy chooses its fault information: none, its own detections (v1's sensors)
+FDI_MODES_POLICY = ("none", "onboard")
 
 
 def make_policy(name: str, env) -> ClassicPolicy:

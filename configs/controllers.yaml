@@ -40,3 +40,20 @@ envelope:
   loss_of_control:
     angle_error_deg: 10.0
     rate_degps: 20.0
+# Onboard fault detection (baselines/fdi.py, TVCAttitude-v1's sensors): a stuck nozzle is a
+# gimbal more than stuck_residual_deg from its command that moves less than stationary_deg per
+# step, for stuck_steps steps; an engine out is a thrust sensor below out_below of nominal for
+# out_steps steps; a thrust deviation is one off nominal by more than `deviation`; the moment
+# residual alarm is the low-passed (residual_tau_s) INDI residual above residual_fraction of
+# the authority's angular acceleration for residual_steps steps.
+fdi:
+  stuck_residual_deg: 0.2
+  stationary_deg: 0.01
+  stuck_steps: 3
+  out_below: 0.3
+  out_steps: 2
+  deviation: 0.05
+  deviation_steps: 3
+  residual_tau_s: 0.2
+  residual_fraction: 0.3
+  residual_steps: 5
