@@ -19,6 +19,15 @@ commanded ``(alpha, beta, sigma)`` [rad]. The controllers know the vehicle only 
 * :class:`MfLqrController` (App. D.4, E.12): one coupled design in moment fractions with the
   full inertia tensor.
 
+* :class:`AdaptiveIndiController` (``aindi``; Smeur, Chu and de Croon, JGCD 2016): INDI whose
+  angular acceleration (the derivative of the filtered rate gyro, as in Paparazzi) and
+  actuator feedback pass through one and the same low-pass, so that the increment is taken
+  on synchronised signals, with the control effectiveness estimated online per axis
+  (normalised least mean squares on the filtered increments).
+* :class:`LqiController` and :class:`MfLqiController` (``lqi``, ``mf-lqi``): the two LQRs
+  with integral action on the three angle errors (one Riccati design on the augmented state),
+  so that a model mismatch leaves no steady error.
+
 Both LQRs add the nominal trim moment at the reference attitude as a feed-forward, so that
 ``Delta u = 0`` holds the commanded attitude on the nominal vehicle. Gains come from
 :mod:`baselines.gains` (pole placement for the NDIs, continuous Riccati equation for the LQRs),
@@ -35,10 +44,13 @@ from baselines.gains import Gains, LqrGains
 from baselines.kinematics import attitude_matrix, attitude_matrix_inverse, theta_dot_jacobian
 
 __all__ = [
+    "AdaptiveIndiController",
     "Controller",
     "IndiController",
+    "LqiController",
     "LqrController",
     "Measurement",
+    "MfLqiController",
     "MfLqrController",
     "NdiController",
     "NdiTssController",
@@ -215,6 +227,157 @@ class MfLqrController(_LqrBase):
     """Moment-fraction LQR of App. D.4 / eq. E.12: inputs eta, coupled, full inertia."""
 
     name = "mf-lqr"
+
+    def _to_moment(self, du: np.ndarray) -> np.ndarray:
+        return du * self.moment_max_b
+
+
+class AdaptiveIndiController(IndiController):
+    """Adaptive INDI (Smeur, Chu, de Croon, "Adaptive Incremental Nonlinear Dynamic Inversion
+    for Attitude Control of Micro Air Vehicles", JGCD 39(3), 2016; as flown in Paparazzi's
+    ``stabilization_indi``).
+
+    Same outer loop and virtual control as INDI, ``v_w = Kd (w_ref - w)``. As in Paparazzi,
+    the angular acceleration is the derivative of the *filtered* rate gyro,
+    ``w_dot_f = (F(w)_k - F(w)_(k-1)) / dt``, and the actuator feedback (the control moment the
+    last step applied, INDI's ``M_c,prev``) passes through the same second-order low-pass
+    ``F`` (:class:`spaceplane_env.signals.Biquad`, ``filter_hz``), so that the increment is
+    taken on synchronised signals (the filter's delay acts on both, and drops out of the
+    increment). With ``omega_dot_source: sensor`` the filter acts on the measured angular
+    acceleration instead (the thesis's separate sensor). The inversion is divided by an
+    online estimate ``g`` of the control effectiveness per axis (1 on the nominal vehicle):
+
+        M_c = F(M_prev) + I ((v_w - w_dot_f) / g)
+
+        g <- g + mu (d_w - g a) a / (a_min^2 + a^2),   a = I^-1 d F(M_prev),  d_w = d w_dot_f
+
+    (normalised LMS on the increments ``d`` of the filtered signals, per axis, ``g`` kept in
+    ``[g_min, g_max]``; an axis adapts only on an informative increment, ``|a| > a_min``).
+    ``gains``: the INDI cascade gains; ``adapt``: ``configs/controllers.yaml`` ``aindi``.
+    """
+
+    name = "aindi"
+
+    def __init__(self, model, gains: Gains, adapt: dict | None = None):
+        from spaceplane_env.signals import Biquad
+
+        a = dict(adapt or {})
+        self.filter_hz = float(a.get("filter_hz", 4.0))
+        self.mu = float(a.get("mu", 0.05))
+        self.g_min = float(a.get("g_min", 0.3))
+        self.g_max = float(a.get("g_max", 2.0))
+        self.a_min = float(a.get("a_min_radps2", 1e-4))
+        self.source = str(a.get("omega_dot_source", "gyro"))
+        if self.source not in ("gyro", "sensor"):
+            raise ValueError(
+                f"aindi omega_dot_source must be 'gyro' or 'sensor', got {self.source!r}"
+            )
+        if not (0.0 < self.mu <= 1.0):
+            raise ValueError(f"aindi mu must be in (0, 1], got {self.mu!r}")
+        if not (0.0 < self.g_min <= 1.0 <= self.g_max):
+            raise ValueError(
+                f"aindi needs 0 < g_min <= 1 <= g_max, got g_min={self.g_min}, g_max={self.g_max}"
+            )
+        self._f_w = Biquad(self.filter_hz, float(model.dt_s))
+        self._f_m = Biquad(self.filter_hz, float(model.dt_s))
+        super().__init__(model, gains)
+        self.needs_omega_dot = self.source == "sensor"
+
+    def reset(self) -> None:
+        super().reset()
+        self.g = np.ones(3)
+        self._w_last = None  # F(w) of the last step (gyro source)
+        self._wf_prev = None
+        self._mf_prev = None
+
+    def __copy__(self):
+        # a policy copies the designed controller per sub-env: its filters must not be shared
+        import copy
+
+        new = self.__class__.__new__(self.__class__)
+        new.__dict__.update(self.__dict__)
+        new._f_w = copy.deepcopy(self._f_w)
+        new._f_m = copy.deepcopy(self._f_m)
+        new.g = np.ones(3)
+        return new
+
+    def control_moment_b(self, m: Measurement, theta_ref: np.ndarray) -> np.ndarray:
+        if self.source == "sensor" and m.omega_dot_radps2 is None:
+            raise ValueError("aindi with omega_dot_source 'sensor' needs the angular acceleration")
+        th, w = m.theta_rad, m.omega_radps
+        inertia = self.model.inertia_b(th, w)
+        if self._m_prev is None:
+            # at rest on the measured attitude: trim moment, no angular acceleration
+            self._m_prev = _cross3(w, inertia @ w) - self.model.aero_moment_b(th, w)
+            self._f_m.reset(self._m_prev)
+            if self.source == "gyro":
+                self._f_w.reset(w)
+                self._w_last = np.asarray(w, dtype=float).copy()
+            else:
+                self._f_w.reset(m.omega_dot_radps2)
+        mf = self._f_m(self._m_prev)
+        if self.source == "gyro":
+            fw = self._f_w(w)
+            wf = (fw - self._w_last) / self.dt_s
+            self._w_last = fw
+        else:
+            wf = self._f_w(m.omega_dot_radps2)
+        if self._mf_prev is not None:
+            a = np.linalg.solve(inertia, mf - self._mf_prev)
+            dw = wf - self._wf_prev
+            use = np.abs(a) > self.a_min
+            step = self.mu * (dw - self.g * a) * a / (self.a_min**2 + a * a)
+            self.g = np.clip(np.where(use, self.g + step, self.g), self.g_min, self.g_max)
+        self._mf_prev, self._wf_prev = mf, wf
+        v_w = self.gains.kd * (self.omega_ref(th, theta_ref) - w)
+        m_c = mf + inertia @ ((v_w - wf) / self.g)
+        m_c = np.clip(m_c, -self.moment_max_b, self.moment_max_b)
+        self._m_prev = m_c
+        return m_c
+
+
+class _LqiBase(_LqrBase):
+    """LQR plus integral action: ``Delta u = -K [Delta x; xi]`` with ``xi`` the integral of
+    the angle errors ``theta - theta_ref`` [rad s] (forward Euler over the control step).
+
+    The integral is meant for the steady error a model mismatch leaves, not for the transient
+    of a commanded step (integrating the step's own error would only add overshoot): an
+    axis integrates while its error is within ``integrate_within_rad`` of the command, and
+    every axis holds its integral while the command saturates (no wind-up)."""
+
+    def __init__(self, model, gains: LqrGains, integrate_within_rad: float = np.deg2rad(0.2)):
+        if not (np.isfinite(integrate_within_rad) and integrate_within_rad > 0.0):
+            raise ValueError(f"integrate_within_rad must be > 0, got {integrate_within_rad!r}")
+        self.integrate_within_rad = float(integrate_within_rad)
+        super().__init__(model, gains)
+
+    def reset(self) -> None:
+        self._xi = np.zeros(3)
+
+    def control_moment_b(self, m: Measurement, theta_ref: np.ndarray) -> np.ndarray:
+        err = m.theta_rad - theta_ref
+        dx = np.concatenate([m.omega_radps, err, self._xi])
+        du = -self.gains.k @ dx
+        m_c = self.model.trim_moment_b(theta_ref) + self._to_moment(du)
+        if np.all(np.abs(m_c) < self.moment_max_b):
+            near = np.abs(err) <= self.integrate_within_rad
+            self._xi = self._xi + np.where(near, err, 0.0) * self.dt_s
+        return m_c
+
+
+class LqiController(_LqiBase):
+    """LQR of App. D.3 (moments, decoupled, diagonal inertia) with integral action."""
+
+    name = "lqi"
+
+    def _to_moment(self, du: np.ndarray) -> np.ndarray:
+        return du
+
+
+class MfLqiController(_LqiBase):
+    """Moment-fraction LQR of App. D.4 with integral action."""
+
+    name = "mf-lqi"
 
     def _to_moment(self, du: np.ndarray) -> np.ndarray:
         return du * self.moment_max_b

@@ -254,3 +254,29 @@ def lqr_gains(
         " (decoupled, App. D.3)" if decoupled else " (coupled, App. D.4)"
     )
     return LqrGains(k=k, a=a_use, b=b_use, q=q, r=r, p=p, rho=(rho[0], rho[1]), method=method)
+
+
+def lqi_gains(lqr: LqrGains, angle_max_rad: float, integral_time_s: float) -> LqrGains:
+    """LQR with integral action: the design of ``lqr`` (its ``a``, ``b``, ``q`` and scaled
+    ``r``) on the state augmented with ``xi``, the integral of the angle errors [rad s],
+    ``xi_dot = (alpha, beta, sigma) - reference``, weighted by Bryson's rule with
+    ``xi_max = angle_max_rad * integral_time_s`` (the error the integral may accumulate over
+    ``integral_time_s`` seconds). Returns ``k`` (3, 9) on ``(dx, xi)``."""
+    if not (np.isfinite(integral_time_s) and integral_time_s > 0.0):
+        raise ValueError(f"integral_time_s must be a finite number > 0 s, got {integral_time_s!r}")
+    if not (np.isfinite(angle_max_rad) and angle_max_rad > 0.0):
+        raise ValueError(f"angle_max_rad must be > 0, got {angle_max_rad!r}")
+    a = np.zeros((9, 9))
+    a[:6, :6] = lqr.a
+    a[6:, 3:6] = np.eye(3)
+    b = np.zeros((9, 3))
+    b[:6] = lqr.b
+    q = np.zeros((9, 9))
+    q[:6, :6] = lqr.q
+    q[6:, 6:] = np.eye(3) / (angle_max_rad * integral_time_s) ** 2
+    k, p = _care_gain(a, b, q, lqr.r)
+    method = (
+        lqr.method
+        + f"; integral action on the angle errors (xi_max = angle_max x {integral_time_s:g} s)"
+    )
+    return LqrGains(k=k, a=a, b=b, q=q, r=lqr.r, p=p, rho=lqr.rho, method=method)

@@ -41,7 +41,11 @@ __all__ = [
     "ClassicPolicy",
     "IndiFtPolicy",
     "IndiPolicy",
+    "AdaptiveIndiPolicy",
+    "BATCHED_CONTROLLERS",
+    "LqiPolicy",
     "LqrPolicy",
+    "MfLqiPolicy",
     "MfLqrPolicy",
     "NdiPolicy",
     "NdiTssPolicy",
@@ -285,7 +289,9 @@ class ClassicPolicy:
         model = ctrl.model
         g = model.geometry
         row = np.zeros(BK.N_PR)
-        if hasattr(ctrl.gains, "k"):
+        if self.name not in BATCHED_CONTROLLERS:
+            pass  # its controller runs per row (_predict_batched); the row serves allocation
+        elif hasattr(ctrl.gains, "k"):
             row[BK.PR_K : BK.PR_K + 18] = np.asarray(ctrl.gains.k, dtype=float).ravel()
         else:
             row[BK.PR_KP : BK.PR_KP + 3] = ctrl.gains.kp
@@ -391,8 +397,19 @@ class ClassicPolicy:
             BK.indi_moments(*common, *tail)
         elif self.name in ("ndi", "ndi-tss"):
             BK.ndi_moments(True if self.name == "ndi-tss" else None, *common, *tail)
-        else:
+        elif self.name in ("lqr", "mf-lqr"):
             BK.lqr_moments(True if self.name == "mf-lqr" else None, *common, *tail)
+        else:
+            # no batched kernel (aindi, the LQIs): each row's own controller object
+            for k in range(n):
+                i = int(rows[k])
+                ctrl = self._controller(i, float(mach[k]))
+                if self._fresh[i]:
+                    ctrl.reset()
+                    self._fresh[i] = False
+                meas = batch[k, EL.O_ANGLES : EL.O_OMEGA_DOT + 3]
+                eta = ctrl.command(meas, batch[k, EL.O_CMD : EL.O_CMD + 3])
+                M[k] = eta * ctrl.moment_max_b
         out = np.empty((n, min(n_act, 7)))
         if self.action_mode == "moment_fractions":
             BK.moment_fractions(M, rows, self._row_design, self._PR, out)
@@ -560,6 +577,24 @@ class IndiFtPolicy(ClassicPolicy):
         return super().from_env(env, controller, **kwargs)
 
 
+class AdaptiveIndiPolicy(ClassicPolicy):
+    """Adaptive INDI (``aindi``: synchronised filtering, online control effectiveness)."""
+
+    controller_name = "aindi"
+
+
+class LqiPolicy(ClassicPolicy):
+    """LQR in control moments with integral action (``lqi``)."""
+
+    controller_name = "lqi"
+
+
+class MfLqiPolicy(ClassicPolicy):
+    """Moment-fraction LQR with integral action (``mf-lqi``)."""
+
+    controller_name = "mf-lqi"
+
+
 class LqrPolicy(ClassicPolicy):
     """LQR in control moments (App. D.3)."""
 
@@ -576,13 +611,21 @@ class MfLqrPolicy(ClassicPolicy):
 POLICIES = {
     c.controller_name: c for c in (IndiPolicy, NdiPolicy, NdiTssPolicy, LqrPolicy, MfLqrPolicy)
 }
-POLICIES["indi-ft"] = IndiFtPolicy
+POLICIES.update(
+    {
+        c.policy_name if hasattr(c, "policy_name") else c.controller_name: c
+        for c in (AdaptiveIndiPolicy, LqiPolicy, MfLqiPolicy, IndiFtPolicy)
+    }
+)
+#: the controllers whose batch runs in one compiled pass (baselines.batch_kernels)
+BATCHED_CONTROLLERS = ("indi", "ndi", "ndi-tss", "lqr", "mf-lqr")
 #: where a policy chooses its fault information: none, its own detections (v1's sensors)
 FDI_MODES_POLICY = ("none", "onboard")
 
 
-def make_policy(name: str, env) -> ClassicPolicy:
-    """``make_policy("indi", env)`` == ``IndiPolicy.from_env(env)``; names as in the CLI."""
+def make_policy(name: str, env, **kwargs) -> ClassicPolicy:
+    """``make_policy("indi", env)`` == ``IndiPolicy.from_env(env)``; names as in the CLI;
+    ``kwargs`` (``fdi``, ``allocation``, ...) go to the policy."""
     if name not in POLICIES:
         raise ValueError(f"policy must be one of {sorted(POLICIES)}, got {name!r}")
-    return POLICIES[name].from_env(env)
+    return POLICIES[name].from_env(env, **kwargs)

@@ -20,15 +20,18 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from baselines.controllers import (
+    AdaptiveIndiController,
     Controller,
     IndiController,
+    LqiController,
     LqrController,
     Measurement,
+    MfLqiController,
     MfLqrController,
     NdiController,
     NdiTssController,
 )
-from baselines.gains import cascade_gains, lqr_gains, ndi_gains
+from baselines.gains import cascade_gains, lqi_gains, lqr_gains, ndi_gains
 from baselines.model import NominalModel
 from spaceplane_env.allocation import ActuatorFaults
 from spaceplane_env.dynamics.layout import (
@@ -59,7 +62,7 @@ __all__ = [
     "run_episode",
 ]
 
-CONTROLLERS = ("indi", "ndi", "ndi-tss", "lqr", "mf-lqr")
+CONTROLLERS = ("indi", "ndi", "ndi-tss", "lqr", "mf-lqr", "aindi", "lqi", "mf-lqi")
 AXES = ("alpha", "beta", "sigma")
 
 
@@ -78,7 +81,10 @@ def make_controller(name: str, model: NominalModel, config: dict | None = None) 
     cfg = load_controller_config() if config is None else config
     if name not in CONTROLLERS:
         raise ValueError(f"controller must be one of {CONTROLLERS}, got {name!r}")
-    c = cfg[name.replace("-", "_")]
+    c = cfg[{"aindi": "indi", "lqi": "lqr", "mf-lqi": "mf_lqr"}.get(name, name).replace("-", "_")]
+    if name == "aindi":
+        g = cascade_gains(c["settling_time_s"], c["time_scale_ratio"])
+        return AdaptiveIndiController(model, g, cfg.get("aindi"))
     if name == "ndi":
         return NdiController(model, ndi_gains(c["settling_time_s"], c["damping"]))
     if name in ("ndi-tss", "indi"):
@@ -88,15 +94,29 @@ def make_controller(name: str, model: NominalModel, config: dict | None = None) 
     a, b_moment = model.linear_model()
     bry = c["bryson"]
     dx_max = np.deg2rad(np.array([bry["rate_max_degps"]] * 3 + [bry["angle_max_deg"]] * 3))
-    if name == "lqr":
+    if name in ("lqr", "lqi"):
         inertia = model.plant.inertia_b(model.x_nom, model.u_trim)
         b = np.zeros((6, 3))
         b[:3] = np.diag(1.0 / np.diag(inertia))  # App. D.3: diagonal inertia
         g = lqr_gains(a, b, dx_max, model.moment_max_b, c.get("settling_time_s"), decoupled=True)
+        if name == "lqi":
+            return LqiController(model, _lqi(g, bry, cfg), _lqi_band(cfg))
         return LqrController(model, g)
     b = b_moment * model.moment_max_b[None, :]
     g = lqr_gains(a, b, dx_max, np.ones(3), c.get("settling_time_s"), decoupled=False)
+    if name == "mf-lqi":
+        return MfLqiController(model, _lqi(g, bry, cfg), _lqi_band(cfg))
     return MfLqrController(model, g)
+
+
+def _lqi_band(cfg: dict) -> float:
+    return float(np.deg2rad((cfg.get("lqi") or {}).get("integrate_within_deg", 0.4)))
+
+
+def _lqi(g, bryson: dict, cfg: dict):
+    """The LQI design on top of LQR gains ``g`` (``configs/controllers.yaml``, ``lqi``)."""
+    t_i = float((cfg.get("lqi") or {}).get("integral_time_s", 0.8))
+    return lqi_gains(g, float(np.deg2rad(bryson["angle_max_deg"])), t_i)
 
 
 @dataclass

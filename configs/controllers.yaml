@@ -57,3 +57,21 @@ fdi:
   residual_tau_s: 0.2
   residual_fraction: 0.3
   residual_steps: 5
+# Adaptive INDI (aindi; baselines/controllers.py, AdaptiveIndiController): the INDI gains of
+# `indi` above; the angular acceleration and the actuator feedback both through a second-order
+# Butterworth at filter_hz (at the 0.04 s control step); normalised LMS of the control
+# effectiveness per axis with step mu, kept in [g_min, g_max], adapting only on moment
+# increments above a_min_radps2 (through the inverse inertia).
+aindi:
+  filter_hz: 4.0
+  mu: 0.05
+  g_min: 0.3
+  g_max: 2.0
+  a_min_radps2: 1.0e-4
+# LQI (lqi, mf-lqi): the LQR designs of `lqr` and `mf_lqr` with the angle errors' integrals
+# added to the state, weighted by Bryson's rule at angle_max_deg x integral_time_s; an axis
+# integrates while its error is within integrate_within_deg (the steady error of a model
+# mismatch, not a step's transient).
+lqi:
+  integral_time_s: 0.8
+  integrate_within_deg: 0.4

@@ -29,16 +29,18 @@ the thesis ignores. :class:`SuccessEnvelope` holds the numbers (defaults below, 
 Recovery criterion (TVCAttitude-v1, faults that strike after the command step). The envelope
 above judges a response from its step; a fault at ``t_f`` after it disturbs a response that
 may have settled already. :class:`RecoveryCriterion` then replaces the settling and shape
-bounds (defaults overridable in ``configs/controllers.yaml``, ``recovery``):
+bounds (its defaults; ``episode_metrics(recovery=...)`` takes others):
 
 * before ``t_f``: overshoot, counter-motion and off-axis bounds of the envelope;
 * after ``t_f``: the commanded angle within 1 deg of its command and the off-axis angles
-  within 1 deg of theirs, and back inside the 2 % band for good within 3 s of the onset;
-* the response in the 2 % band for good by ``max(t_step + 5 s, t_f + 3 s)``;
+  within 1 deg of theirs;
+* the response inside the 2 % band for good by ``max(t_step + 5 s, t_f + 3 s)``: within 3 s
+  of the onset, and never later than the envelope asks of a fault-free response (a fault in
+  the first seconds of the response does not shorten its 5 s);
 * control not lost.
 
-``recovery_time`` is the time from the onset to the last exit from the band (0 when the
-response never leaves it after the onset).
+``recovery_time`` is the time from the onset to the response's settling for good (0 when the
+response never leaves the band after the onset).
 
 Loss of control (:func:`lost_control`) is declared when any state is not finite, when an
 aerodynamic angle departs from its command by more than 10 deg, or when a body rate exceeds
@@ -144,7 +146,8 @@ class SuccessEnvelope:
 class RecoveryCriterion:
     """When a response hit by a fault after its step counts as recovered (module docstring).
 
-    recovery_time_s: largest time from the onset to the last exit from the settling band [s];
+    recovery_time_s: the response must be inside the settling band for good this long after
+        the onset, or by the envelope's settling time, whichever is later [s];
     deviation_rad: largest |angle - command| of the commanded angle after the onset [rad];
     off_axis_rad: largest deviation of the other angles after the onset [rad].
     """
@@ -414,18 +417,18 @@ def _recovery(t, th, tc, axis, y0, t_f, t_step, env, crit, lost) -> dict:
         recovery_time = max(0.0, settled_at - t_f) if t[outside[-1]] >= t_f else 0.0
     dev = float(err[post, axis].max()) if post.any() else 0.0
     off_dev = float(err[post][:, off].max()) if post.any() else 0.0
+    deadline = max(t_step + env.settling_time_s, t_f + crit.recovery_time_s)
     recovered = bool(
         not lost
-        and recovery_time <= crit.recovery_time_s
+        and settled_at <= deadline
         and dev <= crit.deviation_rad
         and off_dev <= crit.off_axis_rad
     )
-    settles = settled_at <= max(t_step + env.settling_time_s, t_f + crit.recovery_time_s)
     return dict(
         fault_onset_s=t_f,
         recovery_time=recovery_time,
         post_fault_deviation_deg=float(np.rad2deg(dev)),
         post_fault_off_axis_deg=float(np.rad2deg(off_dev)),
         recovered=recovered,
-        success=bool(recovered and pre_ok and settles),
+        success=bool(recovered and pre_ok),
     )

@@ -16,7 +16,7 @@ import pytest
 
 from spaceplane_env.dynamics import layout as L
 from spaceplane_env.envs import ENV_ID, ENV_ID_V1, V1_OBSERVATION_NAMES
-from spaceplane_env.envs import _sensors as S
+from spaceplane_env.signals import Biquad, lowpass_coefficients
 from spaceplane_env.wrappers import FaultScenario
 from tests.test_env import sb3_check, strict_check
 
@@ -79,7 +79,7 @@ def test_lowpass_closed_form():
     """The Butterworth filter: unit gain at DC, 1/sqrt(2) at the cut-off, -40 dB/decade far
     above it (bilinear transform with pre-warping: exact at f_c)."""
     h, fc = 0.01, 15.0
-    b0, b1, b2, a1, a2 = S.lowpass_coefficients(fc, h)
+    b0, b1, b2, a1, a2 = lowpass_coefficients(fc, h)
 
     def gain(f):
         z = np.exp(-2j * np.pi * f * h)
@@ -88,8 +88,8 @@ def test_lowpass_closed_form():
     assert gain(0.0) == pytest.approx(1.0, rel=1e-12)
     assert gain(fc) == pytest.approx(1 / math.sqrt(2), rel=1e-12)
     assert gain(1.0) == pytest.approx(1.0, abs=1e-3)
-    with pytest.raises(ValueError, match="cut-off must be in"):
-        S.lowpass_coefficients(60.0, h)
+    with pytest.raises(ValueError, match="filter.s cut-off must be in"):
+        lowpass_coefficients(60.0, h)
 
 
 def _noise_gain(coef, h, n=4000):
@@ -128,7 +128,7 @@ def test_gyro_noise_reaches_the_derived_acceleration_as_the_filter_predicts():
             on, *_ = noisy.step(a)
             diffs.append(on[6:9] - oc[6:9])
     d = np.array(diffs[5:], dtype=np.float64)
-    coef = S.lowpass_coefficients(15.0, 0.01)
+    coef = lowpass_coefficients(15.0, 0.01)
     expected = sigma * _noise_gain(coef, 0.01)
     # 2880 x 3 nearly independent samples (the filter's memory is a few samples, the readings
     # are 4 samples apart): the std is known to about 2 %
@@ -215,7 +215,7 @@ def test_vector_v1_equals_single_envs(mode):
 def test_v1_config_errors_name_the_entry():
     with pytest.raises(ValueError, match=r"config\['sensors'\]\['gyro_filter_hz'\]"):
         gym.make(ENV_ID_V1, config={"sensors": {"gyro_filter_hz": -1.0}})
-    with pytest.raises(ValueError, match="cut-off must be in"):
+    with pytest.raises(ValueError, match="filter.s cut-off must be in"):
         gym.make(ENV_ID_V1, config={"sensors": {"gyro_filter_hz": 80.0}})
     with pytest.raises(ValueError, match=r"config\['engine_cutoff'\]\['off_below'\]"):
         gym.make(ENV_ID_V1, config={"engine_cutoff": {"off_below": 2.0}})
@@ -238,3 +238,16 @@ def test_gyro_samples_are_the_substep_rates():
     np.testing.assert_array_equal(g[nsub:], np.tile(x1[L.X_P : L.X_P + 3], (len(g) - nsub, 1)))
     # the substeps in between: one substep of a plant with a quarter of the step
     assert not np.array_equal(g[0], g[nsub - 1])
+
+
+def test_biquad_rests_on_its_value_and_has_unit_dc_gain():
+    f = Biquad(4.0, 0.04)
+    f.reset([1.0, -2.0, 0.5])
+    for _ in range(5):
+        np.testing.assert_allclose(f([1.0, -2.0, 0.5]), [1.0, -2.0, 0.5], rtol=1e-14)
+    f.reset(np.zeros(3))
+    y = [f(np.ones(3))[0] for _ in range(200)]
+    assert y[-1] == pytest.approx(1.0, rel=1e-9)
+    # the continuous Butterworth pair overshoots 4.3 %; at 4 Hz sampled at 25 Hz the
+    # bilinear map (pre-warped) adds a little
+    assert 1.0 < max(y) < 1.08

@@ -165,7 +165,7 @@ def test_recovery_criterion_closed_form():
         t_rec = decay * np.log(kick / 0.02) if kick > 0.02 else 0.0
         assert m["recovery_time"] == pytest.approx(t_rec, abs=0.01)
         assert m["post_fault_deviation_deg"] == pytest.approx(kick, rel=1e-3)
-        assert m["recovered"] == (t_rec <= 3.0 and kick <= 1.0)
+        assert m["recovered"] == (t_rec <= 3.0 and kick <= 1.0)  # onset 6 s: 9 s deadline
         assert m["success"] == m["recovered"]
     # without the onset, the same record is judged by the envelope (the kick ends after 5 s:
     # the response leaves the band and settling fails)
@@ -191,3 +191,10 @@ def test_recovery_off_axis_and_early_onset():
     t, th, tc, om, u = _late_fault_record(0.3, 0.3, onset_s=1.0)
     m = episode_metrics(t, th, tc, om, om, u, axis=0, fault_onset_s=1.0)
     assert m["success"]
+    # a fault in the first second: the deadline is the envelope's 5 s, not onset + 3 s
+    t, th, tc, om, u = _late_fault_record(0.5, 1.3, onset_s=0.5)
+    m = episode_metrics(t, th, tc, om, om, u, axis=0, fault_onset_s=0.5)
+    assert 3.0 < m["recovery_time"] < 4.5 and m["success"]  # 0.5 + 1.3 ln 25 = 4.68 s
+    t, th, tc, om, u = _late_fault_record(0.5, 1.6, onset_s=0.5)
+    m = episode_metrics(t, th, tc, om, om, u, axis=0, fault_onset_s=0.5)
+    assert m["recovery_time"] > 4.5 and not m["success"]  # 0.5 + 1.6 ln 25 = 5.65 s

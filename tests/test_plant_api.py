@@ -84,6 +84,11 @@ def test_batch_equals_single_steps_bitwise(parts):
     Xn, _ = parts.step_batch(X, U)
     assert all(np.any(Xn[b] != Xs[b]) for b in (3, 4, 5, 6))
     assert np.all(As[:, A_STATUS] == 0) and As.shape == (n, N_AUX)
+    # the outputs the caller gives are written in full: a smaller one is refused, not overrun
+    with pytest.raises(ValueError, match=r"aux must be a C-contiguous float64 array"):
+        parts.step_batch(X, U, P, aux=np.empty((n, N_AUX - 1)))
+    with pytest.raises(ValueError, match=r"out must be"):
+        parts.step_batch(X, U, P, out=np.empty((n - 1, X.shape[1])))
 
 
 def test_batch_of_different_design_points(plant15):

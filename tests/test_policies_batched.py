@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from baselines.batch_kernels import box_least_squares
-from baselines.policies import POLICIES, IndiPolicy
+from baselines.policies import BATCHED_CONTROLLERS, POLICIES, IndiPolicy
 
 pytest.importorskip("stable_baselines3")
 
@@ -21,8 +21,12 @@ MODES = [
 # The controller's pass and the action mode's are separate kernels (batch_kernels): INDI through
 # every action mode, and every other controller through the roll-capable allocation (the
 # allocator with memory) and the thesis scale of moment fractions.
+# (indi-ft: TVCAttitude-v1's gimbal_cutoff only, tests/test_fdi.py; the controllers without a
+# batched kernel run per row either way)
 CASES = [("indi", *m) for m in MODES] + [
-    (c, *m) for c in sorted(set(POLICIES) - {"indi"}) for m in (MODES[0], MODES[3])
+    (c, *m)
+    for c in sorted(set(POLICIES) & set(BATCHED_CONTROLLERS) - {"indi"})
+    for m in (MODES[0], MODES[3])
 ]
 
 

@@ -8,6 +8,7 @@ import pytest
 from gymnasium.vector import AutoresetMode
 
 import spaceplane_env.envs  # noqa: F401
+from spaceplane_env.dynamics.layout import N_AUX
 from spaceplane_env.envs import ENV_ID, TVCAttitudeVectorEnv
 from spaceplane_env.faults import parse_scenario
 from spaceplane_env.wrappers import FaultScenario, RandomFault
@@ -140,7 +141,8 @@ def test_env_batch_driver_equals_the_plant_kernel():
     x2 = x1.copy()
     p, at = np.tile(r.params, (n, 1)), np.tile(r.aero_table, (n, 1, 1))
     mt_rows = np.tile(r.mass_table, (n, 1))
-    xo1, xo2, a1, a2 = np.zeros_like(x1), np.zeros_like(x1), np.zeros((n, 16)), np.zeros((n, 16))
+    xo1, xo2 = np.zeros_like(x1), np.zeros_like(x1)
+    a1, a2 = np.zeros((n, N_AUX)), np.zeros((n, N_AUX))
     mt_one, idx = np.ascontiguousarray(r.mass_table)[None].copy(), np.zeros(n, dtype=np.int64)
     mask = np.array([1, 1, 1, 1, 1, 1, 0])
     for _ in range(30):

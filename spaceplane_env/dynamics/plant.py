@@ -397,6 +397,16 @@ class Plant:
             out = np.empty_like(X)
         if aux is None:
             aux = np.empty((n, N_AUX))
+        # the compiled step writes every row of both in full: a smaller array would be
+        # written past its end
+        for name, arr, shape in (("out", out, X.shape), ("aux", aux, (n, N_AUX))):
+            if (
+                not isinstance(arr, np.ndarray)
+                or arr.shape != shape
+                or arr.dtype != np.float64
+                or not arr.flags.c_contiguous
+            ):
+                raise ValueError(f"{name} must be a C-contiguous float64 array of shape {shape}")
         if parallel is None:
             native = drivers.native_driver() is not None
             parallel = n >= drivers.parallel_min_batch(X.shape[1], lockstep=True, native=native)

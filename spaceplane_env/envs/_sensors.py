@@ -9,7 +9,8 @@ de Croon, JGCD 2016, sec. III; Paparazzi's ``stabilization_indi``). v1 does the 
   the rates in its gyro slots, :data:`spaceplane_env.dynamics.layout.A_GYRO`); each sample
   carries the gyro's bias and white noise (the ``rates`` signal of the sensor faults);
 - the samples pass a second-order low-pass filter (Butterworth, cut-off ``f_c``, discretised
-  by the bilinear transform with the cut-off pre-warped) and the filtered rate is
+  by the bilinear transform with the cut-off pre-warped:
+  :func:`spaceplane_env.signals.lowpass_coefficients`) and the filtered rate is
   differentiated by a backward difference over one sample:
   ``omega_dot_k = (y_k - y_{k-1}) / h``;
 - the value after the last substep of the control step is the reported angular acceleration;
@@ -72,21 +73,6 @@ class SensorRows(NamedTuple):
     thrust: np.ndarray  #: (n, 3) thrust over nominal, as the chamber-pressure sensors report
     cut: np.ndarray  #: (n, 3) 1.0 for an engine commanded off
     o_extra: int  #: observation column of thrust_frac_1 (then the cut states)
-
-
-def lowpass_coefficients(cutoff_hz: float, h_s: float) -> np.ndarray:
-    """Second-order Butterworth low-pass at ``cutoff_hz`` for samples ``h_s`` apart, by the
-    bilinear transform with pre-warping: ``(b0, b1, b2, a1, a2)``, unit gain at DC."""
-    if not (0.0 < cutoff_hz < 0.5 / h_s):
-        raise ValueError(
-            f"the gyro filter's cut-off must be in (0, {0.5 / h_s:g}) Hz (below Nyquist at the "
-            f"{h_s:g} s sample interval), got {cutoff_hz!r}"
-        )
-    k = math.tan(math.pi * cutoff_hz * h_s)  # pre-warped analog cut-off, times h / 2
-    q = math.sqrt(2.0)  # 1 / Q of a Butterworth pair
-    norm = 1.0 / (1.0 + q * k + k * k)
-    b0 = k * k * norm
-    return np.array([b0, 2.0 * b0, b0, 2.0 * (k * k - 1.0) * norm, (1.0 - q * k + k * k) * norm])
 
 
 @njit(cache=True, inline="always")

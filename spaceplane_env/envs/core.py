@@ -30,6 +30,7 @@ from spaceplane_env.envs.fault_interface import FaultInterface
 from spaceplane_env.faults import FaultSpec, check_engine, parse_fault
 from spaceplane_env.mission import MACH_MAX, MACH_MIN
 from spaceplane_env.resources import config_path
+from spaceplane_env.signals import lowpass_coefficients
 
 MACH_RANGE = (MACH_MIN, MACH_MAX)
 AXES = ("alpha", "beta", "sigma")
@@ -440,7 +441,7 @@ class Fleet:
                 f"TVCAttitude-v1's gyro samples every integration substep: the plant config's "
                 f"substeps per control step must be in [1, {L.N_GYRO_SAMPLES}], got {self.n_sub}"
             )
-        coef = S.lowpass_coefficients(float(self.cfg["sensors"]["gyro_filter_hz"]), h)
+        coef = lowpass_coefficients(float(self.cfg["sensors"]["gyro_filter_hz"]), h)
         ec = self.cfg["engine_cutoff"]
         tau, dt = float(ec["tail_off_tau_s"]), self.dt_s
         # the mean thrust over the first control step after the cut, then its decay per step
