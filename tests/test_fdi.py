@@ -134,3 +134,39 @@ def test_indi_ft_on_the_vector_env_equals_single_envs():
         obs = vec.step(a)[0]
         for i in range(3):
             np.testing.assert_array_equal(obs[i], sobs[i])
+
+
+def test_cli_fdi_modes(capsys):
+    """``--fdi onboard`` flies v1 with the cutoff and reports detections and cuts; ``indi-ft``
+    is the same; ``--fault-aware`` is ``--fdi oracle``; contradictions are named."""
+    import json
+
+    from spaceplane_env.cli import main
+
+    base = [
+        "evaluate",
+        "--mach",
+        "14.4",
+        "--command",
+        "sigma=1",
+        "--fault",
+        "stuck:3:4:4",
+        "--json",
+    ]
+    assert main([*base, "--controller", "indi-ft"]) == 0
+    ft = json.loads(capsys.readouterr().out)
+    assert ft["fdi"] == "onboard" and ft["env_version"] == 1 and ft["success"]
+    assert ft["cutoffs"] == [3] and ft["detections"][0]["kind"] == "stuck_nozzle"
+    assert (
+        main([*base, "--controller", "indi", "--fdi", "onboard", "--allocation", "roll-tvc"]) == 0
+    )
+    assert json.loads(capsys.readouterr().out)["settling_time"] == ft["settling_time"]
+    assert main([*base, "--controller", "indi", "--allocation", "roll-tvc"]) == 0
+    assert not json.loads(capsys.readouterr().out)["success"]  # not told: lost
+    assert main([*base, "--fault-aware", "--allocation", "roll-tvc"]) == 0
+    oracle = json.loads(capsys.readouterr().out)
+    assert oracle["fdi"] == "oracle" and oracle["shutdown"] == [3] and oracle["success"]
+    assert main([*base, "--fault-aware", "--fdi", "onboard"]) == 2
+    assert "--fault-aware is --fdi oracle" in capsys.readouterr().err
+    assert main([*base, "--fdi", "onboard", "--env-version", "0"]) == 2
+    assert "TVCAttitude-v1's sensors" in capsys.readouterr().err

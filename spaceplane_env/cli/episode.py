@@ -20,7 +20,11 @@ from spaceplane_env.envs.episodes import run_episode
 from spaceplane_env.faults import FAULT_FORMS, parse_fault_text
 from spaceplane_env.mission import MACH_MAX, MACH_MIN
 
-CONTROLLERS = ("indi", "ndi", "ndi-tss", "lqr", "mf-lqr")
+CONTROLLERS = ("indi", "ndi", "ndi-tss", "lqr", "mf-lqr", "aindi", "lqi", "mf-lqi", "indi-ft")
+#: Where a controller's fault information comes from: none (not told), onboard (its own
+#: detections from TVCAttitude-v1's sensors, engines cut through the cutoff channels), oracle
+#: (the env tells the allocator, thesis 9.3.2: ``--fault-aware``).
+FDI_MODES = ("none", "onboard", "oracle")
 #: Control step of the env [s] (durations are whole steps of it).
 CONTROL_DT_S = 0.04
 
@@ -51,9 +55,24 @@ def add_episode_arguments(p: argparse.ArgumentParser, *, task_default: str | Non
         help="actuator assignment (default: a trained model's own, else thesis)",
     )
     p.add_argument(
+        "--fdi",
+        choices=FDI_MODES,
+        default=None,
+        help="fault information: none (default), onboard (detections from TVCAttitude-v1's "
+        "sensors, engine cutoff) or oracle (the env tells the allocator)",
+    )
+    p.add_argument(
         "--fault-aware",
         action="store_true",
-        help="tell the allocator which engines are out or stuck (an oracle, thesis 9.3.2)",
+        help="the same as --fdi oracle (tell the allocator which engines are out or stuck)",
+    )
+    p.add_argument(
+        "--env-version",
+        type=int,
+        choices=(0, 1),
+        default=None,
+        help="TVCAttitude-v0 (exact angular acceleration; default) or v1 (the vehicle's own "
+        "sensors); --fdi onboard and indi-ft fly v1",
     )
     p.add_argument(
         "--no-shutdown",
@@ -84,6 +103,9 @@ class Episode:
     name: str
     faults: list
     allocation: str
+    fdi: str = "none"
+    version: int = 0
+    detections: list | None = None
 
 
 def json_safe(obj):
@@ -113,6 +135,7 @@ def fly(args: argparse.Namespace, progress: bool = False) -> Episode:
     if not (math.isfinite(args.duration) and CONTROL_DT_S <= args.duration <= 600.0):
         raise ValueError(f"--duration must be in [0.04, 600] s, got {args.duration}")
     faults = [parse_fault_text(f) for f in (args.fault or [])]
+    fdi, version, policy_kw = fault_information(args)
     if args.noise > 0.0:
         faults.append(
             {"type": "sensor_noise", "signal": "angular_acceleration", "std": float(args.noise)}
@@ -123,17 +146,65 @@ def fly(args: argparse.Namespace, progress: bool = False) -> Episode:
         policy, overrides = load_trained(args.model, args.algo)
     if args.allocation is not None:
         overrides["allocation"] = args.allocation
-    if args.fault_aware:
+    if fdi == "oracle":
         overrides.update(fault_aware=True, fault_shutdown=not args.no_shutdown)
-    env = make_env(args.mach, args.task, faults, args.duration, args.slosh, overrides=overrides)
+    elif fdi == "onboard":
+        overrides.update(action_mode="gimbal_cutoff")
+        overrides.setdefault("allocation", policy_kw.get("allocation", "thesis"))
+    env = make_env(
+        args.mach,
+        args.task,
+        faults,
+        args.duration,
+        args.slosh,
+        overrides=overrides,
+        version=version,
+    )
     try:
         if args.model is None:
-            policy = make_policy(args.controller or "indi", None, env, args.algo)
+            policy = make_policy(args.controller or "indi", None, env, args.algo, **policy_kw)
         trace, info, total, n = run_episode(env, policy, seed=args.seed, progress=progress)
     finally:
         env.close()
     name = (args.controller or "indi") if args.model is None else Path(args.model).stem
-    return Episode(trace, info, total, n, name, faults, env.unwrapped.fleet.allocation)
+    ep = Episode(trace, info, total, n, name, faults, env.unwrapped.fleet.allocation)
+    ep.fdi, ep.version = fdi, version
+    if fdi == "onboard":
+        ep.detections = policy.detections(0)
+    return ep
+
+
+def fault_information(args: argparse.Namespace) -> tuple[str, int, dict]:
+    """``(fdi, env version, policy kwargs)`` of the options: ``--fault-aware`` is ``--fdi
+    oracle``; ``indi-ft`` is INDI with ``--fdi onboard`` and the roll-capable assignment;
+    onboard detection flies TVCAttitude-v1 (its sensors) in ``gimbal_cutoff``."""
+    fdi = getattr(args, "fdi", None)
+    if args.fault_aware:
+        if fdi not in (None, "oracle"):
+            raise ValueError(f"--fault-aware is --fdi oracle; it contradicts --fdi {fdi}")
+        fdi = "oracle"
+    if args.controller == "indi-ft":
+        if fdi not in (None, "onboard"):
+            raise ValueError(f"indi-ft detects its faults onboard; it contradicts --fdi {fdi}")
+        fdi = "onboard"
+    fdi = fdi or "none"
+    version = getattr(args, "env_version", None)
+    if fdi == "onboard":
+        if args.model is not None:
+            raise ValueError("--fdi onboard is a classic controller's; a trained model has its own")
+        if version == 0:
+            raise ValueError(
+                "--fdi onboard detects faults from TVCAttitude-v1's sensors: not --env-version 0"
+            )
+        version = 1
+    kw: dict = {}
+    if fdi == "onboard":
+        if args.controller != "indi-ft":
+            kw["fdi"] = "onboard"
+        kw["allocation"] = args.allocation or (
+            "roll-tvc" if args.controller == "indi-ft" else "thesis"
+        )
+    return fdi, 0 if version is None else version, kw
 
 
 def make_env(
@@ -144,14 +215,15 @@ def make_env(
     slosh: bool,
     render_mode: str | None = None,
     overrides: dict | None = None,
+    version: int = 0,
 ):
-    """The registered env (TimeLimit and metrics horizon set from ``duration_s``), with a
-    fault scenario; ``overrides`` are further env arguments (allocation, fault_aware, and a
-    trained model's action mode)."""
+    """The registered env, TVCAttitude-v``version`` (TimeLimit and metrics horizon set from
+    ``duration_s``), with a fault scenario; ``overrides`` are further env arguments
+    (allocation, fault_aware, and a trained model's action mode)."""
     import gymnasium as gym
 
     import spaceplane_env.envs  # noqa: F401  (registers the env)
-    from spaceplane_env.envs import ENV_ID
+    from spaceplane_env.envs import ENV_ID, ENV_ID_V1
 
     kwargs: dict[str, Any] = {"mach": mach, "slosh": slosh, "record_trace": True}
     if task:
@@ -164,7 +236,7 @@ def make_env(
             raise ValueError(f"--duration must be a positive number of seconds, got {duration_s}")
         kwargs["max_episode_steps"] = max(1, round(duration_s / CONTROL_DT_S))
         kwargs["horizon_steps"] = kwargs["max_episode_steps"]
-    env = gym.make(ENV_ID, **kwargs)
+    env = gym.make(ENV_ID_V1 if version == 1 else ENV_ID, **kwargs)
     if faults:
         from spaceplane_env.wrappers import FaultScenario
 
@@ -172,16 +244,17 @@ def make_env(
     return env
 
 
-def make_policy(controller: str | None, model: str | None, env, algo: str = "auto"):
+def make_policy(controller: str | None, model: str | None, env, algo: str = "auto", **kwargs):
     """A policy with SB3's ``predict``: a classic controller from ``baselines.policies``
-    (built from the nominal configuration) or a trained SB3 model loaded from a ``.zip``."""
+    (built from the nominal configuration; ``kwargs`` such as ``fdi`` go to it) or a trained
+    SB3 model loaded from a ``.zip``."""
     if model:
         return load_trained(model, algo)[0]
     from baselines.policies import make_policy as classic
 
     if controller not in CONTROLLERS:
         raise ValueError(f"--controller must be one of {CONTROLLERS}, got {controller!r}")
-    return classic(controller, env)
+    return classic(controller, env, **kwargs)
 
 
 def load_trained(path: str, algo: str = "auto"):

@@ -12,7 +12,10 @@ metrics (:mod:`spaceplane_env.cli.episode`). Commands are in degrees on ``alpha`
 (``out:E``, ``stuck:E:EPS:PSI``, ``thrust:SCALE[:E]``, ``fluct:AMP:PERIOD[:E]``, ``gimbal:...``,
 ``noise:...``, ``bias:...``, ``delay:...``, ``@T`` for the onset) with engines 1 (upper), 2 and
 3 (lower). The controller is built from the nominal vehicle and the allocator assumes it,
-unless ``--fault-aware`` tells the allocator which engines are out or stuck as they strike.
+unless ``--fdi oracle`` (``--fault-aware``) tells the allocator which engines are out or stuck
+as they strike, or ``--fdi onboard`` lets the controller find them itself from
+TVCAttitude-v1's sensors (``baselines.fdi``; the JSON lists its ``detections`` and the engines
+it cut, ``cutoffs``); ``--controller indi-ft`` is INDI so with the roll-capable assignment.
 Fault-aware, a stuck engine whose moment the healthy actuators cannot hold with a margin is
 shut down (thesis 9.3.2; ``configs/env_default.yaml`` ``accommodation``) unless
 ``--no-shutdown``; the JSON lists the engines shut down under ``shutdown``.
@@ -56,6 +59,8 @@ def evaluate(
     shutdown: bool = True,
     model: str | None = None,
     slosh: bool = False,
+    fdi: str | None = None,
+    env_version: int | None = None,
 ) -> dict:
     """Fly the episode and return its metrics (JSON-friendly: inf and nan become None)."""
     args = argparse.Namespace(
@@ -72,6 +77,8 @@ def evaluate(
         duration=float(duration_s),
         seed=int(seed),
         slosh=bool(slosh),
+        fdi=fdi,
+        env_version=env_version,
     )
     return summarize(args, fly(args))
 
@@ -88,11 +95,16 @@ def summarize(args: argparse.Namespace, ep: Episode) -> dict:
         "command": {"axis": axis, "deg": deg},
         "faults": list(args.fault or []),
         "allocation": ep.allocation,
-        "fault_aware": bool(args.fault_aware),
+        "fault_aware": ep.fdi == "oracle",
+        "fdi": ep.fdi,
+        "env_version": ep.version,
         "shutdown": list(ep.info.get("shutdown", [])),
+        "cutoffs": list(ep.info.get("cutoffs", [])),
         "duration_s": args.duration,
         "seed": args.seed,
     }
+    if ep.detections is not None:
+        out["detections"] = ep.detections
     out.update(metrics)
     return json_safe(out)
 
