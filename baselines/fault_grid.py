@@ -6,7 +6,8 @@ detect?
     spaceplane fault-grid engine-out --cases 300
     spaceplane fault-grid false-alarm --cases 10000
 
-Grids (:data:`GRIDS`), each case a design point (Mach uniform in [5, 20]), a 1 deg step in
+Grids (:data:`GRIDS`), each case a design point (Mach uniform on the env's 0.25 grid in
+[5, 20]), a 1 deg step in
 alpha, beta or bank (at t = 0) and a fault scenario:
 
 * ``stuck``: one engine stuck, angles uniform within the +-4 deg limits with the four corners
@@ -64,7 +65,8 @@ def draw_cases(grid: str, n: int, seed: int = 0, limit_deg: float = 4.0) -> list
         (e, se * limit_deg, sp * limit_deg) for e in (1, 2, 3) for se in (1, -1) for sp in (1, -1)
     ]
     for i in range(n):
-        mach = round(float(rng.uniform(5.0, 20.0)), 2)
+        # the env's own Mach grid (config mach_grid_step, 0.25): each design point is built once
+        mach = 5.0 + 0.25 * int(rng.integers(0, 61))
         task = TASKS[int(rng.integers(3))]
         onset = round(float(rng.uniform(0.0, 6.0)), 3)
         if grid == "stuck":

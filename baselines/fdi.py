@@ -24,6 +24,13 @@ replace the oracle in the fault-aware assignment and the shutdown plan
   authority gives, on any axis, for ``residual_steps`` steps it raises an alarm (reported,
   with the time; it isolates nothing, as it cannot say which actuator).
 
+A detected stuck engine is cut when the healthy actuators, each kept ``shutdown_margin`` of its
+range from its limits, cannot hold the design trim with it
+(:meth:`baselines.model.NominalModel.plan_shutdowns`). The margin is wider than the oracle's
+(``configs/env_default.yaml``, ``accommodation``, 0.1): an engine the others can hold only near
+their limits leaves them too little authority to recover from the transient within the
+recovery criterion's 3 s (``spaceplane fault-grid stuck``: docs/controllers.md).
+
 Detections latch for the episode (``reset`` clears rows). ``detections(k)`` reports them with
 their times; ``known(k)`` is the :class:`~spaceplane_env.allocation.ActuatorFaults` the
 allocator is told. Thresholds: ``configs/controllers.yaml``, ``fdi``.
@@ -54,6 +61,7 @@ class FdiConfig:
     residual_tau_s: float = 0.2
     residual_fraction: float = 0.3
     residual_steps: int = 5
+    shutdown_margin: float = 0.2
 
     def __post_init__(self) -> None:
         for f in fields(self):
@@ -63,8 +71,8 @@ class FdiConfig:
                     raise ValueError(f"fdi.{f.name} must be an integer in [1, 1000], got {v!r}")
             elif not (np.isfinite(v) and v > 0.0):
                 raise ValueError(f"fdi.{f.name} must be a finite number > 0, got {v!r}")
-        if self.out_below >= 1.0 or self.deviation >= 1.0:
-            raise ValueError("fdi.out_below and fdi.deviation must be below 1 (of nominal thrust)")
+        if self.out_below >= 1.0 or self.deviation >= 1.0 or self.shutdown_margin >= 1.0:
+            raise ValueError("fdi.out_below, fdi.deviation and fdi.shutdown_margin must be below 1")
 
     @classmethod
     def from_dict(cls, d: dict | None) -> FdiConfig:

@@ -134,7 +134,6 @@ class ClassicPolicy:
             self._fdi = OnboardFdi(FdiConfig.from_dict(cfg.get("fdi")))
         self._ft_alloc: list = []
         self._iinv: dict[float, np.ndarray] = {}
-        self._acc_margin: float | None = None
         self._cut = np.zeros((0, 3), dtype=bool)
         self._u_cmd = np.zeros((0, 6))
         self._m_hist = np.zeros((0, 2, 3))
@@ -526,11 +525,8 @@ class ClassicPolicy:
         return [] if self._fdi is None else self._fdi.detections(index)
 
     def _margin(self) -> float:
-        from spaceplane_env.envs.core import load_config
-
-        if self._acc_margin is None:
-            self._acc_margin = float(load_config(None)["accommodation"]["margin"])
-        return self._acc_margin
+        """The shutdown plan's margin of the onboard FDI (``fdi.shutdown_margin``)."""
+        return self._fdi.config.shutdown_margin
 
 
 class IndiPolicy(ClassicPolicy):

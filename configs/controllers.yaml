@@ -57,6 +57,9 @@ fdi:
   residual_tau_s: 0.2
   residual_fraction: 0.3
   residual_steps: 5
+  # a detected stuck engine is cut when the healthy actuators, kept this fraction of their
+  # ranges from the limits, cannot hold the trim with it (wider than the oracle's 0.1)
+  shutdown_margin: 0.2
 # Adaptive INDI (aindi; baselines/controllers.py, AdaptiveIndiController): the INDI gains of
 # `indi` above; the angular acceleration and the actuator feedback both through a second-order
 # Butterworth at filter_hz (at the 0.04 s control step); normalised LMS of the control

@@ -32,8 +32,8 @@ may have settled already. :class:`RecoveryCriterion` then replaces the settling 
 bounds (its defaults; ``episode_metrics(recovery=...)`` takes others):
 
 * before ``t_f``: overshoot, counter-motion and off-axis bounds of the envelope;
-* after ``t_f``: the commanded angle within 1 deg of its command and the off-axis angles
-  within 1 deg of theirs;
+* after ``t_f``: the commanded angle's error grows by at most 1 deg beyond its value at the
+  onset, and the off-axis angles stay within 1 deg of their commands;
 * the response inside the 2 % band for good by ``max(t_step + 5 s, t_f + 3 s)``: within 3 s
   of the onset, and never later than the envelope asks of a fault-free response (a fault in
   the first seconds of the response does not shorten its 5 s);
@@ -148,7 +148,8 @@ class RecoveryCriterion:
 
     recovery_time_s: the response must be inside the settling band for good this long after
         the onset, or by the envelope's settling time, whichever is later [s];
-    deviation_rad: largest |angle - command| of the commanded angle after the onset [rad];
+    deviation_rad: largest growth of |angle - command| of the commanded angle after the onset,
+        beyond its value at the onset [rad];
     off_axis_rad: largest deviation of the other angles after the onset [rad].
     """
 
@@ -415,7 +416,9 @@ def _recovery(t, th, tc, axis, y0, t_f, t_step, env, crit, lost) -> dict:
     else:
         settled_at = float(t[outside[-1] + 1])
         recovery_time = max(0.0, settled_at - t_f) if t[outside[-1]] >= t_f else 0.0
-    dev = float(err[post, axis].max()) if post.any() else 0.0
+    # the growth of the commanded angle's error after the onset (a fault during the step's
+    # own transient starts from that transient's error, not from zero)
+    dev = max(0.0, float(err[post, axis].max() - err[post, axis][0])) if post.any() else 0.0
     off_dev = float(err[post][:, off].max()) if post.any() else 0.0
     deadline = max(t_step + env.settling_time_s, t_f + crit.recovery_time_s)
     recovered = bool(

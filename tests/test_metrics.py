@@ -140,12 +140,14 @@ def test_envelope_validation_and_config():
 
 def _late_fault_record(kick_deg, decay_s, onset_s=6.0, n=2001, t_end=10.0):
     """A 1 deg alpha step settled by ~3 s (first order, tau 0.5 s), then a fault at ``onset_s``
-    kicks it by ``kick_deg`` which decays as exp(-(t - onset) / decay_s)."""
+    kicks it by about ``kick_deg`` (built up over 20 ms), decaying as
+    exp(-(t - onset) / decay_s)."""
     t = np.linspace(0.0, t_end, n)
     step = np.deg2rad(1.0)
     y = step * first_order(t, 0.5)
     after = t >= onset_s
-    y[after] += np.deg2rad(kick_deg) * np.exp(-(t[after] - onset_s) / decay_s)
+    tau = t[after] - onset_s  # the kick builds up over some 20 ms, as a fault's does
+    y[after] += np.deg2rad(kick_deg) * -np.expm1(-tau / 0.02) * np.exp(-tau / decay_s)
     th = np.zeros((n, 3))
     th[:, 0] = y
     tc = np.zeros((n, 3))
@@ -164,8 +166,9 @@ def test_recovery_criterion_closed_form():
         m = episode_metrics(t, th, tc, om, om, u, axis=0, fault_onset_s=6.0)
         t_rec = decay * np.log(kick / 0.02) if kick > 0.02 else 0.0
         assert m["recovery_time"] == pytest.approx(t_rec, abs=0.01)
-        assert m["post_fault_deviation_deg"] == pytest.approx(kick, rel=1e-3)
-        assert m["recovered"] == (t_rec <= 3.0 and kick <= 1.0)  # onset 6 s: 9 s deadline
+        peak = np.max(-np.expm1(-(t - 6.0)[t >= 6.0] / 0.02) * np.exp(-(t - 6.0)[t >= 6.0] / decay))
+        assert m["post_fault_deviation_deg"] == pytest.approx(kick * peak, rel=1e-3, abs=1e-4)
+        assert m["recovered"] == (t_rec <= 3.0 and kick * peak <= 1.0)  # onset 6 s: 9 s deadline
         assert m["success"] == m["recovered"]
     # without the onset, the same record is judged by the envelope (the kick ends after 5 s:
     # the response leaves the band and settling fails)

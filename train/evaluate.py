@@ -8,9 +8,13 @@
 Each policy flies every (scenario, Mach, seed): the env's task (default: the 1 deg alpha step at
 t = 0, 10 s) under the scenario's faults from t = 0 (``nominal`` first unless
 ``--no-nominal``). A policy is a classic controller name (``indi``, ``ndi``, ``ndi-tss``,
-``lqr``, ``mf-lqr``: :mod:`baselines.policies`, built from the nominal configuration; with
-``:roll-tvc`` or ``:thesis`` appended, e.g. ``indi:roll-tvc``, it flies that actuator
-assignment instead of the env's), or a
+``lqr``, ``mf-lqr``, ``aindi``, ``lqi``, ``mf-lqi``, ``indi-ft``: :mod:`baselines.policies`,
+built from the nominal configuration; with ``:roll-tvc`` or ``:thesis`` appended, e.g.
+``indi:roll-tvc``, it flies that actuator assignment instead of the env's; with a further
+``:none``, ``:onboard`` or ``:oracle``, e.g. ``indi:roll-tvc:oracle``, it is not told of the
+faults, finds them itself from TVCAttitude-v1's sensors (``baselines.fdi``, engines cut
+through ``gimbal_cutoff``; ``indi-ft`` is ``indi:roll-tvc:onboard``) or is told by the env
+(``fault_aware``); ``--fdi`` sets the default), or a
 trained SB3 model: a run directory of :mod:`train.train` (uses ``best_model.zip`` if present,
 else ``model.zip``; ``--final`` for ``model.zip``) or a ``.zip`` path, optionally labelled
 ``label=path``. Its observation normalisation (``*vecnormalize.pkl`` beside it) is applied.
@@ -47,7 +51,10 @@ import numpy as np
 from spaceplane_env.envs.episodes import run_episode
 from train.envs import ENV_ID, FixedFaults, suite_scenarios
 
-CLASSIC = ("indi", "ndi", "ndi-tss", "lqr", "mf-lqr")
+CLASSIC = ("indi", "ndi", "ndi-tss", "lqr", "mf-lqr", "aindi", "lqi", "mf-lqi", "indi-ft")
+#: A classic policy's fault information (``NAME[:ASSIGNMENT][:FDI]``, or ``--fdi``): none, its
+#: onboard detections (TVCAttitude-v1, action mode gimbal_cutoff) or the env's oracle.
+FDI_MODES = ("none", "onboard", "oracle")
 
 EPISODE_COLUMNS = (
     "policy",
@@ -186,16 +193,27 @@ class PolicySpec:
 ALLOCATIONS = ("thesis", "roll-tvc")
 
 
-def _classic(target: str) -> tuple[str, str | None] | None:
-    """``indi`` -> ("indi", None), ``indi:roll-tvc`` -> ("indi", "roll-tvc"), else None."""
-    name, sep, alloc = target.partition(":")
+def _classic(target: str) -> tuple[str, str | None, str | None] | None:
+    """``indi`` -> ("indi", None, None), ``indi:roll-tvc`` -> ("indi", "roll-tvc", None),
+    ``indi:roll-tvc:oracle`` -> ("indi", "roll-tvc", "oracle"); not a classic name -> None."""
+    name, *rest = target.split(":")
     if name not in CLASSIC:
         return None
-    if sep and alloc not in ALLOCATIONS:
+    if len(rest) > 2:
+        raise ValueError(f"policy {target!r}: NAME[:ASSIGNMENT][:FDI] has at most two ':'")
+    alloc = rest[0] if rest else None
+    fdi = rest[1] if len(rest) == 2 else None
+    if alloc is not None and alloc not in ALLOCATIONS:
         raise ValueError(
             f"policy {target!r}: the assignment after ':' must be one of {ALLOCATIONS}"
         )
-    return name, (alloc if sep else None)
+    if fdi is not None and fdi not in FDI_MODES:
+        raise ValueError(f"policy {target!r}: the fault information must be one of {FDI_MODES}")
+    if name == "indi-ft":
+        if fdi not in (None, "onboard"):
+            raise ValueError(f"policy {target!r}: indi-ft detects its faults onboard")
+        return "indi", alloc or "roll-tvc", "onboard"
+    return name, alloc, fdi
 
 
 def parse_policy(text: str) -> PolicySpec:
@@ -214,17 +232,30 @@ def parse_policy(text: str) -> PolicySpec:
     return PolicySpec(label, target)
 
 
-def _make_policy(spec: PolicySpec, env_for):
+def _make_policy(spec: PolicySpec, env_for, fdi_default: str = "none", version: int = 0):
     """The policy of ``spec``; ``env_for(overrides)`` gives the env it flies (a classic policy
-    with an assignment suffix is built from, and flies, the env with that allocation)."""
+    with an assignment suffix is built from, and flies, the env with that allocation; with
+    onboard detection, the env in ``gimbal_cutoff``; told by the oracle, the fault-aware env)."""
     classic = _classic(spec.target)
     if classic is not None:
         from baselines.policies import make_policy
 
-        name, alloc = classic
-        overrides = {} if alloc is None else {"allocation": alloc}
+        name, alloc, fdi = classic
+        fdi = fdi or fdi_default
+        overrides: dict[str, Any] = {} if alloc is None else {"allocation": alloc}
+        kw: dict[str, Any] = {}
+        if fdi == "oracle":
+            overrides["fault_aware"] = True
+        elif fdi == "onboard":
+            if version < 1:
+                raise ValueError(
+                    f"policy {spec.target!r}: onboard detection reads TVCAttitude-v1's sensors; "
+                    "evaluate with --env spaceplane_env/TVCAttitude-v1"
+                )
+            overrides["action_mode"] = "gimbal_cutoff"
+            kw = {"fdi": "onboard", "allocation": alloc or "thesis"}
         # (the policy's own name picks its controller; rows carry spec.label)
-        pol = make_policy(name, env_for(overrides))
+        pol = make_policy(name, env_for(overrides), **kw)
         pol.env_overrides = overrides
         return pol
     return LearnedPolicy(spec.target, spec.label)
@@ -268,11 +299,16 @@ def run_episodes(
     include_nominal: bool = True,
     progress: bool = False,
     faults=None,
+    fdi: str = "none",
 ) -> list[dict[str, Any]]:
     """One row (dict of :data:`EPISODE_COLUMNS`) per (policy, scenario, Mach, seed) episode;
-    ``faults`` adds one scenario of its own (:func:`train.envs.suite_scenarios`)."""
+    ``faults`` adds one scenario of its own (:func:`train.envs.suite_scenarios`); ``fdi``:
+    the classic policies' fault information unless their name says it."""
     import gymnasium as gym
 
+    if fdi not in FDI_MODES:
+        raise ValueError(f"fdi must be one of {FDI_MODES}, got {fdi!r}")
+    version = int(gym.spec(env_id).version or 0)
     specs = [p if isinstance(p, PolicySpec) else parse_policy(p) for p in policies]
     if not specs:
         raise ValueError("policies must name at least one policy")
@@ -302,7 +338,7 @@ def run_episodes(
 
         for spec in specs:
             if spec.label not in pols:
-                pols[spec.label] = _make_policy(spec, env_for)
+                pols[spec.label] = _make_policy(spec, env_for, fdi, version)
             pol = pols[spec.label]
             # A learned model flies the action mode and allocation it was trained with.
             env = env_for(getattr(pol, "env_overrides", {}))
@@ -374,6 +410,30 @@ def markdown_table(rows: list[dict[str, Any]], columns: tuple[str, ...]) -> str:
     return "\n".join(lines) + "\n"
 
 
+def success_matrix(per_fault: list[dict[str, Any]]) -> str:
+    """Success rates as a markdown table: one row per scenario, one column per policy (in
+    order of first appearance), and a last row with every scenario's episodes together."""
+    policies = list(dict.fromkeys(r["policy"] for r in per_fault))
+    scenarios = list(dict.fromkeys(r["scenario"] for r in per_fault))
+    cell = {(r["scenario"], r["policy"]): r for r in per_fault}
+    lines = ["| scenario | " + " | ".join(policies) + " |", "|---|" + "---|" * len(policies)]
+    for sc in scenarios:
+        vals = [cell.get((sc, p)) for p in policies]
+        lines.append(
+            f"| {sc} | "
+            + " | ".join("" if v is None else f"{v['success_rate']:.2f}" for v in vals)
+            + " |"
+        )
+    tot = []
+    for p in policies:
+        rs = [r for r in per_fault if r["policy"] == p]
+        n = sum(r["n"] for r in rs)
+        ok = sum(r["success_rate"] * r["n"] for r in rs)
+        tot.append(f"**{ok / n:.3f}** ({round(ok)}/{n})" if n else "")
+    lines.append("| all | " + " | ".join(tot) + " |")
+    return "\n".join(lines) + "\n"
+
+
 def write_csv(rows: list[dict[str, Any]], columns: tuple[str, ...], path: Path) -> None:
     with path.open("w", newline="") as f:
         w = csv.DictWriter(f, fieldnames=list(columns))
@@ -394,10 +454,11 @@ def evaluate(
     progress: bool = False,
     command: str = "",
     faults=None,
+    fdi: str = "none",
 ) -> dict[str, Path]:
     """Run :func:`run_episodes`, write the CSV and markdown tables; return their paths."""
     rows = run_episodes(
-        policies, suite, machs, seeds, env_id, env_kwargs, include_nominal, progress, faults
+        policies, suite, machs, seeds, env_id, env_kwargs, include_nominal, progress, faults, fdi
     )
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
@@ -420,6 +481,8 @@ def evaluate(
     if command:
         md.append(f"\nCommand: `{command}`\n")
     md += [
+        "\n### Success rate per fault (rows) and policy (columns), all Mach numbers and seeds\n\n",
+        success_matrix(per_fault),
         "\n### Per fault and policy (all Mach numbers and seeds)\n\n",
         markdown_table(sorted(per_fault, key=lambda r: (r["scenario"], r["policy"])), cols_fault),
         "\n### Per fault, policy and Mach number\n\n",
@@ -455,6 +518,12 @@ def main(argv: list[str] | None = None) -> int:
         help="one more scenario of these faults (repeatable; the grammar of spaceplane --fault)",
     )
     parser.add_argument("--no-nominal", action="store_true", help="leave out the nominal case")
+    parser.add_argument(
+        "--fdi",
+        choices=FDI_MODES,
+        default="none",
+        help="the classic policies' fault information unless NAME[:ASSIGNMENT][:FDI] says it",
+    )
     parser.add_argument("--mach", type=float, nargs="+", default=[5.0, 10.0, 15.0, 20.0])
     parser.add_argument("--seeds", type=int, nargs="+", default=[0])
     parser.add_argument("--env", default=ENV_ID)
@@ -485,6 +554,7 @@ def main(argv: list[str] | None = None) -> int:
         progress=not args.no_progress,
         command=command,
         faults=args.fault,
+        fdi=args.fdi,
     )
     print(paths["markdown"].read_text())
     for p in paths.values():
