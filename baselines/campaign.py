@@ -76,6 +76,7 @@ def _spec(**kw) -> dict:
         "faults": [],
         "allocation": "thesis",
         "fault_aware": False,
+        "fdi": "none",
         "shutdown": True,
         "noise_degps2": 0.0,
         "seed": 0,
@@ -298,6 +299,8 @@ def _mass_variant(mach: float, mass: dict):
 
 def run_spec(spec: dict) -> dict:
     """One episode; returns the spec's fields plus the metrics (and a decimated trace)."""
+    if spec.get("fdi", "none") == "onboard":
+        return _run_spec_onboard(spec)
     from baselines.simulate import SensorModel, accommodate, plant_faults, run_episode
     from spaceplane_env.metrics import SuccessEnvelope
 
@@ -351,6 +354,69 @@ def run_spec(spec: dict) -> dict:
             "t_s": res.t_s[sl],
             "theta_deg": np.rad2deg(res.theta_rad[sl] - res.theta_rad[0]),
             "u_deg": np.rad2deg(res.u[sl, :6]),
+        }
+    return row
+
+
+def _run_spec_onboard(spec: dict) -> dict:
+    """A run with onboard fault detection: the controller finds the faults from
+    TVCAttitude-v1's sensors (``baselines.fdi``), so the episode is the env's (v1, action mode
+    ``gimbal_cutoff``, the spec's assignment), not the plant-level runner's; same metrics,
+    ``shutdown_engines`` the engines the controller cut."""
+    import gymnasium as gym
+
+    from baselines.policies import make_policy
+    from spaceplane_env.envs import ENV_ID_V1
+    from spaceplane_env.envs.episodes import run_episode
+    from spaceplane_env.wrappers import FaultScenario
+
+    if spec.get("mass") or spec.get("slosh"):
+        raise ValueError(
+            "onboard detection flies TVCAttitude-v1, whose vehicle is the nominal one: the "
+            "tank-mc, sequence and slosh campaigns' plant variants need --fdi none or oracle"
+        )
+    steps = max(1, round(float(spec["duration_s"]) / 0.04))
+    env = gym.make(
+        ENV_ID_V1,
+        mach=float(spec["mach"]),
+        task=f"{spec['axis']}={spec['deg']:g}",
+        action_mode="gimbal_cutoff",
+        allocation=spec["allocation"],
+        record_trace=True,
+        max_episode_steps=steps,
+        horizon_steps=steps,
+    )
+    faults = list(spec["faults"])
+    if spec["noise_degps2"]:
+        faults.append(
+            {"type": "sensor_noise", "signal": "angular_acceleration", "std": spec["noise_degps2"]}
+        )
+    if faults:
+        env = FaultScenario(env, faults)
+    pol = make_policy(
+        spec["controller"],
+        env,
+        fdi="onboard",
+        allocation=spec["allocation"],
+        fdi_shutdown=bool(spec.get("shutdown", True)),
+    )
+    tr, info, _, _ = run_episode(env, pol, seed=int(spec["seed"]))
+    env.close()
+    row = {k: v for k, v in spec.items() if k not in ("trace", "mass")}
+    row["shutdown_engines"] = ";".join(str(e) for e in info.get("cutoffs", []))
+    row["faults"] = ";".join(str(f) for f in spec["faults"])
+    m = dict(info["metrics"])
+    for k in ("int_eps_deg_s", "int_psi_deg_s"):
+        for i, v in enumerate(m.pop(k)):
+            m[f"{k[:-6]}{i + 1}_deg_s"] = v
+    row.update(m)
+    if spec.get("trace"):
+        sl = slice(None, None, 5)
+        theta = tr.angles_rad
+        row["_trace"] = {
+            "t_s": tr.t_s[sl],
+            "theta_deg": np.rad2deg(theta[sl] - theta[0]),
+            "u_deg": np.rad2deg(np.asarray(tr.gimbal_rad).reshape(len(tr.t_s), 6)[sl]),
         }
     return row
 

@@ -20,8 +20,8 @@ TVCAttitude-v1's ``action_mode="gimbal_cutoff"`` takes the gimbal-mode actions a
 channels (-1: keep the engine, +1: cut it). ``fdi="onboard"`` (gimbal modes of v1) adds onboard
 fault detection (:class:`baselines.fdi.OnboardFdi`) from v1's sensors: each row's detections
 replace the oracle in its fault-aware allocator and in the shutdown plan, whose engines the
-policy cuts through the cutoff channels. :class:`IndiFtPolicy` (``indi-ft``) is INDI so, with
-the roll-capable assignment.
+policy cuts through the cutoff channels (``fdi_shutdown=False``: told, never cut).
+:class:`IndiFtPolicy` (``indi-ft``) is INDI so, with the roll-capable assignment.
 
 Every controller (and the allocators of ``action_mode="gimbal"``) runs for the whole batch in
 two compiled passes (:mod:`baselines.batch_kernels`: the controller's, then the action
@@ -79,6 +79,7 @@ class ClassicPolicy:
         controller: str | None = None,
         batched: bool = True,
         fdi: str = "none",
+        fdi_shutdown: bool = True,
     ):
         from spaceplane_env.envs.core import ALLOCATIONS, N_ACTION, V1_ACTION_MODES
 
@@ -99,6 +100,7 @@ class ClassicPolicy:
                 "'gimbal_cutoff' (TVCAttitude-v1), got 'moment_fractions'"
             )
         self.fdi = fdi
+        self.fdi_shutdown = bool(fdi_shutdown)
         self.n_action = N_ACTION[action_mode]
         self.name = name
         self.action_mode = action_mode
@@ -481,7 +483,7 @@ class ClassicPolicy:
                 out=tuple(sorted(set(det.out) | set(cut))),
                 stuck={e: v for e, v in det.stuck.items() if e not in cut},
             )
-            if known.stuck and self.action_mode == "gimbal_cutoff":
+            if known.stuck and self.action_mode == "gimbal_cutoff" and self.fdi_shutdown:
                 plan = model.plan_shutdowns(known, margin=self._margin())
                 for e in plan.shutdown:
                     self._cut[i, e - 1] = True

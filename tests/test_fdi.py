@@ -170,3 +170,24 @@ def test_cli_fdi_modes(capsys):
     assert "--fault-aware is --fdi oracle" in capsys.readouterr().err
     assert main([*base, "--fdi", "onboard", "--env-version", "0"]) == 2
     assert "TVCAttitude-v1's sensors" in capsys.readouterr().err
+
+
+def test_campaign_with_onboard_detection_matches_the_oracle_pattern(tmp_path, capsys):
+    """``spaceplane campaign stuck --fdi onboard``: the thesis's stuck-at-(4, 4) cases flown
+    with the controller's own detections give the oracle's pattern (docs/results.md): with
+    the roll-capable assignment and the shutdown every case succeeds, engines 1 and 3 cut."""
+    import csv
+
+    from spaceplane_env.cli import main
+
+    assert main(["campaign", "stuck", "--fdi", "onboard", "--quiet", "--workers", "1",
+                 "--out", str(tmp_path)]) == 0  # fmt: skip
+    rows = list(csv.DictReader((tmp_path / "stuck.csv").open()))
+    shut = [r for r in rows if r["case"].endswith("roll-tvc") and "4:4" in r["faults"]]
+    assert len(shut) == 6 and all(r["success"] == "True" for r in shut)
+    assert sorted({r["shutdown_engines"] for r in shut}) == ["", "1", "3"]
+    held = [r for r in rows if "no shutdown" in r["case"] and r["faults"].startswith("stuck:3:4")]
+    assert all(r["lost_control"] == "True" and r["shutdown_engines"] == "" for r in held)
+    assert main(["campaign", "tank-mc", "--fdi", "onboard", "--runs", "1", "--quiet",
+                 "--workers", "1", "--out", str(tmp_path)]) == 2  # fmt: skip
+    assert "plant variants" in capsys.readouterr().err

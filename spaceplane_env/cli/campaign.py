@@ -24,6 +24,13 @@ def run(args: argparse.Namespace) -> int:
     if args.workers is not None and args.workers < 1:
         raise ValueError(f"workers must be >= 1, got {args.workers}")
     specs = campaign_specs(args.name, args.controller, args.runs, args.seed, args.allocation)
+    for spec in specs:
+        if args.fdi == "oracle":
+            spec["fault_aware"] = True
+        elif args.fdi == "onboard":
+            # the controller's own detections, on TVCAttitude-v1 (baselines.fdi)
+            spec["fault_aware"] = False
+            spec["fdi"] = "onboard"
     if args.fault:
         from spaceplane_env.faults import parse_fault_text
 
@@ -56,8 +63,16 @@ def register(subparsers) -> None:
         metavar="SPEC",
         help="a fault added to every run (repeatable; the grammar of spaceplane evaluate)",
     )
+    from baselines.simulate import CONTROLLERS
+
+    p.add_argument("--controller", default="indi", choices=CONTROLLERS)
     p.add_argument(
-        "--controller", default="indi", choices=("indi", "ndi", "ndi-tss", "lqr", "mf-lqr")
+        "--fdi",
+        default="none",
+        choices=("none", "oracle", "onboard"),
+        help="fault information: none (default), oracle (the allocator is told, with the "
+        "stuck-engine shutdown) or onboard (the controller's own detections: each run flies "
+        "TVCAttitude-v1's env with its sensors and the engine cutoff)",
     )
     p.add_argument(
         "--allocation",

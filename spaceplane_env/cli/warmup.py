@@ -5,7 +5,8 @@ A fresh checkout, container or CI machine has an empty cache: the first ``gymnas
 runs this command so that they come from the cache afterwards; each step prints a line with
 its time. ``--slosh`` also compiles the slosh paths (the env with slosh on, the vector env's
 lockstep slosh step, which the plant's slosh batches share), which take longer; ``--all``
-adds the batched classic policies (the residual bases of training through the vector env).
+adds the batched classic policies (the residual bases of training through the vector env) and
+TVCAttitude-v1's step.
 The test command's set-up asks for ``--all``: the test suite steps every path.
 
 Numba compiles on one core. The lockstep step shares little with the others, so with
@@ -50,18 +51,33 @@ def _vector_step(**kwargs) -> None:
 def _batched_policies() -> None:
     import numpy as np
 
-    from baselines.policies import POLICIES
+    from baselines.policies import BATCHED_CONTROLLERS, POLICIES
     from spaceplane_env.sb3 import make_vec_env
 
     for mode, allocation in (("moment_fractions", "thesis"), ("gimbal", "roll-tvc")):
         venv = make_vec_env(2, seed=0, action_mode=mode, allocation=allocation, monitor=False)
         obs = venv.reset()
-        for name in sorted(POLICIES):
+        for name in BATCHED_CONTROLLERS:
             action, _ = (
                 POLICIES[name].from_env(venv.venv).predict(obs, episode_start=np.ones(2, bool))
             )
         venv.step(action)
         venv.close()
+
+
+def _v1_step() -> None:
+    """TVCAttitude-v1's step (its sensor pass) under ``indi-ft`` (the onboard detection)."""
+    import gymnasium as gym
+
+    import spaceplane_env  # noqa: F401
+    from baselines.policies import make_policy
+    from spaceplane_env.envs import ENV_ID_V1
+
+    env = gym.make(ENV_ID_V1, mach=15.0, action_mode="gimbal_cutoff", allocation="roll-tvc")
+    obs, _ = env.reset(seed=0)
+    action, _ = make_policy("indi-ft", env).predict(obs)
+    env.step(action)
+    env.close()
 
 
 #: (what the line says, the function, its keyword arguments, its group, the option that asks
@@ -87,6 +103,7 @@ STEPS = (
         "rigid",
         "all",
     ),
+    ("TVCAttitude-v1's step under indi-ft", _v1_step, {}, "rigid", "all"),
 )
 
 
