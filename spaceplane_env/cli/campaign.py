@@ -10,6 +10,10 @@ Names: nominal, controllers, thrust-mc, fluctuation, engine-out, stuck, noise, s
 sequence (see :mod:`baselines.campaign`). Runs go to local worker processes by default; with
 ``--backend ray`` to a Ray cluster (``--address auto``, ``HOST:PORT`` or ``ray://HOST:PORT``) or,
 with ``--address local`` or none, to a local Ray instance of ``--workers`` CPUs.
+
+``--fdi oracle`` tells every run's allocator of the faults (``--fault-aware`` elsewhere);
+``--fdi onboard`` lets the controller find them from TVCAttitude-v1's sensors, each run then
+flying v1's env; ``--controller indi-ft`` is INDI so with the roll-capable assignment.
 """
 
 from __future__ import annotations
@@ -23,7 +27,12 @@ def run(args: argparse.Namespace) -> int:
 
     if args.workers is not None and args.workers < 1:
         raise ValueError(f"workers must be >= 1, got {args.workers}")
-    specs = campaign_specs(args.name, args.controller, args.runs, args.seed, args.allocation)
+    controller, allocation = args.controller, args.allocation
+    if controller == "indi-ft":  # INDI, roll-capable assignment, onboard detection, cutoff
+        if args.fdi not in ("none", "onboard"):
+            raise ValueError(f"indi-ft detects its faults onboard; it contradicts --fdi {args.fdi}")
+        controller, allocation, args.fdi = "indi", "roll-tvc", "onboard"
+    specs = campaign_specs(args.name, controller, args.runs, args.seed, allocation)
     for spec in specs:
         if args.fdi == "oracle":
             spec["fault_aware"] = True
@@ -65,7 +74,7 @@ def register(subparsers) -> None:
     )
     from baselines.simulate import CONTROLLERS
 
-    p.add_argument("--controller", default="indi", choices=CONTROLLERS)
+    p.add_argument("--controller", default="indi", choices=(*CONTROLLERS, "indi-ft"))
     p.add_argument(
         "--fdi",
         default="none",
