@@ -343,7 +343,13 @@ def run_spec(spec: dict) -> dict:
     if "sequence" in mass:
         row["sequence"] = mass["sequence"]
     row["faults"] = ";".join(spec["faults"])
-    m = dict(res.metrics)
+    return _with_metrics(row, res.metrics, spec, res.t_s, res.theta_rad, res.u[:, :6])
+
+
+def _with_metrics(row: dict, metrics: dict, spec: dict, t_s, theta_rad, gimbal_rad) -> dict:
+    """``row`` with the episode's metrics (per-engine gimbal integrals as columns of their
+    own) and, when the spec asks for it, a decimated trace for the figures."""
+    m = dict(metrics)
     for k in ("int_eps_deg_s", "int_psi_deg_s"):
         for i, v in enumerate(m.pop(k)):
             m[f"{k[:-6]}{i + 1}_deg_s"] = v
@@ -351,9 +357,9 @@ def run_spec(spec: dict) -> dict:
     if spec.get("trace"):
         sl = slice(None, None, 5)
         row["_trace"] = {
-            "t_s": res.t_s[sl],
-            "theta_deg": np.rad2deg(res.theta_rad[sl] - res.theta_rad[0]),
-            "u_deg": np.rad2deg(res.u[sl, :6]),
+            "t_s": t_s[sl],
+            "theta_deg": np.rad2deg(theta_rad[sl] - theta_rad[0]),
+            "u_deg": np.rad2deg(gimbal_rad[sl]),
         }
     return row
 
@@ -405,20 +411,8 @@ def _run_spec_onboard(spec: dict) -> dict:
     row = {k: v for k, v in spec.items() if k not in ("trace", "mass")}
     row["shutdown_engines"] = ";".join(str(e) for e in info.get("cutoffs", []))
     row["faults"] = ";".join(str(f) for f in spec["faults"])
-    m = dict(info["metrics"])
-    for k in ("int_eps_deg_s", "int_psi_deg_s"):
-        for i, v in enumerate(m.pop(k)):
-            m[f"{k[:-6]}{i + 1}_deg_s"] = v
-    row.update(m)
-    if spec.get("trace"):
-        sl = slice(None, None, 5)
-        theta = tr.angles_rad
-        row["_trace"] = {
-            "t_s": tr.t_s[sl],
-            "theta_deg": np.rad2deg(theta[sl] - theta[0]),
-            "u_deg": np.rad2deg(np.asarray(tr.gimbal_rad).reshape(len(tr.t_s), 6)[sl]),
-        }
-    return row
+    gimbal = np.asarray(tr.gimbal_rad).reshape(len(tr.t_s), 6)
+    return _with_metrics(row, info["metrics"], spec, tr.t_s, tr.angles_rad, gimbal)
 
 
 BACKENDS = ("local", "ray")
