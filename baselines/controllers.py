@@ -345,7 +345,7 @@ class _LqiBase(_LqrBase):
     axis integrates while its error is within ``integrate_within_rad`` of the command, and
     every axis holds its integral while the command saturates (no wind-up)."""
 
-    def __init__(self, model, gains: LqrGains, integrate_within_rad: float = np.deg2rad(0.2)):
+    def __init__(self, model, gains: LqrGains, integrate_within_rad: float = np.deg2rad(0.4)):
         if not (np.isfinite(integrate_within_rad) and integrate_within_rad > 0.0):
             raise ValueError(f"integrate_within_rad must be > 0, got {integrate_within_rad!r}")
         self.integrate_within_rad = float(integrate_within_rad)

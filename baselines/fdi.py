@@ -108,13 +108,11 @@ class OnboardFdi:
         self.out = np.zeros((n, 3), dtype=bool)
         self.dev_count = np.zeros((n, 3), dtype=np.int64)
         self.deviated = np.zeros((n, 3), dtype=bool)
-        self.thrust_est = np.ones((n, 3))
         self.res_f = np.zeros((n, 3))
         self.res_count = np.zeros(n, dtype=np.int64)
         self.alarm = np.zeros(n, dtype=bool)
         self.prev_pos = np.full((n, 6), np.nan)
         self.prev_wdot = np.full((n, 3), np.nan)
-        self.prev_dm = np.full((n, 3), np.nan)  # I^-1 (M_c(k-1) - M_c(k-2)) [rad/s^2]
         self.events: list[list[tuple[float, str, int]]] = [[] for _ in range(n)]
 
     def _grow(self, n: int) -> None:
@@ -138,9 +136,8 @@ class OnboardFdi:
         for a in (self.stuck, self.out, self.deviated, self.alarm):
             a[rows] = False
         self.stuck_rad[rows] = 0.0
-        self.thrust_est[rows] = 1.0
         self.res_f[rows] = 0.0
-        for a in (self.prev_pos, self.prev_wdot, self.prev_dm):
+        for a in (self.prev_pos, self.prev_wdot):
             a[rows] = np.nan
         for k in rows.tolist():
             self.events[k] = []
@@ -163,8 +160,9 @@ class OnboardFdi:
         gimbal_rad (m, 6): measured gimbal angles; command_rad (m, 6): the gimbal command of
         the last step (what produced this measurement; NaN rows: no command yet);
         thrust_frac, engine_cut (m, 3): the thrust sensors and cut states; omega_dot (m, 3)
-        the measured angular acceleration [rad/s^2]; dm_expected (m, 3) the controller's
-        last moment increment through the inverse inertia [rad/s^2]; wdot_scale (m, 3) the
+        the measured angular acceleration [rad/s^2] (after the last command acted);
+        dm_expected (m, 3) the last command's moment increment over the one before it, through
+        the inverse inertia [rad/s^2] (NaN rows: not known yet); wdot_scale (m, 3) the
         angular acceleration of the full moment authority (the residual's unit).
         """
         c = self.config
@@ -183,7 +181,6 @@ class OnboardFdi:
         off = (np.abs(thr - 1.0) > c.deviation) & ~low & ~cut
         self.dev_count[rows] = np.where(off, self.dev_count[rows] + 1, 0)
         self._latch(rows, t, self.deviated, self.dev_count >= c.deviation_steps, "thrust_deviation")
-        self.thrust_est[rows] = np.where(cut | self.out[rows], 0.0, thr)
         # stuck nozzle: away from its command and not moving
         pos = np.asarray(gimbal_rad, dtype=float).reshape(-1, 3, 2)
         cmd = np.asarray(command_rad, dtype=float).reshape(-1, 3, 2)
@@ -201,7 +198,9 @@ class OnboardFdi:
         # control-moment residual
         if omega_dot is not None and dm_expected is not None and wdot_scale is not None:
             wd = np.asarray(omega_dot, dtype=float)
-            r = wd - self.prev_wdot[rows] - self.prev_dm[rows]
+            # this step's measurement answers the last command: its increment is expected to be
+            # the inverse inertia times the last moment increment
+            r = wd - self.prev_wdot[rows] - np.asarray(dm_expected, dtype=float)
             ok = np.isfinite(r).all(axis=1)
             a = self.dt_s / (c.residual_tau_s + self.dt_s)
             rf = self.res_f[rows]
@@ -214,7 +213,6 @@ class OnboardFdi:
                 self.alarm[rows[i]] = True
                 self.events[int(rows[i])].append((float(t[i]), "moment_residual", 0))
             self.prev_wdot[rows] = wd
-            self.prev_dm[rows] = dm_expected
         after = np.concatenate([self.stuck[rows], self.out[rows]], axis=1)
         return (after != before).any(axis=1)
 

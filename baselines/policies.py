@@ -201,11 +201,14 @@ class ClassicPolicy:
         return self._ctrl[i]
 
     def reset(self, index: int | None = None) -> None:
-        """Forget the controllers' memory (all sub-envs, or sub-env ``index``)."""
+        """Forget the controllers' memory (all sub-envs, or sub-env ``index``), and with
+        onboard detection what was detected and cut."""
         if index is None:
             self._fresh[:] = True
         elif 0 <= index < self._fresh.size:
             self._fresh[index] = True
+        if self._fdi is not None:
+            self._reset_ft(np.arange(self._cut.shape[0]) if index is None else np.array([index]))
         for i, c in enumerate(self._ctrl):
             if c is not None and (index is None or i == index):
                 c.reset()
@@ -267,10 +270,7 @@ class ClassicPolicy:
             else:
                 alloc = self._alloc[i]
                 u = alloc(eta)
-                g = alloc.geometry
-                lim = np.empty(7)
-                lim[0:6:2], lim[1:6:2], lim[6] = g.eps_max_rad, g.psi_max_rad, g.rcs_max_nm
-                actions[k, :7] = np.clip(u / lim, -1.0, 1.0)
+                actions[k, :7] = np.clip(u / self._limits(alloc.geometry), -1.0, 1.0)
                 actions[k, 7:] = -1.0  # gimbal_cutoff: keep every engine
         return (actions[0] if single else actions), state
 
@@ -389,6 +389,7 @@ class ClassicPolicy:
             self._row_design[i] = self._design_index(float(mach[k]))
             self._row_mach[i] = mach[k]
         self._fresh[rows] |= starts | moved
+        restart = self._fresh[rows].copy()  # (the controller's pass takes the flags down)
         # the controller's pass (each row's control moment), then the action mode's
         n = len(batch)
         M = np.empty((n, 3))
@@ -406,7 +407,10 @@ class ClassicPolicy:
                 i = int(rows[k])
                 ctrl = self._controller(i, float(mach[k]))
                 if self._fresh[i]:
+                    # a new episode: the controller's memory and the allocator's (as the
+                    # batched kernels' _start_row clears it)
                     ctrl.reset()
+                    self._MEM[i, BK.MEM_U_PREV : BK.MEM_U_PREV + 7] = 0.0
                     self._fresh[i] = False
                 meas = batch[k, EL.O_ANGLES : EL.O_OMEGA_DOT + 3]
                 eta = ctrl.command(meas, batch[k, EL.O_CMD : EL.O_CMD + 3])
@@ -424,7 +428,7 @@ class ClassicPolicy:
         if n_act == 10:  # gimbal_cutoff: every engine kept unless the FDI's plan cuts it
             out = np.concatenate([out, -np.ones((n, 3))], axis=1)
         if self._fdi is not None:
-            self._fault_tolerant(batch, starts, rows, M, out)
+            self._fault_tolerant(batch, restart, rows, M, out)
         return out.astype(np.float32)
 
     # ------------------------------------------------------------------ onboard FDI
@@ -447,15 +451,9 @@ class ClassicPolicy:
         fdi = self._fdi
         n_rows = int(rows.max()) + 1 if rows.size else 0
         self._grow_ft(n_rows)
-        fresh = np.flatnonzero(starts).tolist()
-        if fresh:
-            r = rows[fresh]
-            fdi.reset(r)
-            self._cut[r] = False
-            self._u_cmd[r] = np.nan
-            self._m_hist[r] = np.nan
-            for i in r.tolist():
-                self._ft_alloc[i] = None
+        fresh = np.flatnonzero(starts)
+        if fresh.size:
+            self._reset_ft(rows[fresh])
         o = EL.N_OBS_BASE + self.n_action
         thrust = batch[:, o : o + 3]
         cut_obs = batch[:, o + 3 : o + 6]
@@ -494,10 +492,7 @@ class ClassicPolicy:
             alloc = self._ft_alloc[i]
             if alloc is not None:
                 u = alloc(np.clip(M[k] / alloc.moment_max_b, -1.0, 1.0))
-                g = alloc.geometry
-                lim = np.empty(7)
-                lim[0:6:2], lim[1:6:2], lim[6] = g.eps_max_rad, g.psi_max_rad, g.rcs_max_nm
-                out[k, :7] = np.clip(u / lim, -1.0, 1.0)
+                out[k, :7] = np.clip(u / self._limits(alloc.geometry), -1.0, 1.0)
             if out.shape[1] == 10:
                 out[k, 7:] = np.where(self._cut[i], 1.0, -1.0)
         lim6 = np.empty((len(rows), 6))
@@ -506,6 +501,16 @@ class ClassicPolicy:
         self._u_cmd[rows] = np.clip(out[:, :6], -1.0, 1.0) * lim6
         self._m_hist[rows, 0] = self._m_hist[rows, 1]
         self._m_hist[rows, 1] = M
+
+    def _reset_ft(self, r: np.ndarray) -> None:
+        """Rows ``r`` start afresh: no detections, no cuts, no command history."""
+        r = r[r < self._cut.shape[0]]
+        self._fdi.reset(r)
+        self._cut[r] = False
+        self._u_cmd[r] = np.nan
+        self._m_hist[r] = np.nan
+        for i in r.tolist():
+            self._ft_alloc[i] = None
 
     def _inv_inertia_diag(self, rows) -> np.ndarray:
         """(m, 3) the inverse of each row's nominal inertia's diagonal at its design point
@@ -521,6 +526,14 @@ class ClassicPolicy:
                 self._iinv[mach] = d
             out[k] = d
         return out
+
+    @staticmethod
+    def _limits(g) -> np.ndarray:
+        """The seven command limits of engine geometry ``g`` (gimbal angles [rad], roll torque
+        [N m]): a gimbal-mode action is ``u / limits``."""
+        lim = np.empty(7)
+        lim[0:6:2], lim[1:6:2], lim[6] = g.eps_max_rad, g.psi_max_rad, g.rcs_max_nm
+        return lim
 
     def detections(self, index: int = 0) -> list[dict]:
         """Sub-env ``index``'s onboard detections so far (``fdi="onboard"``; else none)."""

@@ -32,8 +32,8 @@ may have settled already. :class:`RecoveryCriterion` then replaces the settling 
 bounds (its defaults; ``episode_metrics(recovery=...)`` takes others):
 
 * before ``t_f``: overshoot, counter-motion and off-axis bounds of the envelope;
-* after ``t_f``: the commanded angle's error grows by at most 1 deg beyond its value at the
-  onset, and the off-axis angles stay within 1 deg of their commands;
+* after ``t_f``: the commanded angle's error grows by at most 1 deg beyond the smallest it
+  has been since the onset, and the off-axis angles stay within 1 deg of their commands;
 * the response inside the 2 % band for good by ``max(t_step + 5 s, t_f + 3 s)``: within 3 s
   of the onset, and never later than the envelope asks of a fault-free response (a fault in
   the first seconds of the response does not shorten its 5 s);
@@ -149,7 +149,7 @@ class RecoveryCriterion:
     recovery_time_s: the response must be inside the settling band for good this long after
         the onset, or by the envelope's settling time, whichever is later [s];
     deviation_rad: largest growth of |angle - command| of the commanded angle after the onset,
-        beyond its value at the onset [rad];
+        beyond the smallest it has been since the onset [rad];
     off_axis_rad: largest deviation of the other angles after the onset [rad].
     """
 
@@ -165,11 +165,25 @@ class RecoveryCriterion:
 
     @classmethod
     def from_dict(cls, d: dict) -> RecoveryCriterion:
-        """Build from a config mapping with angles in degrees."""
+        """Build from a config mapping with angles in degrees (``recovery_time_s``,
+        ``deviation_deg``, ``off_axis_deg``)."""
+        vals = {}
+        for key, default in (
+            ("recovery_time_s", 3.0),
+            ("deviation_deg", 1.0),
+            ("off_axis_deg", 1.0),
+        ):
+            v = d.get(key, default)
+            ok = (
+                isinstance(v, (int, float)) and not isinstance(v, bool) and np.isfinite(v) and v > 0
+            )
+            if not ok:
+                raise ValueError(f"recovery {key} must be a finite number > 0, got {v!r}")
+            vals[key] = float(v)
         return cls(
-            recovery_time_s=float(d.get("recovery_time_s", 3.0)),
-            deviation_rad=float(np.deg2rad(d.get("deviation_deg", 1.0))),
-            off_axis_rad=float(np.deg2rad(d.get("off_axis_deg", 1.0))),
+            recovery_time_s=vals["recovery_time_s"],
+            deviation_rad=float(np.deg2rad(vals["deviation_deg"])),
+            off_axis_rad=float(np.deg2rad(vals["off_axis_deg"])),
         )
 
 
@@ -416,9 +430,11 @@ def _recovery(t, th, tc, axis, y0, t_f, t_step, env, crit, lost) -> dict:
     else:
         settled_at = float(t[outside[-1] + 1])
         recovery_time = max(0.0, settled_at - t_f) if t[outside[-1]] >= t_f else 0.0
-    # the growth of the commanded angle's error after the onset (a fault during the step's
-    # own transient starts from that transient's error, not from zero)
-    dev = max(0.0, float(err[post, axis].max() - err[post, axis][0])) if post.any() else 0.0
+    # the growth of the commanded angle's error after the onset, from the smallest it has been
+    # since: a fault in the step's own transient starts from that transient's error, and an
+    # overshoot after the response passed its command counts in full
+    e = err[post, axis]
+    dev = float(np.max(e - np.minimum.accumulate(e))) if e.size else 0.0
     off_dev = float(err[post][:, off].max()) if post.any() else 0.0
     deadline = max(t_step + env.settling_time_s, t_f + crit.recovery_time_s)
     recovered = bool(

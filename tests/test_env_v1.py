@@ -215,7 +215,7 @@ def test_vector_v1_equals_single_envs(mode):
 def test_v1_config_errors_name_the_entry():
     with pytest.raises(ValueError, match=r"config\['sensors'\]\['gyro_filter_hz'\]"):
         gym.make(ENV_ID_V1, config={"sensors": {"gyro_filter_hz": -1.0}})
-    with pytest.raises(ValueError, match="filter.s cut-off must be in"):
+    with pytest.raises(ValueError, match=r"gyro_filter_hz'\]: the filter's cut-off must be in"):
         gym.make(ENV_ID_V1, config={"sensors": {"gyro_filter_hz": 80.0}})
     with pytest.raises(ValueError, match=r"config\['engine_cutoff'\]\['off_below'\]"):
         gym.make(ENV_ID_V1, config={"engine_cutoff": {"off_below": 2.0}})
@@ -251,3 +251,30 @@ def test_biquad_rests_on_its_value_and_has_unit_dc_gain():
     # the continuous Butterworth pair overshoots 4.3 %; at 4 Hz sampled at 25 Hz the
     # bilinear map (pre-warped) adds a little
     assert 1.0 < max(y) < 1.08
+
+
+def test_vector_v1_autoreset_keeps_the_first_observation():
+    """A sub-env that autoresets keeps its reset observation through the step that resets it
+    (its thrust columns too, with a fault from t = 0 applied at that step): the vector env
+    equals single envs across episode ends."""
+    faults = [{"type": "thrust_deviation", "scale": [0.8, 1.0, 1.1]}]
+    n, horizon = 2, 15
+    vec = gym.make_vec(ENV_ID_V1, num_envs=n, mach=12.0, faults=faults, max_episode_steps=horizon)
+    singles = [
+        FaultScenario(gym.make(ENV_ID_V1, mach=12.0, max_episode_steps=horizon), faults)
+        for _ in range(n)
+    ]
+    ov, _ = vec.reset(seed=0)
+    os_ = [e.reset(seed=i)[0] for i, e in enumerate(singles)]
+    np.testing.assert_array_equal(ov, np.array(os_))
+    done = np.zeros(n, dtype=bool)
+    a = np.zeros((n, 3), np.float32)
+    for _ in range(2 * horizon + 3):
+        ov, rv, tv, trv, _ = vec.step(a)
+        for i, e in enumerate(singles):
+            if done[i]:
+                os_[i], _ = e.reset()
+            else:
+                os_[i], *_ = e.step(a[i])
+            np.testing.assert_array_equal(ov[i], os_[i])
+        done = tv | trv

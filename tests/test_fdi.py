@@ -191,3 +191,27 @@ def test_campaign_with_onboard_detection_matches_the_oracle_pattern(tmp_path, ca
     assert main(["campaign", "tank-mc", "--fdi", "onboard", "--runs", "1", "--quiet",
                  "--workers", "1", "--out", str(tmp_path)]) == 2  # fmt: skip
     assert "plant variants" in capsys.readouterr().err
+
+
+def test_policy_reset_forgets_detections_and_no_shutdown_is_honoured(capsys):
+    """``reset()`` clears what the onboard FDI found (a next episode starts with every engine
+    kept), and ``--no-shutdown`` keeps a detected stuck engine thrusting."""
+    import json
+
+    from spaceplane_env.cli import main
+
+    stuck = [{"type": "stuck_nozzle", "engine": 3, "eps_deg": 4, "psi_deg": 4}]
+    info, _, pol = _fly("indi-ft", 14.4, "sigma=1", stuck)
+    assert info["cutoffs"] == [3] and pol._cut[0, 2]
+    pol.reset()
+    assert not pol._cut.any() and pol.detections(0) == []
+    env = gym.make(
+        ENV_ID_V1, mach=14.4, task="sigma=1", action_mode="gimbal_cutoff", allocation="roll-tvc"
+    )
+    obs, _ = env.reset(seed=0)
+    a, _ = pol.predict(obs)  # no episode_start: reset() alone started afresh
+    np.testing.assert_array_equal(a[7:], -1.0)
+    base = ["evaluate", "--mach", "14.4", "--command", "sigma=1", "--fault", "stuck:3:4:4"]
+    assert main([*base, "--controller", "indi-ft", "--no-shutdown", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["cutoffs"] == [] and out["detections"][0]["kind"] == "stuck_nozzle"

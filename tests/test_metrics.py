@@ -201,3 +201,18 @@ def test_recovery_off_axis_and_early_onset():
     t, th, tc, om, u = _late_fault_record(0.5, 1.6, onset_s=0.5)
     m = episode_metrics(t, th, tc, om, om, u, axis=0, fault_onset_s=0.5)
     assert m["recovery_time"] > 4.5 and not m["success"]  # 0.5 + 1.6 ln 25 = 5.65 s
+
+
+def test_recovery_counts_an_overshoot_after_an_early_onset():
+    """A fault in the first 40 ms, then the response passes its command and swings 1.5 deg
+    beyond it: the error's growth from its smallest value since the onset is 1.5 deg, beyond
+    the criterion's 1 deg, though it never exceeds the 1 deg the step started with by much."""
+    t = np.linspace(0.0, 10.0, 2001)
+    step = np.deg2rad(1.0)
+    y = step * first_order(t, 0.5) + np.deg2rad(1.5) * np.exp(-((t - 2.0) ** 2) / 0.02)
+    th, tc, om, eta, u = _episode(y, t, step)
+    m = episode_metrics(t, th, tc, om, eta, u, axis=0, fault_onset_s=0.04)
+    assert m["post_fault_deviation_deg"] == pytest.approx(1.5, abs=0.05)
+    assert not m["recovered"] and not m["success"]
+    th, tc, om, eta, u = _episode(step * first_order(t, 0.5), t, step)
+    assert episode_metrics(t, th, tc, om, eta, u, axis=0, fault_onset_s=0.04)["success"]

@@ -253,7 +253,7 @@ def _make_policy(spec: PolicySpec, env_for, fdi_default: str = "none", version: 
                     "evaluate with --env spaceplane_env/TVCAttitude-v1"
                 )
             overrides["action_mode"] = "gimbal_cutoff"
-            kw = {"fdi": "onboard", "allocation": alloc or "thesis"}
+            kw = {"fdi": "onboard"}  # the allocation: the suffix's, else the env's
         # (the policy's own name picks its controller; rows carry spec.label)
         pol = make_policy(name, env_for(overrides), **kw)
         pol.env_overrides = overrides

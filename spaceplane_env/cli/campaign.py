@@ -28,11 +28,11 @@ def run(args: argparse.Namespace) -> int:
     if args.workers is not None and args.workers < 1:
         raise ValueError(f"workers must be >= 1, got {args.workers}")
     controller, allocation = args.controller, args.allocation
-    if controller == "indi-ft":  # INDI, roll-capable assignment, onboard detection, cutoff
+    if controller == "indi-ft":  # INDI, onboard detection, cutoff; roll-capable unless told
         if args.fdi not in ("none", "onboard"):
             raise ValueError(f"indi-ft detects its faults onboard; it contradicts --fdi {args.fdi}")
-        controller, allocation, args.fdi = "indi", "roll-tvc", "onboard"
-    specs = campaign_specs(args.name, controller, args.runs, args.seed, allocation)
+        controller, allocation, args.fdi = "indi", allocation or "roll-tvc", "onboard"
+    specs = campaign_specs(args.name, controller, args.runs, args.seed, allocation or "thesis")
     for spec in specs:
         if args.fdi == "oracle":
             spec["fault_aware"] = True
@@ -85,9 +85,10 @@ def register(subparsers) -> None:
     )
     p.add_argument(
         "--allocation",
-        default="thesis",
+        default=None,
         choices=("thesis", "roll-tvc"),
-        help="actuator assignment (the stuck campaign flies both)",
+        help="actuator assignment (default thesis; roll-tvc for indi-ft; the stuck campaign "
+        "flies both)",
     )
     p.add_argument("--runs", type=int, default=1000, help="Monte Carlo runs (thrust-mc)")
     p.add_argument("--workers", type=int, default=None, help="local processes or Ray CPUs")

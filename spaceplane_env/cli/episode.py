@@ -204,6 +204,7 @@ def fault_information(args: argparse.Namespace) -> tuple[str, int, dict]:
         kw["allocation"] = args.allocation or (
             "roll-tvc" if args.controller == "indi-ft" else "thesis"
         )
+        kw["fdi_shutdown"] = not args.no_shutdown
     return fdi, 0 if version is None else version, kw
 
 

@@ -53,10 +53,11 @@ from spaceplane_env.dynamics.layout import (
     X_USED_OX,
 )
 
-#: Filter state columns per vehicle and axis: the two states of the transposed direct form II
-#: and the previous filtered rate.
-F_Z1, F_Z2, F_PREV = 0, 1, 2
-N_FILTER = 3
+#: Filter state columns per vehicle and axis: the two states of the transposed direct form II,
+#: the previous filtered rate, and 1.0 until the row's first step (the filter then starts at
+#: rest on the gyro's reading, bias included, and the rates at reset).
+F_Z1, F_Z2, F_PREV, F_FRESH, F_W0 = 0, 1, 2, 3, 4
+N_FILTER = 5
 #: Coefficient row: b0, b1, b2, a1, a2 (a0 = 1).
 N_COEF = 5
 
@@ -77,13 +78,16 @@ class SensorRows(NamedTuple):
 
 @njit(cache=True, inline="always")
 def reset_filter_row(k, x, filt, coef):
-    """Filter of vehicle ``k`` at rest on its current rates (output = input, derivative 0)."""
+    """Filter of vehicle ``k`` at rest on its current rates (output = input, derivative 0),
+    to be set again on its first step's biased reading (``F_FRESH``)."""
     for i in range(3):
         w = x[k, X_P + i]
         # steady state of the transposed direct form II for a constant input w
         filt[k, i, F_Z2] = (coef[2] - coef[4]) * w
         filt[k, i, F_Z1] = (1.0 - coef[0]) * w
         filt[k, i, F_PREV] = w
+        filt[k, i, F_W0] = w
+        filt[k, i, F_FRESH] = 1.0
 
 
 @njit(cache=True)
@@ -100,9 +104,9 @@ def reset_rows(rows, x, sensors):
 
 @njit(cache=True, inline="always")
 def sense_row(k, active_k, x, p, aux, acc_meas, obs, sensors):
-    """Row ``k`` after the plant step: the derived angular acceleration into ``acc_meas`` (active
-    rows; a row that did not step keeps its filter and reading), the thrust sensors and cut
-    states into ``thrust`` and the observation's v1 columns."""
+    """Row ``k`` after the plant step: the derived angular acceleration into ``acc_meas``, the
+    thrust sensors and cut states into ``thrust`` and the observation's v1 columns (active rows
+    only: a row that did not step keeps its filter, readings and observation)."""
     gz, noise_std, bias, filt, coef, thrust, cut, o_extra = sensors
     if active_k:
         nsub = int(p[k, P_NSUB])
@@ -111,6 +115,14 @@ def sense_row(k, active_k, x, p, aux, acc_meas, obs, sensors):
         for i in range(3):
             sg = noise_std[k, 0, i]
             bg = bias[k, 0, i]
+            if filt[k, i, F_FRESH] != 0.0:
+                # the row's first step: at rest on what the gyro reads now (bias included), so
+                # that a bias present from the start is no step into the filter
+                w0 = filt[k, i, F_W0] + bg
+                filt[k, i, F_Z2] = (coef[2] - coef[4]) * w0
+                filt[k, i, F_Z1] = (1.0 - coef[0]) * w0
+                filt[k, i, F_PREV] = w0
+                filt[k, i, F_FRESH] = 0.0
             z1 = filt[k, i, F_Z1]
             z2 = filt[k, i, F_Z2]
             prev = filt[k, i, F_PREV]
@@ -128,19 +140,22 @@ def sense_row(k, active_k, x, p, aux, acc_meas, obs, sensors):
             filt[k, i, F_Z2] = z2
             filt[k, i, F_PREV] = prev
             acc_meas[k, i] = d
-    t = x[k, X_TIME]
-    starved = x[k, X_USED_OX] >= p[k, P_USED_OX_MAX] or x[k, X_USED_FUEL] >= p[k, P_USED_FUEL_MAX]
-    for i in range(N_ENGINES):
-        e = P_ENG + i * ENG_STRIDE
-        f = p[k, e + E_SCALE]
-        w = p[k, e + E_FLUCT_OMEGA]
-        if w != 0.0:
-            f *= 1.0 + p[k, e + E_FLUCT_AMP] * math.sin(w * t + p[k, e + E_FLUCT_PHASE])
-        if starved:
-            f = 0.0
-        thrust[k, i] = f
-        obs[k, o_extra + i] = f
-        obs[k, o_extra + N_ENGINES + i] = cut[k, i]
+        # (a row that did not step keeps its observation: a reset row's first one)
+        t = x[k, X_TIME]
+        starved = (
+            x[k, X_USED_OX] >= p[k, P_USED_OX_MAX] or x[k, X_USED_FUEL] >= p[k, P_USED_FUEL_MAX]
+        )
+        for i in range(N_ENGINES):
+            e = P_ENG + i * ENG_STRIDE
+            f = p[k, e + E_SCALE]
+            w = p[k, e + E_FLUCT_OMEGA]
+            if w != 0.0:
+                f *= 1.0 + p[k, e + E_FLUCT_AMP] * math.sin(w * t + p[k, e + E_FLUCT_PHASE])
+            if starved:
+                f = 0.0
+            thrust[k, i] = f
+            obs[k, o_extra + i] = f
+            obs[k, o_extra + N_ENGINES + i] = cut[k, i]
 
 
 @njit(cache=True)

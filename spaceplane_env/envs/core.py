@@ -439,9 +439,12 @@ class Fleet:
         if not 1 <= self.n_sub <= L.N_GYRO_SAMPLES:
             raise ValueError(
                 f"TVCAttitude-v1's gyro samples every integration substep: the plant config's "
-                f"substeps per control step must be in [1, {L.N_GYRO_SAMPLES}], got {self.n_sub}"
+                f"integrator: substeps must be in [1, {L.N_GYRO_SAMPLES}], got {self.n_sub}"
             )
-        coef = lowpass_coefficients(float(self.cfg["sensors"]["gyro_filter_hz"]), h)
+        try:
+            coef = lowpass_coefficients(float(self.cfg["sensors"]["gyro_filter_hz"]), h)
+        except ValueError as exc:
+            raise ValueError(f"config['sensors']['gyro_filter_hz']: {exc}") from None
         ec = self.cfg["engine_cutoff"]
         tau, dt = float(ec["tail_off_tau_s"]), self.dt_s
         # the mean thrust over the first control step after the cut, then its decay per step
