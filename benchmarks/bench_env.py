@@ -3,9 +3,11 @@
     .venv/bin/python benchmarks/bench_env.py [--steps 20000] [--num-envs 1024] [--json]
 
 Prints env.step per second for ``spaceplane_env/TVCAttitude-v0`` as ``gymnasium.make`` builds
-it (TimeLimit, OrderEnforcing, PassiveEnvChecker; with and without the episode trace), for
+it (TimeLimit, OrderEnforcing, PassiveEnvChecker; with and without the episode trace) and for
+``-v1`` (the sensor pass; ``gimbal_cutoff`` with the cut channels held off), for
 Acrobot-v1, Pendulum-v1 and LunarLanderContinuous-v3 (when Box2D is installed), the batched
-vector env's env-steps per second at N = 1024 (best block of 40 steps, median block beside it),
+vector env's env-steps per second at N = 1024 (best block of 40 steps, median block beside it;
+v0 and v1),
 the same with slosh on at N = 256 (``--slosh-envs``), row by row and with ``slosh_lockstep``,
 and the reset time. Targets (issue 7): >= 20,000
 steps/s single (and faster than Acrobot-v1), >= 500,000 env-steps/s batched, reset < 1 ms.
@@ -23,7 +25,7 @@ import gymnasium as gym
 import numpy as np
 
 import spaceplane_env.envs  # noqa: F401
-from spaceplane_env.envs import ENV_ID, TVCAttitudeVectorEnv
+from spaceplane_env.envs import ENV_ID, ENV_ID_V1, TVCAttitudeV1VectorEnv, TVCAttitudeVectorEnv
 
 
 def steps_per_s(env, n_steps: int, seed: int = 0) -> float:
@@ -40,6 +42,16 @@ def steps_per_s(env, n_steps: int, seed: int = 0) -> float:
         if term or trunc:
             env.reset()
     return n_steps / (time.perf_counter() - t0)
+
+
+class _keep_engines(gym.ActionWrapper):
+    """Random gimbal actions with the cutoff channels held at -1 (a random cut would leave
+    the rest of the episode one engine short)."""
+
+    def action(self, action):
+        a = np.array(action, dtype=np.float32)
+        a[7:] = -1.0
+        return a
 
 
 def reset_time_s(env, n: int = 2000) -> float:
@@ -72,9 +84,9 @@ def _vector_blocks(vec, n_envs: int, n_steps: int) -> tuple[float, float, float]
     return max(rates), float(np.median(rates)), cpu
 
 
-def vector_steps_per_s(n_envs: int, n_steps: int) -> tuple[float, float]:
+def vector_steps_per_s(n_envs: int, n_steps: int, cls=TVCAttitudeVectorEnv) -> tuple[float, float]:
     """(env-steps/s of the vector env, vehicle-steps/s of its plant kernel call alone)."""
-    vec = TVCAttitudeVectorEnv(n_envs, mach=15.0)
+    vec = cls(n_envs, mach=15.0)
     env_rate, _CPU["vector_median"], _CPU["vector"] = _vector_blocks(vec, n_envs, n_steps)
     fl = vec.fleet
     X, XO, AUX = fl.X.copy(), fl.XO.copy(), fl.AUX.copy()
@@ -128,6 +140,11 @@ def main(argv=None) -> int:
     res["tvc_gimbal_steps_per_s"] = steps_per_s(
         gym.make(ENV_ID, mach=15.0, action_mode="gimbal"), args.steps
     )
+    # TVCAttitude-v1: the same plant with the sensor pass (gyro filter, thrust sensors)
+    res["tvc_v1_steps_per_s"] = steps_per_s(gym.make(ENV_ID_V1, mach=15.0), args.steps)
+    res["tvc_v1_gimbal_cutoff_steps_per_s"] = steps_per_s(
+        _keep_engines(gym.make(ENV_ID_V1, mach=15.0, action_mode="gimbal_cutoff")), args.steps
+    )
     res["tvc_reset_ms"] = 1e3 * reset_time_s(gym.make(ENV_ID, mach=15.0))
     res["tvc_reset_no_trace_ms"] = 1e3 * reset_time_s(
         gym.make(ENV_ID, mach=15.0, record_trace=False)
@@ -137,6 +154,9 @@ def main(argv=None) -> int:
     res[f"vector_n{args.num_envs}_env_steps_per_s_median_block"] = _CPU["vector_median"]
     res[f"vector_n{args.num_envs}_env_steps_per_cpu_s"] = _CPU["vector"]
     res[f"plant_kernel_only_n{args.num_envs}_vehicle_steps_per_s"] = plant_rate
+    v1_rate, _ = vector_steps_per_s(args.num_envs, args.vector_steps, TVCAttitudeV1VectorEnv)
+    res[f"vector_v1_n{args.num_envs}_env_steps_per_s"] = v1_rate
+    res[f"vector_v1_n{args.num_envs}_env_steps_per_s_median_block"] = _CPU["vector_median"]
     ns = args.slosh_envs
     for lock in (False, True):
         vec = TVCAttitudeVectorEnv(ns, mach=15.0, slosh=True, slosh_lockstep=lock)

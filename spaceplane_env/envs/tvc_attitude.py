@@ -373,7 +373,6 @@ class TVCAttitudeV1Env(TVCAttitudeEnv):
         fl = self.fleet
         info["thrust_frac"] = fl.thrust_frac[0].copy()
         info["engine_cut"] = fl.engine_cut[0].copy()
-        cuts = [d["engine"] for _, name, d in fl.events[0] if name == "engine_cutoff"]
-        if cuts:
-            info["cutoffs"] = cuts
+        if fl.engine_cut[0].any():  # the order of the cuts is the events'
+            info["cutoffs"] = [d["engine"] for _, n, d in fl.events[0] if n == "engine_cutoff"]
         return info
