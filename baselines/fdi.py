@@ -44,7 +44,29 @@ import numpy as np
 
 from spaceplane_env.allocation import ActuatorFaults
 
-__all__ = ["FdiConfig", "OnboardFdi"]
+__all__ = ["FDI_MODES", "FdiConfig", "OnboardFdi", "resolve_policy"]
+
+#: Where a controller's fault information comes from, wherever one is chosen: ``none`` (not
+#: told), ``onboard`` (its own detections from TVCAttitude-v1's sensors, :class:`OnboardFdi`,
+#: engines cut through the cutoff channels) or ``oracle`` (the env tells its allocator,
+#: thesis 9.3.2; ``--fault-aware``).
+FDI_MODES = ("none", "onboard", "oracle")
+
+
+def resolve_policy(
+    name: str, allocation: str | None = None, fdi: str | None = None
+) -> tuple[str, str | None, str]:
+    """``(controller, allocation, fdi)`` of a policy name: ``indi-ft`` is INDI with onboard
+    detection and, unless ``allocation`` says otherwise, the roll-capable assignment; any other
+    name is its own controller with ``fdi`` (default ``none``). ValueError names a
+    contradiction (``indi-ft`` with another ``fdi``) or an unknown ``fdi``."""
+    if fdi is not None and fdi not in FDI_MODES:
+        raise ValueError(f"fdi must be one of {FDI_MODES}, got {fdi!r}")
+    if name == "indi-ft":
+        if fdi not in (None, "onboard"):
+            raise ValueError(f"indi-ft detects its faults onboard; it contradicts fdi={fdi!r}")
+        return "indi", allocation or "roll-tvc", "onboard"
+    return name, allocation, fdi or "none"
 
 
 @dataclass(frozen=True)

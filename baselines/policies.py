@@ -35,6 +35,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from baselines.fdi import FDI_MODES
 from spaceplane_env.envs import layout as EL
 
 __all__ = [
@@ -631,7 +632,8 @@ POLICIES.update(
 #: the controllers whose batch runs in one compiled pass (baselines.batch_kernels)
 BATCHED_CONTROLLERS = ("indi", "ndi", "ndi-tss", "lqr", "mf-lqr")
 #: where a policy chooses its fault information: none, its own detections (v1's sensors)
-FDI_MODES_POLICY = ("none", "onboard")
+#: the fault information a policy itself handles (the oracle is the env's: ``fault_aware``)
+FDI_MODES_POLICY = FDI_MODES[:2]
 
 
 def make_policy(name: str, env, **kwargs) -> ClassicPolicy:

@@ -215,3 +215,24 @@ def test_policy_reset_forgets_detections_and_no_shutdown_is_honoured(capsys):
     assert main([*base, "--controller", "indi-ft", "--no-shutdown", "--json"]) == 0
     out = json.loads(capsys.readouterr().out)
     assert out["cutoffs"] == [] and out["detections"][0]["kind"] == "stuck_nozzle"
+
+
+def test_one_list_of_policy_names_and_fault_information():
+    """The command line, train.evaluate and the policies know the same controller names, and
+    ``indi-ft`` means one thing everywhere (``baselines.fdi.resolve_policy``)."""
+    from baselines.fdi import FDI_MODES, resolve_policy
+    from baselines.policies import POLICIES
+    from baselines.simulate import CONTROLLERS
+    from spaceplane_env.cli import episode
+    from train import evaluate
+
+    names = {*CONTROLLERS, "indi-ft"}
+    assert set(episode.CONTROLLERS) == names == set(evaluate.CLASSIC) == set(POLICIES)
+    assert episode.FDI_MODES == FDI_MODES
+    assert resolve_policy("indi-ft") == ("indi", "roll-tvc", "onboard")
+    assert resolve_policy("indi-ft", "thesis") == ("indi", "thesis", "onboard")
+    assert resolve_policy("aindi", None, "oracle") == ("aindi", None, "oracle")
+    with pytest.raises(ValueError, match="contradicts"):
+        resolve_policy("indi-ft", fdi="oracle")
+    with pytest.raises(ValueError, match="fdi must be one of"):
+        resolve_policy("indi", fdi="sometimes")

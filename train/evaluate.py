@@ -48,13 +48,13 @@ from typing import Any
 
 import numpy as np
 
+from baselines.fdi import FDI_MODES, resolve_policy
 from spaceplane_env.envs.episodes import run_episode
 from train.envs import ENV_ID, FixedFaults, suite_scenarios
 
 CLASSIC = ("indi", "ndi", "ndi-tss", "lqr", "mf-lqr", "aindi", "lqi", "mf-lqi", "indi-ft")
-#: A classic policy's fault information (``NAME[:ASSIGNMENT][:FDI]``, or ``--fdi``): none, its
-#: onboard detections (TVCAttitude-v1, action mode gimbal_cutoff) or the env's oracle.
-FDI_MODES = ("none", "onboard", "oracle")
+#: A classic policy's fault information (``NAME[:ASSIGNMENT][:FDI]``, or ``--fdi``):
+#: :data:`baselines.fdi.FDI_MODES`.
 
 EPISODE_COLUMNS = (
     "policy",
@@ -207,13 +207,11 @@ def _classic(target: str) -> tuple[str, str | None, str | None] | None:
         raise ValueError(
             f"policy {target!r}: the assignment after ':' must be one of {ALLOCATIONS}"
         )
-    if fdi is not None and fdi not in FDI_MODES:
-        raise ValueError(f"policy {target!r}: the fault information must be one of {FDI_MODES}")
-    if name == "indi-ft":
-        if fdi not in (None, "onboard"):
-            raise ValueError(f"policy {target!r}: indi-ft detects its faults onboard")
-        return "indi", alloc or "roll-tvc", "onboard"
-    return name, alloc, fdi
+    try:
+        name, alloc, resolved = resolve_policy(name, alloc, fdi)
+    except ValueError as exc:
+        raise ValueError(f"policy {target!r}: {exc}") from None
+    return name, alloc, (resolved if fdi is not None or resolved != "none" else None)
 
 
 def parse_policy(text: str) -> PolicySpec:

@@ -29,9 +29,15 @@ def run(args: argparse.Namespace) -> int:
         raise ValueError(f"workers must be >= 1, got {args.workers}")
     controller, allocation = args.controller, args.allocation
     if controller == "indi-ft":  # INDI, onboard detection, cutoff; roll-capable unless told
-        if args.fdi not in ("none", "onboard"):
-            raise ValueError(f"indi-ft detects its faults onboard; it contradicts --fdi {args.fdi}")
-        controller, allocation, args.fdi = "indi", allocation or "roll-tvc", "onboard"
+        from baselines.fdi import resolve_policy
+
+        fdi = None if args.fdi == "none" else args.fdi
+        try:
+            controller, allocation, args.fdi = resolve_policy("indi-ft", allocation, fdi)
+        except ValueError:
+            raise ValueError(
+                f"indi-ft detects its faults onboard; it contradicts --fdi {args.fdi}"
+            ) from None
     specs = campaign_specs(args.name, controller, args.runs, args.seed, allocation or "thesis")
     for spec in specs:
         if args.fdi == "oracle":

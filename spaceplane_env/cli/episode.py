@@ -21,9 +21,7 @@ from spaceplane_env.faults import FAULT_FORMS, parse_fault_text
 from spaceplane_env.mission import MACH_MAX, MACH_MIN
 
 CONTROLLERS = ("indi", "ndi", "ndi-tss", "lqr", "mf-lqr", "aindi", "lqi", "mf-lqi", "indi-ft")
-#: Where a controller's fault information comes from: none (not told), onboard (its own
-#: detections from TVCAttitude-v1's sensors, engines cut through the cutoff channels), oracle
-#: (the env tells the allocator, thesis 9.3.2: ``--fault-aware``).
+#: Where a controller's fault information comes from (:data:`baselines.fdi.FDI_MODES`).
 FDI_MODES = ("none", "onboard", "oracle")
 #: Control step of the env [s] (durations are whole steps of it).
 CONTROL_DT_S = 0.04
@@ -184,9 +182,14 @@ def fault_information(args: argparse.Namespace) -> tuple[str, int, dict]:
             raise ValueError(f"--fault-aware is --fdi oracle; it contradicts --fdi {fdi}")
         fdi = "oracle"
     if args.controller == "indi-ft":
-        if fdi not in (None, "onboard"):
-            raise ValueError(f"indi-ft detects its faults onboard; it contradicts --fdi {fdi}")
-        fdi = "onboard"
+        from baselines.fdi import resolve_policy
+
+        try:
+            fdi = resolve_policy("indi-ft", fdi=fdi)[2]
+        except ValueError:
+            raise ValueError(
+                f"indi-ft detects its faults onboard; it contradicts --fdi {fdi}"
+            ) from None
     fdi = fdi or "none"
     version = getattr(args, "env_version", None)
     if fdi == "onboard":

@@ -21,9 +21,10 @@ difference adds half a sample (``h / 2``): 15 ms + 5 ms at the default ``f_c = 1
 
 Thrust sensors: each engine's thrust over its nominal thrust at the design point, as its
 chamber pressure reports it: the thrust scale of the step (a cut engine's tail-off as the
-step's mean), the fluctuation at the end of the step, zero when the tanks are empty. Cut state: 1.0 for an engine the vehicle has commanded off
-(the cutoff action, or the fault-detection shutdown), 0.0 while it is commanded on; an engine
-that fails on its own is still "commanded on" and shows only in its thrust.
+step's mean), the fluctuation at the end of the step, zero when the tanks are empty. Cut
+state: 1.0 for an engine the vehicle has commanded off (the cutoff action, or the
+fault-detection shutdown), 0.0 while it is commanded on; an engine that fails on its own is
+still "commanded on" and shows only in its thrust.
 """
 
 from __future__ import annotations
