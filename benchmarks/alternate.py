@@ -12,6 +12,8 @@ the script prints every run's rate and each checkout's median. Cases:
   slosh vehicles at Mach 15 [vehicle-steps/s, best of 9 blocks; wall and process CPU time];
 - ``slosh-prange``: the same through the ``prange`` kernel (``step_batch_indexed_parallel``,
   numba's threading layer) [vehicle-steps/s; process CPU time counts every thread];
+- ``slosh-threads``: the same through ``Plant.step_batch``'s parallel driver
+  (``drivers.step_batch_threads``: the caller and persistent workers);
 - ``lockstep-env``: ``TVCAttitudeVectorEnv(256, slosh=True, slosh_lockstep=True)`` steps
   [env-steps/s, best of 5 blocks];
 - ``reset``: ``Fleet.reset_rows`` of one row of a 64-env vector env with a Mach range [us per
@@ -59,6 +61,11 @@ print(f"{best:.0f} {cpu:.0f}")
 _CASES = {
     "slosh-serial": _SLOSH_BATCH.replace("DRIVER", "step_batch_indexed_serial"),
     "slosh-prange": _SLOSH_BATCH.replace("DRIVER", "step_batch_indexed_parallel"),
+    # Plant.step_batch's parallel driver (the caller and persistent workers)
+    "slosh-threads": _SLOSH_BATCH.replace(
+        "from spaceplane_env.dynamics import Plant",
+        "from spaceplane_env.dynamics import Plant, drivers",
+    ).replace("B.DRIVER", "drivers.step_batch_threads"),
     "lockstep-env": r"""
 import time, numpy as np
 from spaceplane_env.envs import TVCAttitudeVectorEnv
