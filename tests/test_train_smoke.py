@@ -220,3 +220,30 @@ def test_replay_of_a_run_equals_its_evaluation(runs, tmp_path, capsys):
     got = json.loads(text[text.index("{") :])
     assert got["steps"] == int(row["steps"])
     assert got["return"] == pytest.approx(float(row["return"]), rel=1e-9)
+
+
+def test_training_on_v1_with_an_indi_ft_residual(tmp_path):
+    """TVCAttitude-v1 trains through the batched adapter with a residual on ``indi-ft``
+    (gimbal_cutoff), chooses its checkpoint on the v1 validation grid and evaluates as a policy
+    on v1 (its residual base flying the same env)."""
+    out = tmp_path / "v1"
+    tr.main(
+        [
+            "--algo", "ppo", "--env", "spaceplane_env/TVCAttitude-v1", "--seed", "0",
+            "--config", "configs/train/ppo_residual_v1_indift.yaml",
+            "--total-timesteps", "512", "--out", str(out), "--no-progress",
+            "--set", "n_envs=4", "n_steps=64", "batch_size=128", "n_epochs=1",
+            "eval_freq=256", "eval_grid_mach=[10.0]",
+        ]
+    )  # fmt: skip
+    cfg = yaml.safe_load((out / "config.yaml").read_text())
+    assert cfg["hyperparams"]["residual"]["base"] == "indi-ft"
+    assert (out / "best_model.zip").is_file()
+    rows = ev.run_episodes(
+        ["indi-ft", f"agent={out}"],
+        suite="v1_validation",
+        machs=[10.0],
+        env_id="spaceplane_env/TVCAttitude-v1",
+        include_nominal=False,
+    )
+    assert {r["policy"] for r in rows} == {"indi-ft", "agent"} and len(rows) == 2 * 16

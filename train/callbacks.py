@@ -159,7 +159,8 @@ class GridEvaluator:
     :mod:`train.evaluate`) and seed, so two calls with the same policy give the same score.
     ``residual`` (``{base: indi, scale: 0.5}``) adds the classic controller's action as in
     training (:class:`train.envs.ResidualBase`); ``env_kwargs`` are the training env's (its
-    ``mach`` is replaced by the grid's).
+    ``mach`` is replaced by the grid's); ``env_id`` the registered env whose vector env flies
+    the grid (v0 or v1).
     """
 
     def __init__(
@@ -168,15 +169,21 @@ class GridEvaluator:
         env_kwargs: dict | None = None,
         residual: dict | None = None,
         max_episode_steps: int = 250,
+        env_id: str = "spaceplane_env/TVCAttitude-v0",
     ):
-        from spaceplane_env.envs.vector import TVCAttitudeVectorEnv
+        import gymnasium as gym
+
+        from spaceplane_env.envs.vector import TVCAttitudeV1VectorEnv, TVCAttitudeVectorEnv
+
+        version = int(gym.spec(env_id).version or 0)
+        vector_env = TVCAttitudeV1VectorEnv if version == 1 else TVCAttitudeVectorEnv
 
         if not grid:
             raise ValueError("the validation grid is empty")
         self.grid = list(grid)
         kw = {k: v for k, v in dict(env_kwargs or {}).items() if k not in _SINGLE_ONLY}
         n = len(self.grid)
-        self.env = TVCAttitudeVectorEnv(
+        self.env = vector_env(
             num_envs=n,
             # Per-sub-env design points as [lo, hi] pairs (a flat pair would read as one range).
             mach=[[p.mach, p.mach] for p in self.grid],

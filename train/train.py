@@ -240,7 +240,7 @@ def train(
             grid = validation_grid(
                 meta["eval_faults"], meta["eval_grid_mach"], meta["eval_grid_seeds"]
             )
-            evaluator = GridEvaluator(grid, env_kwargs, meta["residual"])
+            evaluator = GridEvaluator(grid, env_kwargs, meta["residual"], env_id=env_id)
             grid_cb = GridValidation(evaluator, per_call, out)
             callbacks.append(grid_cb)
         else:
