@@ -381,7 +381,8 @@ def _run_spec_onboard(spec: dict) -> dict:
             "onboard detection flies TVCAttitude-v1, whose vehicle is the nominal one: the "
             "tank-mc, sequence and slosh campaigns' plant variants need --fdi none or oracle"
         )
-    steps = max(1, round(float(spec["duration_s"]) / 0.04))
+    plant = _built(float(spec["mach"]), spec["controller"], spec["allocation"])[0]
+    steps = max(1, round(float(spec["duration_s"]) / plant.control_dt_s))
     env = gym.make(
         ENV_ID_V1,
         mach=float(spec["mach"]),

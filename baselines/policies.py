@@ -452,6 +452,8 @@ class ClassicPolicy:
         fdi = self._fdi
         n_rows = int(rows.max()) + 1 if rows.size else 0
         self._grow_ft(n_rows)
+        if rows.size:  # the detectors count time in the env's control steps
+            fdi.dt_s = float(self._model(float(self._row_mach[rows[0]])).dt_s)
         fresh = np.flatnonzero(starts)
         if fresh.size:
             self._reset_ft(rows[fresh])

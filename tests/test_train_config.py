@@ -222,10 +222,13 @@ def test_validation_suite_loads_and_differs_from_heldout_and_training():
 
 @pytest.mark.parametrize("path", sorted(CONFIGS.glob("*.yaml")), ids=lambda p: p.stem)
 def test_checkpoint_selection_suite_is_not_heldout(path):
-    meta, _ = C.split_hyperparams(C.load_hyperparams(path, ENV))
-    assert meta["eval_faults"] == "validation"
-    C.check_eval_suite(meta["eval_faults"])
-    assert C.META_DEFAULTS["eval_faults"] != C.HELDOUT_SUITE
+    # each env version selects on its own validation suite, never a held-out one
+    for env_id in yaml.safe_load(path.read_text()):
+        meta, _ = C.split_hyperparams(C.load_hyperparams(path, env_id))
+        want = "v1_validation" if env_id.endswith("-v1") else "validation"
+        assert meta["eval_faults"] == want, (path.name, env_id)
+        C.check_eval_suite(meta["eval_faults"])
+    assert C.META_DEFAULTS["eval_faults"] not in C.HELDOUT_SUITES
 
 
 def test_heldout_is_refused_for_checkpoint_selection(tmp_path):
