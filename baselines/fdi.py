@@ -198,11 +198,13 @@ class OnboardFdi:
         # engine out: no thrust that the vehicle did not cut itself
         low = (thr < c.out_below) & ~cut
         self.out_count[rows] = np.where(low, self.out_count[rows] + 1, 0)
-        self._latch(rows, t, self.out, self.out_count >= c.out_steps, "engine_out")
+        self._latch(rows, t, self.out, self.out_count[rows] >= c.out_steps, "engine_out")
         # thrust deviation: off nominal, still running
         off = (np.abs(thr - 1.0) > c.deviation) & ~low & ~cut
         self.dev_count[rows] = np.where(off, self.dev_count[rows] + 1, 0)
-        self._latch(rows, t, self.deviated, self.dev_count >= c.deviation_steps, "thrust_deviation")
+        self._latch(
+            rows, t, self.deviated, self.dev_count[rows] >= c.deviation_steps, "thrust_deviation"
+        )
         # stuck nozzle: away from its command and not moving
         pos = np.asarray(gimbal_rad, dtype=float).reshape(-1, 3, 2)
         cmd = np.asarray(command_rad, dtype=float).reshape(-1, 3, 2)
@@ -212,10 +214,10 @@ class OnboardFdi:
         away = (resid > np.deg2rad(c.stuck_residual_deg)) & (moved < np.deg2rad(c.stationary_deg))
         away &= ~(cut | self.out[rows])  # a nozzle without thrust moves nothing
         self.stuck_count[rows] = np.where(away, self.stuck_count[rows] + 1, 0)
-        newly = (self.stuck_count[rows] >= c.stuck_steps) & ~self.stuck[rows]
-        for i, e in zip(*np.nonzero(newly), strict=True):
+        reached = self.stuck_count[rows] >= c.stuck_steps
+        for i, e in zip(*np.nonzero(reached & ~self.stuck[rows]), strict=True):
             self.stuck_rad[rows[i], e] = pos[i, e]
-        self._latch(rows, t, self.stuck, self.stuck_count >= c.stuck_steps, "stuck_nozzle")
+        self._latch(rows, t, self.stuck, reached, "stuck_nozzle")
         self.prev_pos[rows] = pos.reshape(-1, 6)
         # control-moment residual
         if omega_dot is not None and dm_expected is not None and wdot_scale is not None:
@@ -239,7 +241,8 @@ class OnboardFdi:
         return (after != before).any(axis=1)
 
     def _latch(self, rows, t, flags, reached, kind: str) -> None:
-        new = reached[rows] & ~flags[rows]
+        """Latch ``flags`` where ``reached`` (m, 3: the rows' persistence met) and note it."""
+        new = reached & ~flags[rows]
         for i, e in zip(*np.nonzero(new), strict=True):
             flags[rows[i], e] = True
             self.events[int(rows[i])].append((float(t[i]), kind, int(e) + 1))

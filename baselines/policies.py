@@ -463,17 +463,16 @@ class ClassicPolicy:
         PR = self._PR[self._row_design[rows]]
         from baselines import batch_kernels as BK
 
-        iinv_m = PR[:, BK.PR_MMAX : BK.PR_MMAX + 3] * self._inv_inertia_diag(rows)
-        dm = self._inv_inertia_diag(rows) * (self._m_hist[rows, 1] - self._m_hist[rows, 0])
+        iinv = self._inv_inertia_diag(rows)
         changed = fdi.update(
             rows,
-            batch[:, EL.O_GIMBAL : EL.O_GIMBAL + 6],
-            self._u_cmd[rows],
-            thrust,
-            cut_obs,
-            batch[:, EL.O_OMEGA_DOT : EL.O_OMEGA_DOT + 3],
-            dm,
-            iinv_m,
+            gimbal_rad=batch[:, EL.O_GIMBAL : EL.O_GIMBAL + 6],
+            command_rad=self._u_cmd[rows],
+            thrust_frac=thrust,
+            engine_cut=cut_obs,
+            omega_dot=batch[:, EL.O_OMEGA_DOT : EL.O_OMEGA_DOT + 3],
+            dm_expected=iinv * (self._m_hist[rows, 1] - self._m_hist[rows, 0]),
+            wdot_scale=PR[:, BK.PR_MMAX : BK.PR_MMAX + 3] * iinv,
         )
         for k in np.flatnonzero(changed).tolist():
             i = int(rows[k])
@@ -490,14 +489,15 @@ class ClassicPolicy:
                     self._cut[i, e - 1] = True
                 known = plan.faults
             self._ft_alloc[i] = model.make_allocator(known) if (known.out or known.stuck) else None
+        # the rows told of a fault allocate with their own allocator (the others keep the
+        # batched nominal allocation)
         for k in range(len(rows)):
-            i = int(rows[k])
-            alloc = self._ft_alloc[i]
+            alloc = self._ft_alloc[int(rows[k])]
             if alloc is not None:
                 u = alloc(np.clip(M[k] / alloc.moment_max_b, -1.0, 1.0))
                 out[k, :7] = np.clip(u / self._limits(alloc.geometry), -1.0, 1.0)
-            if out.shape[1] == 10:
-                out[k, 7:] = np.where(self._cut[i], 1.0, -1.0)
+        if out.shape[1] == 10:
+            out[:, 7:] = np.where(self._cut[rows], 1.0, -1.0)
         lim6 = np.empty((len(rows), 6))
         lim6[:, 0::2] = PR[:, BK.PR_EPS_MAX : BK.PR_EPS_MAX + 3]
         lim6[:, 1::2] = PR[:, BK.PR_PSI_MAX : BK.PR_PSI_MAX + 3]
@@ -633,7 +633,6 @@ POLICIES.update(
 )
 #: the controllers whose batch runs in one compiled pass (baselines.batch_kernels)
 BATCHED_CONTROLLERS = ("indi", "ndi", "ndi-tss", "lqr", "mf-lqr")
-#: where a policy chooses its fault information: none, its own detections (v1's sensors)
 #: the fault information a policy itself handles (the oracle is the env's: ``fault_aware``)
 FDI_MODES_POLICY = FDI_MODES[:2]
 

@@ -421,17 +421,18 @@ def finish_step(active, plant, actions, clock, readings, config, trace):
 
 @njit(cache=True)
 def sync_params(
-    rows, P, P_nom, scale, fl_amp, fl_period, fl_phase, stuck, stuck_rad, rate_limit, lag
+    rows, P, P_nom, scale, tail, fl_amp, fl_period, fl_phase, stuck, stuck_rad, rate_limit, lag
 ):
     """Plant parameter rows ``rows`` = nominal rows + the fault interface's state (thrust
     scale, sine fluctuation, stuck gimbal, gimbal rate limit [rad/s] and first-order lag [s]:
-    the tighter of the nominal and the fault's value)."""
+    the tighter of the nominal and the fault's value) and the engines' cutoff ``tail`` (the
+    thrust factor of a cut engine's tail-off this step, 1.0 for an engine commanded on)."""
     for k in rows:
         for j in range(P.shape[1]):
             P[k, j] = P_nom[k, j]
         for i in range(N_ENGINES):
             b = P_ENG + i * ENG_STRIDE
-            P[k, b + E_SCALE] *= scale[k, i]
+            P[k, b + E_SCALE] *= scale[k, i] * tail[k, i]
             if fl_amp[k, i] > 0.0:
                 P[k, b + E_FLUCT_AMP] = fl_amp[k, i]
                 P[k, b + E_FLUCT_OMEGA] = 2.0 * math.pi / fl_period[k, i]

@@ -55,8 +55,8 @@ from spaceplane_env.dynamics.layout import (
 )
 
 #: Filter state columns per vehicle and axis: the two states of the transposed direct form II,
-#: the previous filtered rate, and 1.0 until the row's first step (the filter then starts at
-#: rest on the gyro's reading, bias included, and the rates at reset).
+#: the previous filtered rate, 1.0 until the row's first step, and the rates at reset (the
+#: filter is put at rest on them, with the gyro's bias then, at that first step).
 F_Z1, F_Z2, F_PREV, F_FRESH, F_W0 = 0, 1, 2, 3, 4
 N_FILTER = 5
 #: Coefficient row: b0, b1, b2, a1, a2 (a0 = 1).
@@ -73,34 +73,31 @@ class SensorRows(NamedTuple):
     filt: np.ndarray  #: (n, 3, N_FILTER) filter state per axis
     coef: np.ndarray  #: (N_COEF,) the filter's coefficients
     thrust: np.ndarray  #: (n, 3) thrust over nominal, as the chamber-pressure sensors report
-    cut: np.ndarray  #: (n, 3) 1.0 for an engine commanded off
+    cut_step: np.ndarray  #: (n, 3) int64 the control step of each engine's cut, -1: commanded on
     o_extra: int  #: observation column of thrust_frac_1 (then the cut states)
 
 
 @njit(cache=True, inline="always")
-def reset_filter_row(k, x, filt, coef):
-    """Filter of vehicle ``k`` at rest on its current rates (output = input, derivative 0),
-    to be set again on its first step's biased reading (``F_FRESH``)."""
-    for i in range(3):
-        w = x[k, X_P + i]
-        # steady state of the transposed direct form II for a constant input w
-        filt[k, i, F_Z2] = (coef[2] - coef[4]) * w
-        filt[k, i, F_Z1] = (1.0 - coef[0]) * w
-        filt[k, i, F_PREV] = w
-        filt[k, i, F_W0] = w
-        filt[k, i, F_FRESH] = 1.0
+def _rest(filt, k, i, coef, w):
+    """Axis ``i`` of vehicle ``k``'s filter at rest on a constant input ``w`` (output ``w``,
+    derivative 0): the steady state of the transposed direct form II."""
+    filt[k, i, F_Z2] = (coef[2] - coef[4]) * w
+    filt[k, i, F_Z1] = (1.0 - coef[0]) * w
+    filt[k, i, F_PREV] = w
 
 
 @njit(cache=True)
 def reset_rows(rows, x, sensors):
-    """v1's sensor state of the freshly reset vehicles ``rows``: filters at rest, nominal
-    thrust, every engine commanded on."""
-    _, _, _, filt, coef, thrust, cut, _ = sensors
+    """v1's sensor state of the freshly reset vehicles ``rows``: nominal thrust, the filters
+    to be put at rest on their first step's reading (the rates at reset plus the gyro's bias
+    then: ``F_W0``, ``F_FRESH``). The cut states are the fleet's (``cut_step``)."""
+    _, _, _, filt, _, thrust, _, _ = sensors
     for k in rows:
-        reset_filter_row(k, x, filt, coef)
+        for i in range(3):
+            filt[k, i, F_W0] = x[k, X_P + i]
+            filt[k, i, F_FRESH] = 1.0
         for i in range(N_ENGINES):
             thrust[k, i] = 1.0
-            cut[k, i] = 0.0
 
 
 @njit(cache=True, inline="always")
@@ -108,7 +105,7 @@ def sense_row(k, active_k, x, p, aux, acc_meas, obs, sensors):
     """Row ``k`` after the plant step: the derived angular acceleration into ``acc_meas``, the
     thrust sensors and cut states into ``thrust`` and the observation's v1 columns (active rows
     only: a row that did not step keeps its filter, readings and observation)."""
-    gz, noise_std, bias, filt, coef, thrust, cut, o_extra = sensors
+    gz, noise_std, bias, filt, coef, thrust, cut_step, o_extra = sensors
     if active_k:
         nsub = int(p[k, P_NSUB])
         h = p[k, P_DT]
@@ -117,12 +114,9 @@ def sense_row(k, active_k, x, p, aux, acc_meas, obs, sensors):
             sg = noise_std[k, 0, i]
             bg = bias[k, 0, i]
             if filt[k, i, F_FRESH] != 0.0:
-                # the row's first step: at rest on what the gyro reads now (bias included), so
-                # that a bias present from the start is no step into the filter
-                w0 = filt[k, i, F_W0] + bg
-                filt[k, i, F_Z2] = (coef[2] - coef[4]) * w0
-                filt[k, i, F_Z1] = (1.0 - coef[0]) * w0
-                filt[k, i, F_PREV] = w0
+                # the row's first step: at rest on what the gyro read at reset (bias included),
+                # so that a bias present from the start is no step into the filter
+                _rest(filt, k, i, coef, filt[k, i, F_W0] + bg)
                 filt[k, i, F_FRESH] = 0.0
             z1 = filt[k, i, F_Z1]
             z2 = filt[k, i, F_Z2]
@@ -156,14 +150,14 @@ def sense_row(k, active_k, x, p, aux, acc_meas, obs, sensors):
                 f = 0.0
             thrust[k, i] = f
             obs[k, o_extra + i] = f
-            obs[k, o_extra + N_ENGINES + i] = cut[k, i]
+            obs[k, o_extra + N_ENGINES + i] = 1.0 if cut_step[k, i] >= 0 else 0.0
 
 
 @njit(cache=True)
 def observe_reset_rows(rows, obs, sensors):
     """The v1 columns of freshly reset vehicles' observations (nominal thrust, engines on)."""
-    thrust, cut, o_extra = sensors[5], sensors[6], sensors[7]
+    thrust, cut_step, o_extra = sensors[5], sensors[6], sensors[7]
     for k in rows:
         for i in range(N_ENGINES):
             obs[k, o_extra + i] = thrust[k, i]
-            obs[k, o_extra + N_ENGINES + i] = cut[k, i]
+            obs[k, o_extra + N_ENGINES + i] = 1.0 if cut_step[k, i] >= 0 else 0.0

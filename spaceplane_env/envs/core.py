@@ -424,7 +424,13 @@ class Fleet:
             else K.MODE_EXTERNAL
         )
         self.task_static = task.type == "step" and task.time_s <= 0.0
+        # engine cutoff (v1's gimbal_cutoff and its oracle's shutdown; v0 never cuts): the step
+        # of each engine's cut (-1: commanded on), this step's thrust factor of its tail-off
+        self.cut_step = np.full((n, L.N_ENGINES), -1, dtype=np.int64)
+        self.tail = np.ones((n, L.N_ENGINES))
+        self._any_cut = False
         self._cut_now = False  # a cut commanded within _sync_params (the oracle's shutdown)
+        self.thrust_frac = None  # v1: the thrust sensors (_v1_sensors)
         self._sensors = self._v1_sensors() if self.version == 1 else None
         for k in range(n):
             self.set_vehicle(k, self.mach_ranges[k][0])
@@ -451,10 +457,10 @@ class Fleet:
         self._tail_first = tau / dt * -math.expm1(-dt / tau)
         self._tail_decay = math.exp(-dt / tau)
         self._tail_off_below = float(ec["off_below"])
-        self.cut_step = np.full((n, L.N_ENGINES), -1, dtype=np.int64)  # step of the cut, -1: on
-        self.tail = np.ones((n, L.N_ENGINES))  # thrust factor of the cut engines this step
-        self._any_cut = False
         self._gyro_z = np.zeros((n, L.N_GYRO_SAMPLES, 3))
+        #: (n, 3) each engine's thrust over nominal as its chamber-pressure sensor reports it
+        #: after the last step
+        self.thrust_frac = np.ones((n, L.N_ENGINES))
         fi = self.fi
         return tuple(
             S.SensorRows(
@@ -463,22 +469,16 @@ class Fleet:
                 fi.bias,
                 np.zeros((n, 3, S.N_FILTER)),
                 coef,
-                np.ones((n, L.N_ENGINES)),
-                np.zeros((n, L.N_ENGINES)),
+                self.thrust_frac,
+                self.cut_step,
                 EL.N_OBS_BASE + self.n_action,
             )
         )
 
     @property
-    def thrust_frac(self) -> np.ndarray | None:
-        """(n, 3) each engine's thrust over nominal as its chamber-pressure sensor reports it
-        after the last step (TVCAttitude-v1; None in v0)."""
-        return None if self._sensors is None else self._sensors[5]
-
-    @property
     def engine_cut(self) -> np.ndarray | None:
         """(n, 3) 1.0 for each engine the vehicle has commanded off (v1; None in v0)."""
-        return None if self._sensors is None else self._sensors[6]
+        return None if self._sensors is None else (self.cut_step >= 0).astype(np.float64)
 
     def cut_engines(self, k: int, engines) -> list[int]:
         """Command vehicle ``k``'s ``engines`` (1-3) off from this step on (TVCAttitude-v1): the
@@ -493,7 +493,6 @@ class Fleet:
             if self.cut_step[k, i] >= 0:
                 continue
             self.cut_step[k, i] = self.steps[k]
-            self._sensors[6][k, i] = 1.0
             self.events[k].append((t, "engine_cutoff", {"engine": i + 1}))
             self._any_cut = True
             new.append(i + 1)
@@ -619,9 +618,9 @@ class Fleet:
         self.fi.clear(idx)
         if self.history is not None:
             self.history[idx] = 0.0
+        self.cut_step[idx] = -1
+        self.tail[idx] = 1.0
         if self._sensors is not None:
-            self.cut_step[idx] = -1
-            self.tail[idx] = 1.0
             S.reset_rows(np.atleast_1d(rows), self.X, self._sensors)
         self._observe_reset(idx)
 
@@ -713,6 +712,7 @@ class Fleet:
             self.P,
             self.P_nom,
             fi.thrust_scale,
+            self.tail,
             fi.fluct_amplitude,
             fi.fluct_period_s,
             fi.fluct_phase_rad,
@@ -721,10 +721,6 @@ class Fleet:
             fi.rate_limit_rps,
             fi.lag_s,
         )
-        if self._sensors is not None and self._any_cut:
-            tailing = rows[(self.cut_step[rows] >= 0).any(axis=1)]
-            for i in range(L.N_ENGINES):
-                self.P[tailing, L.engine_slot(i + 1, L.E_SCALE)] *= self.tail[tailing, i]
         if self.fault_aware:
             for k in rows.tolist():
                 self._tell(k)
@@ -739,7 +735,7 @@ class Fleet:
         out, engines stuck); with ``fault_shutdown`` plan the shutdown of stuck engines the
         others cannot hold and schedule their cut ``shutdown_delay_s`` from now."""
         fi = self.fi
-        cut = self.cut_step[k] >= 0 if self._sensors is not None else np.zeros(L.N_ENGINES, bool)
+        cut = self.cut_step[k] >= 0
         out = tuple(e + 1 for e in range(L.N_ENGINES) if fi.thrust_scale[k, e] == 0.0 or cut[e])
         stuck = {
             e + 1: (float(fi.stuck_rad[k, e, 0]), float(fi.stuck_rad[k, e, 1]))
@@ -814,7 +810,7 @@ class Fleet:
             cut = (a[:, 7:10] > 0.0) & act[:, None] & (self.cut_step < 0)
             for k in np.flatnonzero(cut.any(axis=1)).tolist():
                 self.cut_engines(k, (np.flatnonzero(cut[k]) + 1).tolist())
-        if self._sensors is not None and self._any_cut:
+        if self._any_cut:
             self._update_tail()
         if self._pnom_any or self.fi.any_dirty:
             self._sync_params()

@@ -351,7 +351,7 @@ class TVCAttitudeV1Env(TVCAttitudeEnv):
 
     ## Rewards, Starting State, Episode End
     As v0. Faults that strike after the command step are judged by the recovery criterion of
-    :func:`spaceplane_env.metrics.recovery_metrics`.
+    :class:`spaceplane_env.metrics.RecoveryCriterion` (``episode_metrics(fault_onset_s=...)``).
 
     ## Info
     As v0, plus ``thrust_frac`` and ``engine_cut`` (3 entries each) and, once any engine is
@@ -372,7 +372,8 @@ class TVCAttitudeV1Env(TVCAttitudeEnv):
         info = super()._info(end)
         fl = self.fleet
         info["thrust_frac"] = fl.thrust_frac[0].copy()
-        info["engine_cut"] = fl.engine_cut[0].copy()
-        if fl.engine_cut[0].any():  # the order of the cuts is the events'
+        cut = fl.cut_step[0] >= 0
+        info["engine_cut"] = cut.astype(np.float64)
+        if cut.any():  # the order of the cuts is the events'
             info["cutoffs"] = [d["engine"] for _, n, d in fl.events[0] if n == "engine_cutoff"]
         return info
