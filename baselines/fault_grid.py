@@ -123,6 +123,7 @@ def run_grid(
 
     from baselines.policies import make_policy
     from spaceplane_env.envs import ENV_ID_V1, MAX_EPISODE_STEPS
+    from spaceplane_env.envs.episodes import run_vector_episodes
 
     if isinstance(batch, bool) or not isinstance(batch, int) or batch < 1:
         raise ValueError(f"batch must be an integer >= 1, got {batch!r}")
@@ -137,9 +138,7 @@ def run_grid(
             vec = gym.make_vec(
                 ENV_ID_V1,
                 num_envs=n,
-                mach=[[cases[i].mach, cases[i].mach] for i in part]
-                if n != 1
-                else cases[part[0]].mach,
+                mach=[[cases[i].mach, cases[i].mach] for i in part],  # per sub-env
                 task=task,
                 action_mode="gimbal_cutoff",
                 allocation="roll-tvc",
@@ -147,19 +146,20 @@ def run_grid(
                 record_trace=True,
             )
             pol = make_policy(policy, vec)
-            fleet = vec.unwrapped.fleet if hasattr(vec, "unwrapped") else vec.fleet
-            obs, _ = vec.reset(seed=seed + b0)
-            start = np.ones(n, dtype=bool)
-            done = np.zeros(n, dtype=bool)
-            for _ in range(MAX_EPISODE_STEPS):
-                a, _ = pol.predict(obs, episode_start=start)
-                start[:] = False
-                obs, _, term, trunc, _ = vec.step(a)
-                for k in np.flatnonzero((term | trunc) & ~done).tolist():
-                    rows[part[k]] = _row(cases[part[k]], fleet, k, pol)
-                    done[k] = True
-                if done.all():
-                    break
+            fleet = vec.unwrapped.fleet
+
+            def row_of(k, _ret, part=part, fleet=fleet, pol=pol):
+                return _row(cases[part[k]], fleet, k, pol)
+
+            got, _ = run_vector_episodes(
+                vec,
+                lambda obs, start, pol=pol: pol.predict(obs, episode_start=start)[0],
+                seed=seed + b0,
+                on_end=row_of,
+                max_steps=MAX_EPISODE_STEPS,
+            )
+            for k, r in enumerate(got):
+                rows[part[k]] = r
             vec.close()
     return rows  # type: ignore[return-value]
 

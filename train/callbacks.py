@@ -221,37 +221,26 @@ class GridEvaluator:
     def evaluate(self, act) -> GridScore:
         """Score ``act``: (n, n_obs [+ n_action for a residual]) observations -> (n, n_action)
         actions in [-1, 1] (the residual's, for a residual agent)."""
+        from spaceplane_env.envs.episodes import run_vector_episodes
+
         t0 = time.perf_counter()
-        env = self.env
-        n = len(self.grid)
-        obs, _ = env.reset(seed=[p.seed for p in self.grid])
-        obs0 = obs.copy()
         if self.residual is not None:
             self.residual.policy.reset()
-        done = np.zeros(n, dtype=bool)
-        start = np.ones(n, dtype=bool)
-        ret = np.zeros(n)
-        episodes: list = [None] * n
-        for _ in range(self.max_episode_steps):
-            # A finished sub-env's next observation is its autoreset (or a non-finite state at
-            # a loss of control); its first observation keeps the batch finite.
-            obs = np.where(done[:, None], obs0, obs)
+
+        def actions(obs, start):
             if self.residual is not None:
                 base = self.residual.base_action(obs, start)
-                a = self.residual.combine(base, act(np.concatenate([obs, base], axis=1)))
-            else:
-                a = np.clip(np.asarray(act(obs), np.float32), -1.0, 1.0)
-            start[:] = False
-            obs, reward, terminated, truncated, _ = env.step(a)
-            ret[~done] += reward[~done]
-            ended = (terminated | truncated) & ~done
-            for k in np.flatnonzero(ended):
-                episodes[k] = self._episode(k, float(ret[k]))
-            done |= ended
-            if done.all():
-                break
-        if not done.all():
-            raise RuntimeError("grid episodes did not end within max_episode_steps")
+                return self.residual.combine(base, act(np.concatenate([obs, base], axis=1)))
+            return np.clip(np.asarray(act(obs), np.float32), -1.0, 1.0)
+
+        episodes, ret = run_vector_episodes(
+            self.env,
+            actions,
+            seed=[p.seed for p in self.grid],
+            on_end=self._episode,
+            max_steps=self.max_episode_steps,
+        )
+        n = len(self.grid)
         succ = np.array([e["success"] for e in episodes], dtype=float)
         err = np.array([e["int_angle_err_deg_s"] for e in episodes])
         return GridScore(
