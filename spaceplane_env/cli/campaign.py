@@ -27,22 +27,17 @@ def run(args: argparse.Namespace) -> int:
 
     if args.workers is not None and args.workers < 1:
         raise ValueError(f"workers must be >= 1, got {args.workers}")
-    controller, allocation = args.controller, args.allocation
-    if controller == "indi-ft":  # INDI, onboard detection, cutoff; roll-capable unless told
-        from baselines.fdi import resolve_policy
+    from baselines.fdi import resolve_policy
 
-        fdi = None if args.fdi == "none" else args.fdi
-        try:
-            controller, allocation, args.fdi = resolve_policy("indi-ft", allocation, fdi)
-        except ValueError:
-            raise ValueError(
-                f"indi-ft detects its faults onboard; it contradicts --fdi {args.fdi}"
-            ) from None
+    # indi-ft: INDI with onboard detection and cutoff, roll-capable unless --allocation says
+    controller, allocation, fdi = resolve_policy(
+        args.controller, args.allocation, None if args.fdi == "none" else args.fdi
+    )
     specs = campaign_specs(args.name, controller, args.runs, args.seed, allocation or "thesis")
     for spec in specs:
-        if args.fdi == "oracle":
+        if fdi == "oracle":
             spec["fault_aware"] = True
-        elif args.fdi == "onboard":
+        elif fdi == "onboard":
             # the controller's own detections, on TVCAttitude-v1 (baselines.fdi)
             spec["fault_aware"] = False
             spec["fdi"] = "onboard"

@@ -133,7 +133,7 @@ def fly(args: argparse.Namespace, progress: bool = False) -> Episode:
     if not (math.isfinite(args.duration) and CONTROL_DT_S <= args.duration <= 600.0):
         raise ValueError(f"--duration must be in [0.04, 600] s, got {args.duration}")
     faults = [parse_fault_text(f) for f in (args.fault or [])]
-    fdi, version, policy_kw = fault_information(args)
+    fdi, version, controller, policy_kw = fault_information(args)
     if args.noise > 0.0:
         faults.append(
             {"type": "sensor_noise", "signal": "angular_acceleration", "std": float(args.noise)}
@@ -160,7 +160,7 @@ def fly(args: argparse.Namespace, progress: bool = False) -> Episode:
     )
     try:
         if args.model is None:
-            policy = make_policy(args.controller or "indi", None, env, args.algo, **policy_kw)
+            policy = make_policy(controller, None, env, args.algo, **policy_kw)
         trace, info, total, n = run_episode(env, policy, seed=args.seed, progress=progress)
     finally:
         env.close()
@@ -172,26 +172,21 @@ def fly(args: argparse.Namespace, progress: bool = False) -> Episode:
     return ep
 
 
-def fault_information(args: argparse.Namespace) -> tuple[str, int, dict]:
-    """``(fdi, env version, policy kwargs)`` of the options: ``--fault-aware`` is ``--fdi
-    oracle``; ``indi-ft`` is INDI with ``--fdi onboard`` and the roll-capable assignment;
-    onboard detection flies TVCAttitude-v1 (its sensors) in ``gimbal_cutoff``."""
+def fault_information(args: argparse.Namespace) -> tuple[str, int, str, dict]:
+    """``(fdi, env version, controller, policy kwargs)`` of the options: ``--fault-aware`` is
+    ``--fdi oracle``; a policy name resolves as everywhere (``baselines.fdi.resolve_policy``:
+    ``indi-ft`` is INDI with onboard detection, roll-capable unless ``--allocation`` says
+    otherwise); onboard detection flies TVCAttitude-v1 (its sensors) in ``gimbal_cutoff``."""
+    from baselines.fdi import resolve_policy
+
     fdi = getattr(args, "fdi", None)
     if args.fault_aware:
         if fdi not in (None, "oracle"):
             raise ValueError(f"--fault-aware is --fdi oracle; it contradicts --fdi {fdi}")
         fdi = "oracle"
-    if args.controller == "indi-ft":
-        from baselines.fdi import resolve_policy
-
-        try:
-            fdi = resolve_policy("indi-ft", fdi=fdi)[2]
-        except ValueError:
-            raise ValueError(
-                f"indi-ft detects its faults onboard; it contradicts --fdi {fdi}"
-            ) from None
-    fdi = fdi or "none"
+    controller, allocation, fdi = resolve_policy(args.controller or "indi", args.allocation, fdi)
     version = getattr(args, "env_version", None)
+    kw: dict = {}
     if fdi == "onboard":
         if args.model is not None:
             raise ValueError("--fdi onboard is a classic controller's; a trained model has its own")
@@ -200,15 +195,9 @@ def fault_information(args: argparse.Namespace) -> tuple[str, int, dict]:
                 "--fdi onboard detects faults from TVCAttitude-v1's sensors: not --env-version 0"
             )
         version = 1
-    kw: dict = {}
-    if fdi == "onboard":
-        if args.controller != "indi-ft":
-            kw["fdi"] = "onboard"
-        kw["allocation"] = args.allocation or (
-            "roll-tvc" if args.controller == "indi-ft" else "thesis"
-        )
+        kw = {"fdi": "onboard", "allocation": allocation or "thesis"}
         kw["fdi_shutdown"] = not args.no_shutdown
-    return fdi, 0 if version is None else version, kw
+    return fdi, 0 if version is None else version, controller, kw
 
 
 def make_env(
