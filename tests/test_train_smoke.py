@@ -16,6 +16,7 @@ import yaml
 
 pytest.importorskip("stable_baselines3")
 
+from spaceplane_env.faults import load_suite  # noqa: E402
 from train import evaluate as ev  # noqa: E402
 from train import train as tr  # noqa: E402
 
@@ -246,4 +247,62 @@ def test_training_on_v1_with_an_indi_ft_residual(tmp_path):
         env_id="spaceplane_env/TVCAttitude-v1",
         include_nominal=False,
     )
-    assert {r["policy"] for r in rows} == {"indi-ft", "agent"} and len(rows) == 2 * 16
+    n_val = len(load_suite("v1_validation").scenarios)
+    assert {r["policy"] for r in rows} == {"indi-ft", "agent"} and len(rows) == 2 * n_val
+
+
+def test_a_frame_stacked_agent_flies_the_same_in_the_grid_and_in_evaluation(tmp_path):
+    """A ``frame_stack`` agent (its last 3 observations, VecFrameStack in training) scores the
+    same episodes through the batched validation grid (train.terms.ObsHistory over all rows)
+    as through train.evaluate's single envs (LearnedPolicy's own history), and its saved
+    config carries the stack."""
+    from stable_baselines3 import PPO
+
+    from train.callbacks import GridEvaluator, validation_grid
+
+    out = tmp_path / "stack"
+    tr.main(
+        [
+            "--algo", "ppo", "--env", "spaceplane_env/TVCAttitude-v1", "--seed", "0",
+            "--config", "configs/train/ppo_v1_residual_stack.yaml",
+            "--total-timesteps", "512", "--out", str(out), "--no-progress",
+            "--set", "n_envs=4", "n_steps=64", "batch_size=128", "n_epochs=1",
+            "eval_freq=0", "frame_stack=3", "policy_kwargs={log_std_init: 0.0}",
+        ]
+    )  # fmt: skip
+    cfg = yaml.safe_load((out / "config.yaml").read_text())
+    hp = cfg["hyperparams"]
+    assert hp["frame_stack"] == 3
+    model = PPO.load(str(out / "model.zip"), device="cpu")
+    n_obs = model.observation_space.shape[0]
+    assert n_obs % 3 == 0
+    pol = ev.LearnedPolicy(out)
+    grid = validation_grid("v1_validation", [10.0], [0])[:6]
+    g = GridEvaluator(
+        grid, hp["env_kwargs"], hp["residual"], env_id="spaceplane_env/TVCAttitude-v1",
+        frame_stack=3,
+    )  # fmt: skip
+    score = g.evaluate(lambda obs: pol.model.predict(pol.normalize(obs), deterministic=True)[0])
+    rows = ev.run_episodes(
+        [f"agent={out}"],
+        suite="v1_validation",
+        machs=[10.0],
+        env_id="spaceplane_env/TVCAttitude-v1",
+        include_nominal=False,
+    )
+    ref = {r["scenario"]: r for r in rows}
+    for e in score.episodes:
+        r = ref[e["scenario"]]
+        assert e["steps"] == r["steps"] and e["success"] == r["success"], e
+        # (returns differ: train.evaluate scores with the env's default reward, the grid with
+        # the training config's; the flight itself is the same)
+        assert e["int_alpha_err_deg_s"] == pytest.approx(r["int_alpha_err_deg_s"], rel=1e-6), e
+    # the untrained agent moves the controls: its flights are not indi-ft's
+    base = ev.run_episodes(
+        ["indi-ft"],
+        suite="v1_validation",
+        machs=[10.0],
+        env_id="spaceplane_env/TVCAttitude-v1",
+        include_nominal=False,
+    )
+    assert [r["int_alpha_err_deg_s"] for r in rows] != [r["int_alpha_err_deg_s"] for r in base]

@@ -63,3 +63,56 @@ def test_batched_stack_refuses_an_eval_suite_and_unknown_kinds():
         make_vec_env(2, 0, ENV_ID, eval_faults="validation")
     with pytest.raises(ValueError, match="vec_env must be one of"):
         make_vec_env(2, 0, ENV_ID, vec_env="subproc")
+
+
+def test_obs_history_equals_vec_frame_stack_through_resets():
+    """train.terms.ObsHistory (the evaluation's history) gives the agent what SB3's
+    VecFrameStack gives it in training, step by step, episode ends included."""
+    from train.terms import ObsHistory
+
+    kw = dict(
+        env_kwargs={"mach": [5.0, 20.0], "config": TIGHT, "max_episode_steps": 12},
+        train_faults="training",
+    )
+    stacked = make_vec_env(3, 4, ENV_ID, frame_stack=3, **kw)
+    plain = make_vec_env(3, 4, ENV_ID, **kw)
+    obs, raw = stacked.reset(), plain.reset()
+    n_obs = raw.shape[1]
+    assert stacked.observation_space.shape == (3 * n_obs,)
+    hist = ObsHistory(3, n_obs, 3)
+    start = np.ones(3, bool)
+    rng = np.random.default_rng(1)
+    ends = 0
+    for t in range(40):
+        assert np.array_equal(obs, hist.push(raw, start)), t
+        if t == 0:  # at an episode start the older slots are zeros
+            assert not obs[:, : 2 * n_obs].any()
+        act = rng.uniform(-1, 1, (3,) + plain.action_space.shape).astype(np.float32)
+        obs, _, done, _ = stacked.step(act)
+        raw, _, start, _ = plain.step(act)
+        assert np.array_equal(done, start)
+        ends += int(done.sum())
+    assert ends >= 3
+
+
+@pytest.mark.parametrize("bad", [0, 1, 33, 2.5, True, "4"])
+def test_frame_stack_out_of_range_is_refused(bad):
+    with pytest.raises(ValueError, match="frame_stack"):
+        make_vec_env(1, 0, ENV_ID, frame_stack=bad)
+
+
+def test_residual_scale_per_action_entry():
+    """A list scale corrects each action entry by its own factor; a wrong length or a value
+    outside (0, 2] is refused with the parameter's name."""
+    from train.terms import ResidualBase
+
+    r = ResidualBase("indi", [0.25] * 7 + [1.5] * 3, action_mode="gimbal_cutoff")
+    base = -np.ones((2, 10), np.float32)
+    out = r.combine(base, np.ones((2, 10), np.float32))
+    np.testing.assert_allclose(out[:, :7], -0.75)
+    np.testing.assert_allclose(out[:, 7:], 0.5)
+    with pytest.raises(ValueError, match="residual scale has 10 entries"):
+        r.combine(np.zeros((1, 7), np.float32), np.zeros((1, 7), np.float32))
+    for bad in ([], [0.5, 0.0], [[0.5]], 3.0):
+        with pytest.raises(ValueError, match="residual scale"):
+            ResidualBase("indi", bad)

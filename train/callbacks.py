@@ -16,6 +16,8 @@ from pathlib import Path
 import numpy as np
 from stable_baselines3.common.callbacks import BaseCallback
 
+from train.terms import ObsHistory, check_frame_stack
+
 
 class TqdmProgress(BaseCallback):
     """Progress bar over the total timesteps of ``learn``."""
@@ -160,7 +162,8 @@ class GridEvaluator:
     ``residual`` (``{base: indi, scale: 0.5}``) adds the classic controller's action as in
     training (:class:`train.envs.ResidualBase`); ``env_kwargs`` are the training env's (its
     ``mach`` is replaced by the grid's); ``env_id`` the registered env whose vector env flies
-    the grid (v0 or v1).
+    the grid (v0 or v1); ``frame_stack`` k: the agent sees its last k observations
+    (:class:`train.terms.ObsHistory`, as ``VecFrameStack`` in training).
     """
 
     def __init__(
@@ -170,6 +173,7 @@ class GridEvaluator:
         residual: dict | None = None,
         max_episode_steps: int = 250,
         env_id: str = "spaceplane_env/TVCAttitude-v0",
+        frame_stack: int | None = None,
     ):
         import gymnasium as gym
 
@@ -206,6 +210,7 @@ class GridEvaluator:
                 allocation=kw.get("allocation", "thesis"),
             )
         self.max_episode_steps = int(max_episode_steps)
+        self.frame_stack = check_frame_stack(frame_stack)
 
     def evaluate_model(self, model, vec_normalize=None) -> GridScore:
         """Score an SB3 ``model`` (deterministic actions), its observations normalised by
@@ -226,11 +231,20 @@ class GridEvaluator:
         t0 = time.perf_counter()
         if self.residual is not None:
             self.residual.policy.reset()
+        history = None
 
         def actions(obs, start):
+            nonlocal history
+            base = None
             if self.residual is not None:
                 base = self.residual.base_action(obs, start)
-                return self.residual.combine(base, act(np.concatenate([obs, base], axis=1)))
+                obs = np.concatenate([obs, base], axis=1)
+            if self.frame_stack:
+                if history is None:
+                    history = ObsHistory(self.frame_stack, obs.shape[1], obs.shape[0])
+                obs = history.push(obs, start)
+            if base is not None:
+                return self.residual.combine(base, act(obs))
             return np.clip(np.asarray(act(obs), np.float32), -1.0, 1.0)
 
         episodes, ret = run_vector_episodes(

@@ -46,6 +46,10 @@ META_DEFAULTS: dict[str, Any] = {
     # {weight: 0.1, after_s: 4.0, ...}: training-reward terms for the envelope's thresholds
     # (train.envs.EnvelopeShaping); evaluation and checkpoint selection never see them.
     "shaping": None,
+    # k >= 2: the agent sees its last k observations side by side (SB3's VecFrameStack, oldest
+    # first; train.terms.ObsHistory at evaluation), so that it can infer from the response what
+    # one observation does not show (a fault, the noise on a sensor).
+    "frame_stack": None,
 }
 META_KEYS = tuple(META_DEFAULTS)
 

@@ -18,7 +18,7 @@ import numpy as np
 import spaceplane_env.envs  # noqa: F401  (registers the env ids)
 from spaceplane_env.envs.layout import O_ERR
 from spaceplane_env.faults import load_suite, parse_scenario
-from train.terms import ResidualBase, shaping_constants
+from train.terms import ResidualBase, check_frame_stack, shaping_constants
 
 ENV_ID = "spaceplane_env/TVCAttitude-v0"
 NOMINAL = "nominal"
@@ -206,6 +206,7 @@ def make_vec_env(
     residual: dict[str, Any] | None = None,
     shaping: dict[str, Any] | None = None,
     vec_env: str = "batched",
+    frame_stack: int | None = None,
 ):
     """``n_envs`` training envs as an SB3 VecEnv, sub-env i seeded ``seed + i``.
 
@@ -217,15 +218,17 @@ def make_vec_env(
     ``vec_env="dummy"``: SB3's ``DummyVecEnv`` of :func:`make_env` (one process, each env
     stepped in turn; the only form that cycles an ``eval_faults`` suite). For the same seeds
     and actions both give the same observations and dones, and rewards equal to float32
-    rounding (tests/test_train_vec.py)."""
+    rounding (tests/test_train_vec.py). ``frame_stack`` k: SB3's ``VecFrameStack`` of the last
+    k observations on top (below ``VecMonitor`` in the batched stack)."""
     if not isinstance(n_envs, int) or isinstance(n_envs, bool) or n_envs < 1:
         raise ValueError(f"n_envs must be an integer >= 1, got {n_envs!r}")
     if vec_env not in VEC_ENVS:
         raise ValueError(f"vec_env must be one of {VEC_ENVS}, got {vec_env!r}")
+    frame_stack = check_frame_stack(frame_stack)
     if vec_env == "batched":
         if eval_faults not in (None, "none"):
             raise ValueError("eval_faults (a suite cycled per reset) needs vec_env='dummy'")
-        from stable_baselines3.common.vec_env import VecMonitor
+        from stable_baselines3.common.vec_env import VecFrameStack, VecMonitor
 
         from spaceplane_env.sb3 import make_vec_env as batched_vec_env
         from train.vec import EnvelopeShapingVec, ResidualVecEnv, TrainingVecEnv
@@ -238,13 +241,15 @@ def make_vec_env(
             venv = ResidualVecEnv(venv, **residual)
         if shaping:
             venv = EnvelopeShapingVec(venv, **shaping)
+        if frame_stack:
+            venv = VecFrameStack(venv, frame_stack)
         filename = None
         if monitor_dir is not None:
             Path(monitor_dir).mkdir(parents=True, exist_ok=True)
             filename = str(Path(monitor_dir) / "train")  # VecMonitor adds .monitor.csv
         return TrainingVecEnv(VecMonitor(venv, filename=filename))
 
-    from stable_baselines3.common.vec_env import DummyVecEnv
+    from stable_baselines3.common.vec_env import DummyVecEnv, VecFrameStack
 
     def thunk(i: int):
         def _make():
@@ -267,7 +272,7 @@ def make_vec_env(
 
     venv = DummyVecEnv([thunk(i) for i in range(n_envs)])
     venv.seed(seed)
-    return venv
+    return VecFrameStack(venv, frame_stack) if frame_stack else venv
 
 
 class ResidualAction(gym.Wrapper):

@@ -51,6 +51,7 @@ import numpy as np
 from baselines.fdi import FDI_MODES, resolve_policy
 from spaceplane_env.envs.episodes import run_episode
 from train.envs import ENV_ID, FixedFaults, suite_scenarios
+from train.terms import ObsHistory, check_frame_stack
 
 CLASSIC = ("indi", "ndi", "ndi-tss", "lqr", "mf-lqr", "aindi", "lqi", "mf-lqi", "indi-ft")
 #: A classic policy's fault information (``NAME[:ASSIGNMENT][:FDI]``, or ``--fdi``):
@@ -121,7 +122,9 @@ class LearnedPolicy:
     """A trained SB3 model behind the same ``predict`` as the classic policies.
 
     Observations are normalised with the saved ``VecNormalize`` statistics (if any) before
-    ``model.predict(deterministic=True)``.
+    ``model.predict(deterministic=True)``; a residual agent sees them followed by its base
+    controller's action, and a ``frame_stack`` agent its last k of those
+    (:class:`train.terms.ObsHistory`), as in training.
     """
 
     def __init__(self, model_path: str | Path, label: str | None = None):
@@ -152,7 +155,10 @@ class LearnedPolicy:
         self.normalize = ObsNormalizer(vn_path) if vn_path.is_file() else None
         self.name = label or f"{algo}:{path.parent.name}/{path.stem}"
         self.path = path
-        residual = (cfg.get("hyperparams") or {}).get("residual")
+        hyper = cfg.get("hyperparams") or {}
+        self.frame_stack = check_frame_stack(hyper.get("frame_stack"))
+        self.history: ObsHistory | None = None
+        residual = hyper.get("residual")
         self.residual = None
         if residual:
             from train.terms import ResidualBase
@@ -166,19 +172,27 @@ class LearnedPolicy:
     def reset(self, index: int | None = None) -> None:
         if self.residual is not None:
             self.residual.policy.reset(index)
+        self.history = None
 
     def predict(self, observation, state=None, episode_start=None, deterministic: bool = True):
         obs = np.asarray(observation, dtype=np.float32)
-        if self.residual is None:
+        if self.residual is None and not self.frame_stack:
             return self._predict(obs, state, episode_start, deterministic)
         if obs.ndim != 1:
-            raise ValueError("a residual policy is evaluated on one env at a time")
+            raise ValueError("a residual or frame-stacked policy is evaluated on one env at a time")
         start = np.array([False]) if episode_start is None else np.asarray(episode_start)
+        if self.residual is None:
+            return self._predict(obs, state, start, deterministic)
         base = self.residual.base_action(obs, start)
-        agent, state = self._predict(np.concatenate([obs, base]), state, episode_start, True)
+        agent, state = self._predict(np.concatenate([obs, base]), state, start, True)
         return self.residual.combine(base, agent), state
 
     def _predict(self, obs, state, episode_start, deterministic):
+        if self.frame_stack:
+            if self.history is None:
+                self.history = ObsHistory(self.frame_stack, obs.shape[-1])
+                episode_start = np.array([True])
+            obs = self.history.push(obs[None, :], episode_start)[0]
         if self.normalize is not None:
             obs = self.normalize(obs)
         return self.model.predict(obs, state, episode_start, deterministic)

@@ -8,7 +8,46 @@ from __future__ import annotations
 import gymnasium as gym
 import numpy as np
 
-__all__ = ["ResidualBase", "shaping_constants"]
+__all__ = ["ObsHistory", "ResidualBase", "check_frame_stack", "shaping_constants"]
+
+#: The longest observation history an agent may be given (``frame_stack``).
+MAX_FRAME_STACK = 32
+
+
+def check_frame_stack(frame_stack) -> int | None:
+    """``frame_stack`` (None, or an integer in [2, MAX_FRAME_STACK]) checked; None for none."""
+    if frame_stack is None:
+        return None
+    if isinstance(frame_stack, bool) or not isinstance(frame_stack, int):
+        raise ValueError(
+            f"frame_stack must be None or an integer in [2, {MAX_FRAME_STACK}], got {frame_stack!r}"
+        )
+    if not (2 <= frame_stack <= MAX_FRAME_STACK):
+        raise ValueError(f"frame_stack must be in [2, {MAX_FRAME_STACK}], got {frame_stack}")
+    return frame_stack
+
+
+class ObsHistory:
+    """The last ``k`` observations of each of ``n`` rows side by side, oldest first, as SB3's
+    ``VecFrameStack`` gives them to the agent in training: a row's history is zeros at its
+    episode start, then fills from the right. Used where the agent flies outside a VecEnv
+    (:class:`train.evaluate.LearnedPolicy`, :class:`train.callbacks.GridEvaluator`);
+    tests/test_train_vec.py checks it against ``VecFrameStack`` step by step."""
+
+    def __init__(self, k: int, n_obs: int, n_rows: int = 1):
+        self.k = check_frame_stack(k)
+        self.n_obs = int(n_obs)
+        self.stack = np.zeros((int(n_rows), self.k * self.n_obs), np.float32)
+
+    def push(self, obs: np.ndarray, episode_start: np.ndarray | None = None) -> np.ndarray:
+        """Append ``obs`` (n_rows, n_obs) after clearing the rows that start an episode;
+        returns the stacked (n_rows, k * n_obs) observations (a copy)."""
+        obs = np.asarray(obs, np.float32).reshape(self.stack.shape[0], self.n_obs)
+        if episode_start is not None:
+            self.stack[np.asarray(episode_start, bool).reshape(-1)] = 0.0
+        self.stack = np.roll(self.stack, -self.n_obs, axis=1)
+        self.stack[:, -self.n_obs :] = obs
+        return self.stack.copy()
 
 
 def shaping_constants(
@@ -38,12 +77,24 @@ def shaping_constants(
     )
 
 
+def _residual_scale(scale) -> float | np.ndarray:
+    """A residual's scale: one number, or one per action entry (a list), each in (0, 2]."""
+    values = np.asarray(scale, dtype=np.float64)
+    if values.ndim > 1 or values.size == 0 or not np.all((values > 0.0) & (values <= 2.0)):
+        raise ValueError(
+            f"residual scale must be a number or a list of numbers, each in (0, 2], got {scale!r}"
+        )
+    return float(values) if values.ndim == 0 else values.astype(np.float32)
+
+
 class ResidualBase:
     """A classic controller whose action a learned residual corrects: ``a = clip(a_base +
     scale * a_agent, -1, 1)`` in the env's action space (moment fractions, or normalised gimbal
     commands with ``action_mode="gimbal"``). The agent sees the observation followed by
-    ``a_base``. Used by :class:`ResidualAction` in training and by
-    :class:`train.evaluate.LearnedPolicy` at evaluation, so both combine actions identically.
+    ``a_base``; ``scale`` is one number or one per action entry (a list: a residual that owns
+    the cutoff channels of ``gimbal_cutoff`` and corrects the gimbals). Used by
+    :class:`ResidualAction` in training and by :class:`train.evaluate.LearnedPolicy` at
+    evaluation, so both combine actions identically.
     ``penalty`` (in [0, 1], default 0) is the training reward's cost of the residual itself,
     ``-penalty * mean(a_agent^2)`` per step (:class:`ResidualAction`): the agent then departs
     from the base only where that pays in tracking; evaluation never sees it.
@@ -62,9 +113,7 @@ class ResidualBase:
 
         if base not in POLICIES:
             raise ValueError(f"residual base must be one of {sorted(POLICIES)}, got {base!r}")
-        scale = float(scale)
-        if not (0.0 < scale <= 2.0):
-            raise ValueError(f"residual scale must be in (0, 2], got {scale}")
+        scale = _residual_scale(scale)
         penalty = float(penalty)
         if not (0.0 <= penalty <= 1.0):
             raise ValueError(f"residual penalty must be in [0, 1], got {penalty}")
@@ -81,6 +130,10 @@ class ResidualBase:
         return np.asarray(self.policy.predict(obs, episode_start=episode_start)[0], np.float32)
 
     def combine(self, base: np.ndarray, agent: np.ndarray) -> np.ndarray:
+        if np.ndim(self.scale) and np.shape(base)[-1] != self.scale.size:
+            raise ValueError(
+                f"residual scale has {self.scale.size} entries; the action has {np.shape(base)[-1]}"
+            )
         return np.clip(base + self.scale * np.asarray(agent, np.float32), -1.0, 1.0).astype(
             np.float32
         )

@@ -120,6 +120,7 @@ def _eval_callback(meta, env_id, env_kwargs, seed, gamma, out, per_call):
         eval_faults=meta["eval_faults"],
         residual=meta["residual"],
         vec_env="dummy",
+        frame_stack=meta["frame_stack"],
     )
     eval_env = _wrap_normalize(eval_env, meta["normalize"], gamma, training=False)
 
@@ -210,6 +211,7 @@ def train(
         residual=meta["residual"],
         shaping=meta["shaping"],
         vec_env=meta["vec_env"],
+        frame_stack=meta["frame_stack"],
     )
     venv = _wrap_normalize(venv, meta["normalize"], gamma, training=True)
 
@@ -240,7 +242,9 @@ def train(
             grid = validation_grid(
                 meta["eval_faults"], meta["eval_grid_mach"], meta["eval_grid_seeds"]
             )
-            evaluator = GridEvaluator(grid, env_kwargs, meta["residual"], env_id=env_id)
+            evaluator = GridEvaluator(
+                grid, env_kwargs, meta["residual"], env_id=env_id, frame_stack=meta["frame_stack"]
+            )
             grid_cb = GridValidation(evaluator, per_call, out)
             callbacks.append(grid_cb)
         else:
