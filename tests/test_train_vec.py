@@ -27,6 +27,17 @@ TIGHT = {"termination": {"angle_error_deg": 1.5, "rate_dps": 4.0}}
             {"base": "indi", "scale": 0.25, "penalty": 0.05},
             {"weight": 0.1, "after_s": 0.2},
         ),
+        (
+            {
+                "mach": [5.0, 20.0],
+                "action_mode": "gimbal",
+                "allocation": "roll-tvc",
+                "config": TIGHT,
+                "max_episode_steps": 12,
+            },
+            {"base": "indi", "target": "omega_dot_gain", "scale": 0.9, "penalty": 0.05},
+            None,
+        ),
     ],
 )
 def test_batched_training_stack_equals_the_dummy_stack(env_kwargs, residual, shaping):
@@ -116,3 +127,37 @@ def test_residual_scale_per_action_entry():
     for bad in ([], [0.5, 0.0], [[0.5]], 3.0):
         with pytest.raises(ValueError, match="residual scale"):
             ResidualBase("indi", bad)
+
+
+def test_an_omega_dot_residual_corrects_what_the_base_reads():
+    """``target: omega_dot_gain``: the env flies the base controller's action for the
+    observation whose angular acceleration is read at the gain 1 + scale * agent."""
+    from baselines.policies import make_policy
+    from spaceplane_env.envs.layout import O_OMEGA_DOT
+    from spaceplane_env.envs.vector import TVCAttitudeVectorEnv
+    from train.terms import ResidualBase
+
+    vector_env = TVCAttitudeVectorEnv(num_envs=3, mach=[5.0, 20.0], action_mode="gimbal")
+    obs, _ = vector_env.reset(seed=2)
+    fly = make_policy("indi", vector_env)
+    for k in range(5):  # into the step response, where the angular acceleration is not zero
+        obs = vector_env.step(fly.predict(obs, episode_start=np.full(3, k == 0))[0])[0]
+    assert np.all(np.abs(obs[:, O_OMEGA_DOT + 1]) > 0.0)
+    r = ResidualBase("indi", [0.5, 1.0, 0.25], vector_env, target="omega_dot_gain")
+    ref = make_policy("indi", vector_env)
+    assert r.n_agent(7) == 3
+    start = np.ones(3, bool)
+    agent = np.array([[0.0, 0.0, 0.0], [1.0, -0.5, 0.25], [2.0, 2.0, 2.0]], np.float32)
+    got = r.act(obs, agent, start)
+    moved = np.array(obs, np.float64)
+    # the agent's entries are clipped to [-1, 1] first
+    moved[:, O_OMEGA_DOT : O_OMEGA_DOT + 3] *= 1.0 + np.array([0.5, 1.0, 0.25]) * np.clip(
+        agent, -1, 1
+    )
+    want = ref.predict(moved, episode_start=start)[0]
+    np.testing.assert_array_equal(got, want)
+    assert not np.array_equal(got[1], ref.predict(obs, episode_start=start)[0][1])
+    with pytest.raises(ValueError, match="one entry per axis"):
+        ResidualBase("indi", [0.1] * 7, target="omega_dot_gain")
+    with pytest.raises(ValueError, match="residual target must be one of"):
+        ResidualBase("indi", 0.1, target="gimbal")

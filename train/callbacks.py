@@ -235,8 +235,8 @@ class GridEvaluator:
 
         def actions(obs, start):
             nonlocal history
-            base = None
-            if self.residual is not None:
+            env_obs, base = obs, None
+            if self.residual is not None and self.residual.target == "action":
                 base = self.residual.base_action(obs, start)
                 obs = np.concatenate([obs, base], axis=1)
             if self.frame_stack:
@@ -245,6 +245,8 @@ class GridEvaluator:
                 obs = history.push(obs, start)
             if base is not None:
                 return self.residual.combine(base, act(obs))
+            if self.residual is not None:  # target omega_dot_gain: the agent corrects what it reads
+                return self.residual.act(env_obs, act(obs), start)
             return np.clip(np.asarray(act(obs), np.float32), -1.0, 1.0)
 
         episodes, ret = run_vector_episodes(

@@ -278,23 +278,41 @@ def make_vec_env(
 class ResidualAction(gym.Wrapper):
     """The agent's action corrects a classic controller's (see :class:`ResidualBase`).
 
-    Observation: the env's, then the base controller's action (3 or 7 entries in [-1, 1]).
-    Action: the residual in [-1, 1]^n, scaled by ``scale`` and added to the base action.
+    ``target="action"`` (default): observation: the env's, then the base controller's action
+    (3, 7 or 10 entries in [-1, 1]); action: the residual in [-1, 1]^n, scaled by ``scale``
+    and added to the base action. ``target="omega_dot_gain"``: observation: the env's; action:
+    three entries ``a`` in [-1, 1], the base controller reading the measured angular
+    acceleration at the gain ``1 + scale * a`` per axis; the env flies its action
+    (:meth:`ResidualBase.act`).
     Reward: the env's, minus ``penalty * mean(clip(a_agent, -1, 1)^2)``.
     """
 
-    def __init__(self, env: gym.Env, base: str = "indi", scale: float = 0.5, penalty: float = 0.0):
+    def __init__(
+        self,
+        env: gym.Env,
+        base: str = "indi",
+        scale: float = 0.5,
+        penalty: float = 0.0,
+        target: str = "action",
+    ):
         super().__init__(env)
         n_act = env.action_space.shape[0]
-        self.residual = ResidualBase(base, scale, env, penalty=penalty)
-        low = np.concatenate([env.observation_space.low, -np.ones(n_act, np.float32)])
-        high = np.concatenate([env.observation_space.high, np.ones(n_act, np.float32)])
-        self.observation_space = gym.spaces.Box(low, high, dtype=np.float32)
+        self.residual = ResidualBase(base, scale, env, penalty=penalty, target=target)
+        if target == "action":
+            low = np.concatenate([env.observation_space.low, -np.ones(n_act, np.float32)])
+            high = np.concatenate([env.observation_space.high, np.ones(n_act, np.float32)])
+            self.observation_space = gym.spaces.Box(low, high, dtype=np.float32)
+        else:
+            self.action_space = gym.spaces.Box(-1.0, 1.0, (3,), dtype=np.float32)
         self._obs = None
+        self._start = True
         self._base = np.zeros(n_act, np.float32)
 
     def _augment(self, obs, start: bool):
         self._obs = obs
+        self._start = start
+        if self.residual.target != "action":
+            return obs
         self._base = self.residual.base_action(obs, np.array([start]))
         return np.concatenate([obs, self._base]).astype(np.float32)
 
@@ -304,7 +322,10 @@ class ResidualAction(gym.Wrapper):
         return self._augment(obs, True), info
 
     def step(self, action):
-        a = self.residual.combine(self._base, action)
+        if self.residual.target == "action":
+            a = self.residual.combine(self._base, action)
+        else:
+            a = self._base = self.residual.act(self._obs, action, np.array([self._start]))
         obs, reward, terminated, truncated, info = self.env.step(a)
         info["base_action"] = self._base.copy()
         if self.residual.penalty > 0.0:

@@ -183,6 +183,9 @@ class LearnedPolicy:
         start = np.array([False]) if episode_start is None else np.asarray(episode_start)
         if self.residual is None:
             return self._predict(obs, state, start, deterministic)
+        if self.residual.target == "omega_dot_gain":  # the agent corrects what the base reads
+            agent, state = self._predict(obs, state, start, True)
+            return self.residual.act(obs, agent, start), state
         base = self.residual.base_action(obs, start)
         agent, state = self._predict(np.concatenate([obs, base]), state, start, True)
         return self.residual.combine(base, agent), state

@@ -8,7 +8,19 @@ from __future__ import annotations
 import gymnasium as gym
 import numpy as np
 
-__all__ = ["ObsHistory", "ResidualBase", "check_frame_stack", "shaping_constants"]
+from spaceplane_env.envs.layout import O_OMEGA_DOT
+
+__all__ = [
+    "RESIDUAL_TARGETS",
+    "ObsHistory",
+    "ResidualBase",
+    "check_frame_stack",
+    "shaping_constants",
+]
+
+#: What a learned residual corrects: the base controller's action, or the gain at which the
+#: base controller reads its measured angular acceleration (the ``omega_dot`` columns).
+RESIDUAL_TARGETS = ("action", "omega_dot_gain")
 
 #: The longest observation history an agent may be given (``frame_stack``).
 MAX_FRAME_STACK = 32
@@ -98,6 +110,15 @@ class ResidualBase:
     ``penalty`` (in [0, 1], default 0) is the training reward's cost of the residual itself,
     ``-penalty * mean(a_agent^2)`` per step (:class:`ResidualAction`): the agent then departs
     from the base only where that pays in tracking; evaluation never sees it.
+
+    ``target="omega_dot_gain"``: the agent corrects what the base controller *reads* instead
+    of what it commands. Its three actions set the gain ``1 + scale * a`` (per body axis, ``a``
+    clipped to [-1, 1]) at which the base controller reads the measured angular acceleration
+    (observation columns ``O_OMEGA_DOT``) before it computes the env's action (:meth:`act`);
+    the agent sees the env's observation alone. An INDI base keeps its structure (increment,
+    allocation, fault detection) and the agent learns how far to trust the sensor: INDI feeds
+    the measured angular acceleration back at unit gain, so gyro noise goes straight into the
+    gimbal commands. A gain, not an offset, so that no action biases a vehicle at rest.
     """
 
     def __init__(
@@ -108,9 +129,12 @@ class ResidualBase:
         action_mode: str = "moment_fractions",
         allocation: str = "thesis",
         penalty: float = 0.0,
+        target: str = "action",
     ):
         from baselines.policies import POLICIES
 
+        if target not in RESIDUAL_TARGETS:
+            raise ValueError(f"residual target must be one of {RESIDUAL_TARGETS}, got {target!r}")
         if base not in POLICIES:
             raise ValueError(f"residual base must be one of {sorted(POLICIES)}, got {base!r}")
         scale = _residual_scale(scale)
@@ -120,6 +144,11 @@ class ResidualBase:
         self.base_name = base
         self.scale = scale
         self.penalty = penalty
+        self.target = target
+        if target == "omega_dot_gain" and np.ndim(scale) and scale.size != 3:
+            raise ValueError(
+                f"residual scale on omega_dot_gain has one entry per axis (3), got {scale.size}"
+            )
         cls = POLICIES[base]
         if env is not None:
             self.policy = cls.from_env(env)
@@ -128,6 +157,20 @@ class ResidualBase:
 
     def base_action(self, obs: np.ndarray, episode_start: np.ndarray) -> np.ndarray:
         return np.asarray(self.policy.predict(obs, episode_start=episode_start)[0], np.float32)
+
+    def n_agent(self, n_action: int) -> int:
+        """The agent's number of actions for an env of ``n_action`` actions."""
+        return n_action if self.target == "action" else 3
+
+    def act(self, obs: np.ndarray, agent: np.ndarray, episode_start: np.ndarray) -> np.ndarray:
+        """``target="omega_dot_gain"``: the base controller's action for ``obs`` whose measured
+        angular acceleration is read at the gain ``1 + scale * clip(agent, -1, 1)``."""
+        if self.target != "omega_dot_gain":
+            raise ValueError("act() is the omega_dot_gain residual's; an action residual combines")
+        o = np.array(obs, dtype=np.float64, copy=True)
+        gain = 1.0 + self.scale * np.clip(np.asarray(agent, np.float64), -1.0, 1.0)
+        o[..., O_OMEGA_DOT : O_OMEGA_DOT + 3] *= gain
+        return self.base_action(o, episode_start)
 
     def combine(self, base: np.ndarray, agent: np.ndarray) -> np.ndarray:
         if np.ndim(self.scale) and np.shape(base)[-1] != self.scale.size:

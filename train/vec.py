@@ -35,51 +35,89 @@ def _final_obs(obs: np.ndarray, dones: np.ndarray, infos: list[dict[str, Any]]) 
 class ResidualVecEnv(VecEnvWrapper):
     """:class:`train.envs.ResidualAction` for every row of a batched VecEnv.
 
-    Observation: the env's, then the base controller's action; action: the residual, scaled
-    and added to the base action; reward: the env's minus ``penalty * mean(a_agent^2)``.
-    ``venv`` must be (a wrapper of) :class:`spaceplane_env.sb3.BatchedVecEnv`, whose vector
-    env the base controller is built for.
+    ``target="action"``: observation: the env's, then the base controller's action; action:
+    the residual, scaled and added to the base action. ``target="omega_dot_gain"``:
+    observation: the env's; action: the gains at which the base controller reads the measured
+    angular acceleration (:meth:`train.terms.ResidualBase.act`). Reward: the env's minus
+    ``penalty * mean(a_agent^2)``. ``venv`` must be (a wrapper of)
+    :class:`spaceplane_env.sb3.BatchedVecEnv`, whose vector env the base controller is built
+    for.
     """
 
-    def __init__(self, venv: VecEnv, base: str = "indi", scale: float = 0.5, penalty: float = 0.0):
+    def __init__(
+        self,
+        venv: VecEnv,
+        base: str = "indi",
+        scale: float = 0.5,
+        penalty: float = 0.0,
+        target: str = "action",
+    ):
         from gymnasium import spaces
 
         inner = venv.unwrapped
         vector_env = getattr(inner, "venv", None)
         if vector_env is None or getattr(vector_env.unwrapped, "fleet", None) is None:
             raise ValueError("ResidualVecEnv needs a spaceplane_env.sb3.BatchedVecEnv below it")
-        self.residual = ResidualBase(base, scale, vector_env, penalty=penalty)
+        self.residual = ResidualBase(base, scale, vector_env, penalty=penalty, target=target)
         n_act = venv.action_space.shape[0]
         obs_space = venv.observation_space
-        low = np.concatenate([obs_space.low, -np.ones(n_act, np.float32)])
-        high = np.concatenate([obs_space.high, np.ones(n_act, np.float32)])
-        super().__init__(venv, observation_space=spaces.Box(low, high, dtype=np.float32))
+        if target == "action":
+            low = np.concatenate([obs_space.low, -np.ones(n_act, np.float32)])
+            high = np.concatenate([obs_space.high, np.ones(n_act, np.float32)])
+            super().__init__(venv, observation_space=spaces.Box(low, high, dtype=np.float32))
+        else:
+            act_space = spaces.Box(-1.0, 1.0, (3,), dtype=np.float32)
+            super().__init__(venv, action_space=act_space)
         self._base = np.zeros((venv.num_envs, n_act), np.float32)
         self._agent = None
+        self._obs = None
+        self._start = np.ones(venv.num_envs, bool)
 
     def _augment(self, obs: np.ndarray) -> np.ndarray:
+        if self.residual.target != "action":
+            return obs
         return np.concatenate([obs, self._base], axis=1).astype(np.float32)
 
     def reset(self):
         obs = self.venv.reset()
         self.residual.policy.reset()
         starts = np.ones(self.num_envs, dtype=bool)
-        self._base = self.residual.base_action(obs, starts)
+        self._obs, self._start = obs, starts
+        if self.residual.target == "action":
+            self._base = self.residual.base_action(obs, starts)
         return self._augment(obs)
 
     def step_async(self, actions: np.ndarray) -> None:
         self._agent = np.asarray(actions)
-        self.venv.step_async(self.residual.combine(self._base, actions))
+        if self.residual.target == "action":
+            self.venv.step_async(self.residual.combine(self._base, actions))
+            return
+        self._base = self.residual.act(self._obs, actions, self._start)
+        self.venv.step_async(self._base)
 
     def step_wait(self):
         obs, reward, dones, infos = self.venv.step_wait()
+        for k in range(self.num_envs):
+            infos[k]["base_action"] = self._base[k].copy()
+        if self.residual.target == "action":
+            self._next_base(obs, dones, infos)
+        else:
+            # the base controller meets a reset row's first observation with episode_start
+            self._obs, self._start = obs, np.asarray(dones, bool).copy()
+        if self.residual.penalty > 0.0:
+            res = np.clip(np.asarray(self._agent, np.float64), -1.0, 1.0)
+            cost = self.residual.penalty * np.mean(res * res, axis=1)
+            for k in range(self.num_envs):
+                infos[k]["residual_cost"] = float(cost[k])
+            reward = (reward.astype(np.float64) - cost).astype(np.float32)
+        return self._augment(obs), reward, dones, infos
+
+    def _next_base(self, obs, dones, infos) -> None:
         pol = self.residual.policy
         # the base action at each row's last observation (as ResidualAction.step computes it
         # before its env resets), then a fresh start at the reset rows' first observation
         final = _final_obs(obs, dones, infos)
         base_final = np.asarray(pol.predict(final)[0], np.float32)
-        for k in range(self.num_envs):
-            infos[k]["base_action"] = self._base[k].copy()
         if dones.any():
             rows = np.flatnonzero(dones)
             for k in rows.tolist():
@@ -92,13 +130,6 @@ class ResidualVecEnv(VecEnvWrapper):
             )
             base_final[rows] = start
         self._base = base_final
-        if self.residual.penalty > 0.0:
-            res = np.clip(np.asarray(self._agent, np.float64), -1.0, 1.0)
-            cost = self.residual.penalty * np.mean(res * res, axis=1)
-            for k in range(self.num_envs):
-                infos[k]["residual_cost"] = float(cost[k])
-            reward = (reward.astype(np.float64) - cost).astype(np.float32)
-        return self._augment(obs), reward, dones, infos
 
 
 class EnvelopeShapingVec(VecEnvWrapper):

@@ -1,0 +1,40 @@
+# TVCAttitude-v1, issue 20's second design pushed: ppo_v1_residual_stack.yaml with a longer
+# history (the last 8 observations, 0.32 s), no cost on the residual itself, a heavier envelope
+# shaping (0.5 per step outside the band or the off-axis limit after 4 s) and a faster learner
+# (learning rate 3e-4, 10 epochs). Not told of any fault; checkpoints chosen on v1_validation.
+# Floats as 1.0e-3.
+spaceplane_env/TVCAttitude-v1:
+  n_timesteps: 1000000
+  policy: MlpPolicy
+  n_envs: 64
+  vec_env: batched
+  normalize: {norm_obs: true, norm_reward: true, clip_obs: 10.0}
+  env_kwargs:
+    mach: [5.0, 20.0]
+    action_mode: gimbal_cutoff
+    allocation: roll-tvc
+    config: {reward: {angle_scale_deg: 0.25, w_effort: 0.01}}
+  train_faults: v1_training
+  eval_faults: v1_validation
+  eval_selection: success
+  eval_grid_mach: [5.0, 10.0, 15.0, 20.0]
+  eval_grid_seeds: [0]
+  eval_mach: [5.0, 20.0]
+  eval_freq: 50000
+  n_eval_episodes: 16
+  torch_threads: 1
+  residual: {base: indi-ft, scale: 0.25, penalty: 0.0}
+  shaping: {weight: 0.5, after_s: 4.0, band_fraction: 0.02, off_axis_deg: 0.4}
+  frame_stack: 8
+  learning_rate: 3.0e-4
+  n_steps: 64
+  batch_size: 1024
+  n_epochs: 10
+  gamma: 0.99
+  gae_lambda: 0.95
+  clip_range: 0.1
+  ent_coef: 0.0
+  vf_coef: 0.5
+  max_grad_norm: 0.5
+  use_sde: false
+  policy_kwargs: {net_arch: {pi: [128, 128], vf: [128, 128]}, log_std_init: -2.0, activation_fn: tanh}
