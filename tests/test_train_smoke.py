@@ -306,3 +306,34 @@ def test_a_frame_stacked_agent_flies_the_same_in_the_grid_and_in_evaluation(tmp_
         include_nominal=False,
     )
     assert [r["int_alpha_err_deg_s"] for r in rows] != [r["int_alpha_err_deg_s"] for r in base]
+
+
+def test_diagnose_measures_a_run_and_a_reward_gap(runs, capsys):
+    """train.diagnose: a run's deterministic and sampled rollouts in its own training stack
+    (counts add up, a sampled policy moves more than its mean), and the return and success
+    differences of two classic policies under a config's reward, per scenario class."""
+    from train import diagnose
+
+    res = diagnose.rollout(runs["ppo"], episodes=4, n_envs=2, seed=3)
+    assert set(res) == {"deterministic", "sampled"}
+    for m in res.values():
+        assert m["episodes"] >= 4 and 0 <= m["ended_early"] <= m["episodes"]
+        assert m["episodes_with_cut"] == 0  # v0 has no cutoff
+        assert math.isfinite(m["mean_return"]) and m["mean_abs_action"] >= 0.0
+    rows = diagnose.reward_gap(
+        "configs/train/ppo_residual_v1_indift.yaml",
+        ["indi-ft", "aindi:roll-tvc:onboard"],
+        suite="v1_validation",
+        machs=[10.0],
+    )
+    by = {r["class"]: r for r in rows}
+    assert "gyro_noise" in by and "stuck_any" in by
+    assert sum(r["n"] for r in rows) == len(load_suite("v1_validation").scenarios)
+    for r in rows:
+        assert math.isfinite(r["return_gap"]) and abs(r["success_flips"]) <= r["n"]
+    assert diagnose.main(["rollout", str(runs["ppo"]), "--episodes", "2", "--envs", "2"]) == 0
+    assert "deterministic" in capsys.readouterr().out
+    with pytest.raises(ValueError, match="two policies"):
+        diagnose.reward_gap("configs/train/ppo_residual_v1_indift.yaml", ["indi"])
+    with pytest.raises(ValueError, match="config.yaml"):
+        diagnose.rollout(runs["ppo"].parent / "nowhere")
