@@ -42,6 +42,7 @@ from __future__ import annotations
 import argparse
 import csv
 import math
+import re
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -449,6 +450,60 @@ def success_matrix(per_fault: list[dict[str, Any]]) -> str:
     return "\n".join(lines) + "\n"
 
 
+def scenario_class(name: str) -> str:
+    """The class a scenario belongs to: its name without the generator's count
+    (``stuck_any_003`` -> ``stuck_any``), the engine of a listed fault dropped
+    (``engine_2_stuck_4_-4@2`` -> ``stuck_corner@2``, ``engine_1_out@3`` -> ``engine_out@3``)."""
+    m = re.fullmatch(r"engine_\d+_stuck_[^@]*@(.+)", name)
+    if m:
+        return f"stuck_corner@{m.group(1)}"
+    m = re.fullmatch(r"engine_\d+_out@(.+)", name)
+    if m:
+        return f"engine_out@{m.group(1)}"
+    return re.sub(r"_\d+$", "", name)
+
+
+def class_matrix(rows: list[dict[str, Any]], groups: dict[str, list[str]] | None = None) -> str:
+    """Success rates per scenario class (rows) and policy (columns) as a markdown table, with
+    a row over every fault scenario (nominal left out) and the losses of control. ``groups``
+    (name -> policy labels, e.g. the seeds of one design) adds a column per group: the mean
+    over its policies and, in brackets, their lowest and highest."""
+    policies = list(dict.fromkeys(r["policy"] for r in rows))
+    for name, members in (groups or {}).items():
+        missing = [m for m in members if m not in policies]
+        if missing:
+            raise ValueError(f"group {name!r} names policies not evaluated: {missing}")
+    classes = list(dict.fromkeys(scenario_class(r["scenario"]) for r in rows))
+
+    def rate(pol: str, keep) -> tuple[float, int]:
+        rs = [r for r in rows if r["policy"] == pol and keep(r)]
+        return (sum(r["success"] for r in rs) / len(rs) if rs else float("nan")), len(rs)
+
+    cols = policies + list(groups or {})
+    lines = ["| class | n | " + " | ".join(cols) + " |", "|---|---|" + "---|" * len(cols)]
+    selectors = [(c, lambda r, c=c: scenario_class(r["scenario"]) == c) for c in classes]
+    selectors.append(("**faults**", lambda r: r["scenario"] != "nominal"))
+    for label, keep in selectors:
+        cells = []
+        n = rate(policies[0], keep)[1]
+        for p in policies:
+            cells.append(f"{rate(p, keep)[0]:.2f}")
+        for members in (groups or {}).values():
+            v = [rate(m, keep)[0] for m in members]
+            cells.append(f"{np.mean(v):.2f} [{min(v):.2f}, {max(v):.2f}]")
+        lines.append(f"| {label} | {n} | " + " | ".join(cells) + " |")
+    lost = [sum(r["lost_control"] for r in rows if r["policy"] == p) for p in policies]
+    lost += [
+        f"{np.mean(v):.1f} [{min(v)}, {max(v)}]"
+        for v in (
+            [sum(r["lost_control"] for r in rows if r["policy"] == m) for m in members]
+            for members in (groups or {}).values()
+        )
+    ]
+    lines.append("| losses of control | | " + " | ".join(str(x) for x in lost) + " |")
+    return "\n".join(lines) + "\n"
+
+
 def write_csv(rows: list[dict[str, Any]], columns: tuple[str, ...], path: Path) -> None:
     with path.open("w", newline="") as f:
         w = csv.DictWriter(f, fieldnames=list(columns))
@@ -470,8 +525,11 @@ def evaluate(
     command: str = "",
     faults=None,
     fdi: str = "none",
+    groups: dict[str, list[str]] | None = None,
 ) -> dict[str, Path]:
-    """Run :func:`run_episodes`, write the CSV and markdown tables; return their paths."""
+    """Run :func:`run_episodes`, write the CSV and markdown tables; return their paths.
+    ``groups`` (name -> policy labels): columns of :func:`class_matrix` over several policies
+    (a design's seeds)."""
     rows = run_episodes(
         policies, suite, machs, seeds, env_id, env_kwargs, include_nominal, progress, faults, fdi
     )
@@ -496,6 +554,8 @@ def evaluate(
     if command:
         md.append(f"\nCommand: `{command}`\n")
     md += [
+        "\n### Success rate per scenario class (rows) and policy (columns)\n\n",
+        class_matrix(rows, groups),
         "\n### Success rate per fault (rows) and policy (columns), all Mach numbers and seeds\n\n",
         success_matrix(per_fault),
         "\n### Per fault and policy (all Mach numbers and seeds)\n\n",
@@ -546,8 +606,20 @@ def main(argv: list[str] | None = None) -> int:
         "--env-kwargs", default=None, help='YAML mapping, e.g. "{task: alpha=1, slosh: false}"'
     )
     parser.add_argument("--out", default="out/eval")
+    parser.add_argument(
+        "--group",
+        action="append",
+        metavar="NAME=LABEL,LABEL,...",
+        help="a column over several policies (a design's seeds): mean [lowest, highest]",
+    )
     parser.add_argument("--no-progress", action="store_true")
     args = parser.parse_args(argv)
+    groups: dict[str, list[str]] = {}
+    for g in args.group or []:
+        name, sep, members = g.partition("=")
+        if not sep or not name or not members:
+            raise ValueError(f"--group must be NAME=LABEL,LABEL,..., got {g!r}")
+        groups[name] = [m for m in members.split(",") if m]
     for m in args.mach:
         if not 5.0 <= m <= 20.0:
             raise ValueError(f"--mach values must lie in [5, 20], got {m}")
@@ -570,6 +642,7 @@ def main(argv: list[str] | None = None) -> int:
         command=command,
         faults=args.fault,
         fdi=args.fdi,
+        groups=groups or None,
     )
     print(paths["markdown"].read_text())
     for p in paths.values():
