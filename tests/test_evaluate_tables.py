@@ -45,3 +45,25 @@ def test_class_matrix_rates_groups_and_losses():
     assert lines["losses of control"] == "| losses of control | | 1 | 0 | 0.5 [0, 1] |"
     with pytest.raises(ValueError, match="not evaluated"):
         class_matrix(rows, {"g": ["a", "c"]})
+
+
+def test_tabulating_an_earlier_run_gives_its_tables(tmp_path):
+    """--tabulate reads an episodes.csv back with its types and writes the same tables."""
+    from train.evaluate import EPISODE_COLUMNS, evaluate, read_episodes
+
+    base = {c: 0.5 for c in EPISODE_COLUMNS}
+    rows = []
+    for pol, ok in (("a", True), ("b", False)):
+        for sc in ("nominal", "stuck_any_000"):
+            rows.append(
+                {**base, "policy": pol, "scenario": sc, "mach": 10.0, "seed": 0, "steps": 250,
+                 "success": ok or sc == "nominal", "lost_control": not ok and sc != "nominal"}
+            )  # fmt: skip
+    first = evaluate([], out=tmp_path / "one", episodes=rows, groups={"g": ["a", "b"]})
+    back = read_episodes(first["episodes"])
+    assert back == rows
+    again = evaluate([], out=tmp_path / "two", episodes=back, groups={"g": ["a", "b"]})
+    assert again["markdown"].read_text() == first["markdown"].read_text()
+    assert "| stuck_any | 1 | 1.00 | 0.00 | 0.50 [0.00, 1.00] |" in first["markdown"].read_text()
+    with pytest.raises(ValueError, match="no episodes file"):
+        read_episodes(tmp_path / "none.csv")

@@ -504,6 +504,36 @@ def class_matrix(rows: list[dict[str, Any]], groups: dict[str, list[str]] | None
     return "\n".join(lines) + "\n"
 
 
+def read_episodes(path: str | Path) -> list[dict[str, Any]]:
+    """The rows of an ``episodes.csv`` that :func:`evaluate` wrote, typed as it wrote them."""
+    path = Path(path)
+    if not path.is_file():
+        raise ValueError(f"no episodes file at {path}")
+    text = {"policy", "scenario"}
+    flags = {"success", "lost_control"}
+    ints = {"seed", "steps"}
+    rows = []
+    with path.open() as f:
+        reader = csv.DictReader(f)
+        missing = set(EPISODE_COLUMNS) - set(reader.fieldnames or ())
+        if missing:
+            raise ValueError(f"{path} is not an episodes.csv of train.evaluate: lacks {missing}")
+        for r in reader:
+            row: dict[str, Any] = {}
+            for k in EPISODE_COLUMNS:
+                v = r[k]
+                if k in text:
+                    row[k] = v
+                elif k in flags:
+                    row[k] = v == "True"
+                elif k in ints:
+                    row[k] = int(v)
+                else:
+                    row[k] = float(v)
+            rows.append(row)
+    return rows
+
+
 def write_csv(rows: list[dict[str, Any]], columns: tuple[str, ...], path: Path) -> None:
     with path.open("w", newline="") as f:
         w = csv.DictWriter(f, fieldnames=list(columns))
@@ -526,13 +556,19 @@ def evaluate(
     faults=None,
     fdi: str = "none",
     groups: dict[str, list[str]] | None = None,
+    episodes: list[dict[str, Any]] | None = None,
 ) -> dict[str, Path]:
     """Run :func:`run_episodes`, write the CSV and markdown tables; return their paths.
     ``groups`` (name -> policy labels): columns of :func:`class_matrix` over several policies
-    (a design's seeds)."""
-    rows = run_episodes(
-        policies, suite, machs, seeds, env_id, env_kwargs, include_nominal, progress, faults, fdi
-    )
+    (a design's seeds). ``episodes`` (rows of an earlier ``episodes.csv``,
+    :func:`read_episodes`): tabulate those instead of flying."""
+    if episodes is not None:
+        rows = list(episodes)
+    else:
+        rows = run_episodes(
+            policies, suite, machs, seeds, env_id, env_kwargs, include_nominal, progress,
+            faults, fdi,
+        )  # fmt: skip
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     per_fault = summarize(rows, by_mach=False)
@@ -547,10 +583,18 @@ def evaluate(
     write_csv(per_fault, SUMMARY_COLUMNS, paths["summary"])
     write_csv(per_mach, SUMMARY_COLUMNS, paths["summary_by_mach"])
     cols_fault = tuple(c for c in SUMMARY_COLUMNS if c != "mach")
-    md = [
-        f"Suite `{suite}`, Mach {', '.join(f'{m:g}' for m in machs)}, seeds "
-        f"{', '.join(str(s) for s in seeds)}; env `{env_id}` {env_kwargs or ''}.\n",
-    ]
+    if episodes is None:
+        head = (
+            f"Suite `{suite}`, Mach {', '.join(f'{m:g}' for m in machs)}, seeds "
+            f"{', '.join(str(s) for s in seeds)}; env `{env_id}` {env_kwargs or ''}.\n"
+        )
+    else:
+        head = (
+            f"{len(rows)} episodes tabulated from an earlier run: Mach "
+            f"{', '.join(f'{m:g}' for m in sorted({r['mach'] for r in rows}))}, seeds "
+            f"{', '.join(str(s) for s in sorted({r['seed'] for r in rows}))}.\n"
+        )
+    md = [head]
     if command:
         md.append(f"\nCommand: `{command}`\n")
     md += [
@@ -612,6 +656,11 @@ def main(argv: list[str] | None = None) -> int:
         metavar="NAME=LABEL,LABEL,...",
         help="a column over several policies (a design's seeds): mean [lowest, highest]",
     )
+    parser.add_argument(
+        "--tabulate",
+        metavar="EPISODES_CSV",
+        help="tabulate an earlier run's episodes.csv (with --group) instead of flying",
+    )
     parser.add_argument("--no-progress", action="store_true")
     args = parser.parse_args(argv)
     groups: dict[str, list[str]] = {}
@@ -643,6 +692,7 @@ def main(argv: list[str] | None = None) -> int:
         faults=args.fault,
         fdi=args.fdi,
         groups=groups or None,
+        episodes=read_episodes(args.tabulate) if args.tabulate else None,
     )
     print(paths["markdown"].read_text())
     for p in paths.values():
