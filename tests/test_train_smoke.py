@@ -337,3 +337,23 @@ def test_diagnose_measures_a_run_and_a_reward_gap(runs, capsys):
         diagnose.reward_gap("configs/train/ppo_residual_v1_indift.yaml", ["indi"])
     with pytest.raises(ValueError, match="config.yaml"):
         diagnose.rollout(runs["ppo"].parent / "nowhere")
+
+
+def test_sensor_gain_one_is_the_base_itself():
+    """train.diagnose.sensor_gain at gain 1 flies indi-ft itself (the same successes per
+    scenario class as train.evaluate's indi-ft); a gain outside (0, 2] is refused."""
+    from train import diagnose
+    from train.evaluate import scenario_class
+
+    got = diagnose.sensor_gain("indi-ft", 1.0, suite="v1_validation", machs=[10.0])
+    rows = ev.run_episodes(
+        ["indi-ft"], suite="v1_validation", machs=[10.0], env_id="spaceplane_env/TVCAttitude-v1"
+    )
+    want: dict[str, int] = {}
+    for r in rows:
+        want[scenario_class(r["scenario"])] = want.get(scenario_class(r["scenario"]), 0) + int(
+            r["success"]
+        )
+    assert {r["class"]: r["success"] for r in got} == want
+    with pytest.raises(ValueError, match="gain must be in"):
+        diagnose.sensor_gain("indi-ft", 0.0)

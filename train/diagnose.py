@@ -3,6 +3,7 @@
 ::
 
     python -m train.diagnose rollout runs/ppo/seed0 --episodes 192
+    python -m train.diagnose sensor-gain --base indi-ft --gain 0.5 --suite v1_heldout
     python -m train.diagnose reward-gap --config configs/train/ppo_v1_residual_stack.yaml \
         --policies indi-ft aindi:roll-tvc:onboard --suite v1_validation
 
@@ -14,6 +15,10 @@ time limit (lost control), the mean magnitude of the agent's action, and the epi
 engine was cut (TVCAttitude-v1). A large gap between the modes means the exploration noise, not
 the policy's mean, flew the training episodes; no cut in the sampled episodes means the policy
 never experienced one.
+
+``sensor-gain`` flies a classic policy that reads its measured angular acceleration at fixed
+gains (the ``omega_dot_gain`` residual with a constant action) over a suite and reports the
+success per scenario class: what a learned gain could reach at best with one number.
 
 ``reward-gap`` flies classic policies through :func:`train.evaluate.run_episodes` with the
 training config's env options (its reward) and reports, per scenario class (the scenario name
@@ -33,7 +38,7 @@ import numpy as np
 
 from spaceplane_env.envs.layout import O_PREV
 
-__all__ = ["main", "reward_gap", "rollout"]
+__all__ = ["main", "reward_gap", "rollout", "sensor_gain"]
 
 
 def _load_run(run: str | Path, final: bool):
@@ -124,6 +129,69 @@ def rollout(
     return out
 
 
+class _FixedGain:
+    """A policy: the residual's base reading its angular acceleration at ``1 + scale * a``."""
+
+    def __init__(self, residual, a: float):
+        self.residual = residual
+        self.a = np.full((1, 3), float(a))
+
+    def reset(self, index=None) -> None:
+        self.residual.policy.reset(index)
+
+    def predict(self, obs, state=None, episode_start=None, deterministic=True):
+        start = np.array([bool(np.ravel(episode_start)[0])]) if episode_start is not None else None
+        start = np.array([False]) if start is None else start
+        return self.residual.act(np.asarray(obs)[None], self.a, start)[0], state
+
+
+def sensor_gain(
+    base: str,
+    gain: float,
+    suite: str = "v1_heldout",
+    machs: list[float] = (5.0, 10.0, 15.0, 20.0),
+    seed: int = 0,
+    env_id: str = "spaceplane_env/TVCAttitude-v1",
+) -> list[dict[str, Any]]:
+    """``base`` (a classic policy) reading its measured angular acceleration at ``gain`` on
+    every axis, over ``suite`` x ``machs``: per scenario class ``{"class", "n", "success",
+    "lost_control"}`` (counts), scenarios from t = 0 as in :mod:`train.evaluate`."""
+    import gymnasium as gym
+
+    from spaceplane_env.envs.episodes import run_episode
+    from train.envs import FixedFaults, suite_scenarios
+    from train.evaluate import scenario_class
+    from train.terms import ResidualBase
+
+    gain = float(gain)
+    if not (0.0 < gain <= 2.0):
+        raise ValueError(f"gain must be in (0, 2], got {gain}")
+    kwargs = {"action_mode": "gimbal_cutoff", "allocation": "roll-tvc"}
+    if int(gym.spec(env_id).version or 0) < 1:
+        kwargs = {"action_mode": "gimbal", "allocation": "roll-tvc"}
+    classes: dict[str, dict[str, Any]] = {}
+    for mach in machs:
+        for name, faults in suite_scenarios(suite, True, None):
+            env = FixedFaults(gym.make(env_id, mach=float(mach), **kwargs), faults, name)
+            # gain = 1 + scale * a with a = -1 (or +1 above unit gain): the omega_dot_gain
+            # residual with a constant action
+            scale, a = (1.0 - gain, -1.0) if gain < 1.0 else (max(gain - 1.0, 1e-9), 1.0)
+
+            pol = _FixedGain(ResidualBase(base, scale, env, target="omega_dot_gain"), a)
+            pol.reset()
+            _, info, _, _ = run_episode(env, pol, seed=int(seed))
+            env.close()
+            m = info["metrics"]
+            c = classes.setdefault(
+                scenario_class(name),
+                {"class": scenario_class(name), "n": 0, "success": 0, "lost_control": 0},
+            )
+            c["n"] += 1
+            c["success"] += int(bool(m["success"]))
+            c["lost_control"] += int(bool(m["lost_control"]))
+    return list(classes.values())
+
+
 def _scenario_class(name: str) -> str:
     return re.sub(r"_\d+$", "", name)
 
@@ -189,6 +257,12 @@ def main(argv: list[str] | None = None) -> int:
     r.add_argument("--envs", type=int, default=64)
     r.add_argument("--seed", type=int, default=1000)
     r.add_argument("--final", action="store_true", help="model.zip instead of best_model.zip")
+    f = sub.add_parser("sensor-gain", help="a classic policy reading omega_dot at fixed gains")
+    f.add_argument("--base", default="indi-ft")
+    f.add_argument("--gain", type=float, nargs="+", required=True)
+    f.add_argument("--suite", default="v1_heldout")
+    f.add_argument("--mach", type=float, nargs="+", default=[5.0, 10.0, 15.0, 20.0])
+    f.add_argument("--env", default="spaceplane_env/TVCAttitude-v1")
     g = sub.add_parser("reward-gap", help="two classic policies' returns under a config's reward")
     g.add_argument("--config", required=True)
     g.add_argument("--env", default=None)
@@ -207,6 +281,18 @@ def main(argv: list[str] | None = None) -> int:
                 f"{m['ended_early']:>11d} {m['mean_abs_action']:>9.3f} "
                 f"{m['episodes_with_cut']:>10d}"
             )
+        return 0
+    if args.cmd == "sensor-gain":
+        for gain in args.gain:
+            rows = sensor_gain(args.base, gain, args.suite, args.mach, env_id=args.env)
+            tot = sum(r["n"] for r in rows)
+            ok = sum(r["success"] for r in rows)
+            print(f"{args.base} reading omega_dot at gain {gain:g}: {ok} of {tot} met")
+            for r in rows:
+                print(
+                    f"  {r['class']:<26} {r['success']:>3d} / {r['n']:<3d} "
+                    f"lost control {r['lost_control']}"
+                )
         return 0
     rows = reward_gap(args.config, args.policies, args.suite, args.mach, args.seeds, args.env)
     print(f"{args.policies[1]} minus {args.policies[0]} under {args.config}'s reward")

@@ -534,6 +534,23 @@ def read_episodes(path: str | Path) -> list[dict[str, Any]]:
     return rows
 
 
+def merge_episodes(runs: list[list[dict[str, Any]]]) -> list[dict[str, Any]]:
+    """Several runs' episode rows as one list: an episode (policy, scenario, Mach, seed) that
+    two runs both flew is kept once, and must be the same flight in both."""
+    seen: dict[tuple, dict[str, Any]] = {}
+    out = []
+    for rows in runs:
+        for r in rows:
+            key = (r["policy"], r["scenario"], r["mach"], r["seed"])
+            if key in seen:
+                if seen[key] != r:
+                    raise ValueError(f"episode {key} differs between the tabulated runs")
+                continue
+            seen[key] = r
+            out.append(r)
+    return out
+
+
 def write_csv(rows: list[dict[str, Any]], columns: tuple[str, ...], path: Path) -> None:
     with path.open("w", newline="") as f:
         w = csv.DictWriter(f, fieldnames=list(columns))
@@ -658,8 +675,9 @@ def main(argv: list[str] | None = None) -> int:
     )
     parser.add_argument(
         "--tabulate",
+        nargs="+",
         metavar="EPISODES_CSV",
-        help="tabulate an earlier run's episodes.csv (with --group) instead of flying",
+        help="tabulate earlier runs' episodes.csv files together (with --group) instead of flying",
     )
     parser.add_argument("--no-progress", action="store_true")
     args = parser.parse_args(argv)
@@ -692,7 +710,9 @@ def main(argv: list[str] | None = None) -> int:
         faults=args.fault,
         fdi=args.fdi,
         groups=groups or None,
-        episodes=read_episodes(args.tabulate) if args.tabulate else None,
+        episodes=merge_episodes([read_episodes(p) for p in args.tabulate])
+        if args.tabulate
+        else None,
     )
     print(paths["markdown"].read_text())
     for p in paths.values():

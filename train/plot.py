@@ -2,7 +2,7 @@
 
 ::
 
-    python -m train.plot runs/sac/seed0 runs/ppo/seed0 --out docs/img/learning_curves.png
+    python -m train.plot runs/sac/seed0 ppo=runs/ppo/seed0 --out docs/img/learning_curves.png
 
 Three panels against environment steps: the training episodes' mean return
 (``rollout/ep_rew_mean``, over SB3's last 100 episodes, random training faults), the
@@ -79,7 +79,12 @@ def plot_learning_curves(runs: list[str | Path], out: str | Path) -> Path:
     import matplotlib.pyplot as plt
 
     fig, axes = plt.subplots(1, len(PANELS), figsize=(15, 4.2))
-    for run in map(Path, runs):
+    for item in runs:
+        # "label=path" names a curve; a bare path is labelled from its config.yaml
+        text = str(item)
+        name, sep, target = text.partition("=")
+        run = Path(target if sep else text)
+        label = name if sep else _label(run)
         cols = read_progress(run)
         steps = cols.get("time/total_timesteps", [])
         for ax, (key, _title) in zip(axes, PANELS, strict=True):
@@ -87,7 +92,7 @@ def plot_learning_curves(runs: list[str | Path], out: str | Path) -> Path:
             pts = [(x, y) for x, y in zip(steps, ys, strict=False) if math.isfinite(y)]
             if pts:
                 xs, vs = zip(*pts, strict=True)
-                ax.plot(xs, vs, marker="." if len(pts) < 50 else None, label=_label(run))
+                ax.plot(xs, vs, marker="." if len(pts) < 50 else None, label=label)
     for ax, (_key, title) in zip(axes, PANELS, strict=True):
         ax.set_title(title, fontsize=10)
         ax.set_xlabel("environment steps")
@@ -112,7 +117,9 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(
         prog="python -m train.plot", description=__doc__.split("\n")[0]
     )
-    parser.add_argument("runs", nargs="+", help="run directories (with progress.csv)")
+    parser.add_argument(
+        "runs", nargs="+", help="run directories (with progress.csv), optionally label=path"
+    )
     parser.add_argument("--out", default="learning_curves.png")
     args = parser.parse_args(argv)
     print(f"wrote {plot_learning_curves(args.runs, args.out)}")
