@@ -357,3 +357,21 @@ def test_sensor_gain_one_is_the_base_itself():
     assert {r["class"]: r["success"] for r in got} == want
     with pytest.raises(ValueError, match="gain must be in"):
         diagnose.sensor_gain("indi-ft", 0.0)
+
+
+def test_the_committed_v1_agent_flies_as_a_policy():
+    """models/tvc-v1 loads as a policy (normalisation, frame stack, indi-ft base, the gain
+    residual) and meets the envelope on the nominal 1 deg step at Mach 10."""
+    import gymnasium as gym
+
+    from spaceplane_env.envs.episodes import run_episode
+
+    pol = ev.LearnedPolicy("models/tvc-v1")
+    assert pol.frame_stack == 4 and pol.residual.target == "omega_dot_gain"
+    env = gym.make(
+        "spaceplane_env/TVCAttitude-v1", mach=10.0, action_mode="gimbal_cutoff",
+        allocation="roll-tvc",
+    )  # fmt: skip
+    pol.reset()
+    _, info, _, steps = run_episode(env, pol, seed=0)
+    assert steps == 250 and info["metrics"]["success"]
