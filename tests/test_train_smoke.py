@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import csv
 import math
+from pathlib import Path
 
 import pytest
 import yaml
@@ -375,3 +376,28 @@ def test_the_committed_v1_agent_flies_as_a_policy():
     pol.reset()
     _, info, _, steps = run_episode(env, pol, seed=0)
     assert steps == 250 and info["metrics"]["success"]
+
+
+def test_the_committed_agent_scores_the_same_in_the_grid_and_in_evaluation():
+    """The gain residual with a frame stack flies the same episodes through the batched
+    validation grid (what chose the checkpoint) as through train.evaluate's single envs."""
+    from train.callbacks import GridEvaluator, validation_grid
+
+    pol = ev.LearnedPolicy("models/tvc-v1")
+    hp = yaml.safe_load(Path("models/tvc-v1/config.yaml").read_text())["hyperparams"]
+    grid = [p for p in validation_grid("v1_validation", [10.0], [0]) if "noise" in p.scenario]
+    g = GridEvaluator(
+        grid, hp["env_kwargs"], hp["residual"], env_id="spaceplane_env/TVCAttitude-v1",
+        frame_stack=hp["frame_stack"],
+    )  # fmt: skip
+    score = g.evaluate(lambda obs: pol.model.predict(pol.normalize(obs), deterministic=True)[0])
+    rows = ev.run_episodes(
+        ["agent=models/tvc-v1"], suite="v1_validation", machs=[10.0],
+        env_id="spaceplane_env/TVCAttitude-v1", include_nominal=False,
+    )  # fmt: skip
+    ref = {r["scenario"]: r for r in rows}
+    assert len(score.episodes) == 5
+    for e in score.episodes:
+        r = ref[e["scenario"]]
+        assert e["steps"] == r["steps"] and e["success"] == r["success"], e
+        assert e["int_alpha_err_deg_s"] == pytest.approx(r["int_alpha_err_deg_s"], rel=1e-6), e
