@@ -401,3 +401,18 @@ def test_the_committed_agent_scores_the_same_in_the_grid_and_in_evaluation():
         r = ref[e["scenario"]]
         assert e["steps"] == r["steps"] and e["success"] == r["success"], e
         assert e["int_alpha_err_deg_s"] == pytest.approx(r["int_alpha_err_deg_s"], rel=1e-6), e
+
+
+def test_the_cli_flies_a_v1_run_on_v1(capsys):
+    """spaceplane evaluate --model takes the env version from the run's config.yaml, and
+    refuses another one with a one-line error."""
+    import json
+
+    from spaceplane_env.cli import main
+
+    assert main(["evaluate", "--model", "models/tvc-v1", "--mach", "10", "--json"]) == 0
+    text = capsys.readouterr().out
+    got = json.loads(text[text.index("{") :])
+    assert got["env_version"] == 1 and got["success"]
+    assert main(["evaluate", "--model", "models/tvc-v1", "--env-version", "0"]) == 2
+    assert "trained on TVCAttitude-v1" in capsys.readouterr().err

@@ -197,7 +197,29 @@ def fault_information(args: argparse.Namespace) -> tuple[str, int, str, dict]:
         version = 1
         kw = {"fdi": "onboard", "allocation": allocation or "thesis"}
         kw["fdi_shutdown"] = not args.no_shutdown
+    trained = _trained_env_version(args.model) if args.model is not None else None
+    if trained is not None:
+        # a trained run flies the env version it was trained on unless told otherwise
+        if version is not None and version != trained:
+            raise ValueError(
+                f"--model {args.model!r} was trained on TVCAttitude-v{trained}: not "
+                f"--env-version {version}"
+            )
+        version = trained
     return fdi, 0 if version is None else version, controller, kw
+
+
+def _trained_env_version(model: str) -> int | None:
+    """The env version a ``train.train`` run (its directory, or a zip beside its
+    ``config.yaml``) was trained on; None for a bare zip."""
+    import yaml
+
+    p = Path(model)
+    cfg = (p if p.is_dir() else p.parent) / "config.yaml"
+    if not cfg.is_file():
+        return None
+    env_id = str((yaml.safe_load(cfg.read_text()) or {}).get("env_id", ""))
+    return 1 if env_id.endswith("-v1") else 0 if env_id.endswith("-v0") else None
 
 
 def make_env(
