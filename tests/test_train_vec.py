@@ -159,5 +159,7 @@ def test_an_omega_dot_residual_corrects_what_the_base_reads():
     assert not np.array_equal(got[1], ref.predict(obs, episode_start=start)[0][1])
     with pytest.raises(ValueError, match="one entry per axis"):
         ResidualBase("indi", [0.1] * 7, target="omega_dot_gain")
+    with pytest.raises(ValueError, match="keeps its sign"):
+        ResidualBase("indi", 1.5, target="omega_dot_gain")
     with pytest.raises(ValueError, match="residual target must be one of"):
         ResidualBase("indi", 0.1, target="gimbal")

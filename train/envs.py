@@ -303,7 +303,9 @@ class ResidualAction(gym.Wrapper):
             high = np.concatenate([env.observation_space.high, np.ones(n_act, np.float32)])
             self.observation_space = gym.spaces.Box(low, high, dtype=np.float32)
         else:
-            self.action_space = gym.spaces.Box(-1.0, 1.0, (3,), dtype=np.float32)
+            self.action_space = gym.spaces.Box(
+                -1.0, 1.0, (self.residual.n_agent(n_act),), dtype=np.float32
+            )
         self._obs = None
         self._start = True
         self._base = np.zeros(n_act, np.float32)

@@ -145,10 +145,16 @@ class ResidualBase:
         self.scale = scale
         self.penalty = penalty
         self.target = target
-        if target == "omega_dot_gain" and np.ndim(scale) and scale.size != 3:
-            raise ValueError(
-                f"residual scale on omega_dot_gain has one entry per axis (3), got {scale.size}"
-            )
+        if target == "omega_dot_gain":
+            if np.ndim(scale) and scale.size != 3:
+                raise ValueError(
+                    f"residual scale on omega_dot_gain has one entry per axis (3), got {scale.size}"
+                )
+            if np.any(np.asarray(scale) > 1.0):
+                raise ValueError(
+                    "residual scale on omega_dot_gain must be in (0, 1], so that the gain "
+                    f"1 + scale * a keeps its sign; got {scale!r}"
+                )
         cls = POLICIES[base]
         if env is not None:
             self.policy = cls.from_env(env)
