@@ -123,7 +123,7 @@ def test_residual_scale_per_action_entry():
     np.testing.assert_allclose(out[:, :7], -0.75)
     np.testing.assert_allclose(out[:, 7:], 0.5)
     with pytest.raises(ValueError, match="residual scale has 10 entries"):
-        r.combine(np.zeros((1, 7), np.float32), np.zeros((1, 7), np.float32))
+        ResidualBase("indi", [0.25] * 7 + [1.5] * 3, action_mode="gimbal")
     for bad in ([], [0.5, 0.0], [[0.5]], 3.0):
         with pytest.raises(ValueError, match="residual scale"):
             ResidualBase("indi", bad)
@@ -145,7 +145,7 @@ def test_an_omega_dot_residual_corrects_what_the_base_reads():
     assert np.all(np.abs(obs[:, O_OMEGA_DOT + 1]) > 0.0)
     r = ResidualBase("indi", [0.5, 1.0, 0.25], vector_env, target="omega_dot_gain")
     ref = make_policy("indi", vector_env)
-    assert r.n_agent(7) == 3
+    assert r.n_agent == 3
     start = np.ones(3, bool)
     agent = np.array([[0.0, 0.0, 0.0], [1.0, -0.5, 0.25], [2.0, 2.0, 2.0]], np.float32)
     got = r.act(obs, agent, start)

@@ -234,20 +234,17 @@ class GridEvaluator:
         history = None
 
         def actions(obs, start):
-            nonlocal history
-            env_obs, base = obs, None
-            if self.residual is not None and self.residual.target == "action":
-                base = self.residual.base_action(obs, start)
-                obs = np.concatenate([obs, base], axis=1)
-            if self.frame_stack:
-                if history is None:
-                    history = ObsHistory(self.frame_stack, obs.shape[1], obs.shape[0])
-                obs = history.push(obs, start)
-            if base is not None:
-                return self.residual.combine(base, act(obs))
-            if self.residual is not None:  # target omega_dot_gain: the agent corrects what it reads
-                return self.residual.act(env_obs, act(obs), start)
-            return np.clip(np.asarray(act(obs), np.float32), -1.0, 1.0)
+            def agent(x):
+                nonlocal history
+                if self.frame_stack:
+                    if history is None:
+                        history = ObsHistory(self.frame_stack, x.shape[1], x.shape[0])
+                    x = history.push(x, start)
+                return act(x)
+
+            if self.residual is not None:
+                return self.residual.action(obs, start, agent)
+            return np.clip(np.asarray(agent(obs), np.float32), -1.0, 1.0)
 
         episodes, ret = run_vector_episodes(
             self.env,

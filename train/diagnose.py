@@ -30,7 +30,6 @@ the success criterion counts.
 from __future__ import annotations
 
 import argparse
-import re
 from pathlib import Path
 from typing import Any
 
@@ -130,19 +129,20 @@ def rollout(
 
 
 class _FixedGain:
-    """A policy: the residual's base reading its angular acceleration at ``1 + scale * a``."""
+    """A policy: the residual's base reading its angular acceleration at ``1 + scale * a``
+    (``a`` the same on every axis and every step), for :func:`train.evaluate.run_episodes`."""
 
-    def __init__(self, residual, a: float):
+    def __init__(self, residual, a: float, env_overrides: dict):
         self.residual = residual
-        self.a = np.full((1, 3), float(a))
+        self.a = np.full(3, float(a))
+        self.env_overrides = env_overrides  # the env it flies (run_episodes reads it)
 
     def reset(self, index=None) -> None:
         self.residual.policy.reset(index)
 
     def predict(self, obs, state=None, episode_start=None, deterministic=True):
-        start = np.array([bool(np.ravel(episode_start)[0])]) if episode_start is not None else None
-        start = np.array([False]) if start is None else start
-        return self.residual.act(np.asarray(obs)[None], self.a, start)[0], state
+        start = np.array([False]) if episode_start is None else np.asarray(episode_start)
+        return self.residual.act(np.asarray(obs), self.a, start), state
 
 
 def sensor_gain(
@@ -154,46 +154,37 @@ def sensor_gain(
     env_id: str = "spaceplane_env/TVCAttitude-v1",
 ) -> list[dict[str, Any]]:
     """``base`` (a classic policy) reading its measured angular acceleration at ``gain`` on
-    every axis, over ``suite`` x ``machs``: per scenario class ``{"class", "n", "success",
-    "lost_control"}`` (counts), scenarios from t = 0 as in :mod:`train.evaluate`."""
+    every axis, over ``suite`` x ``machs`` (:func:`train.evaluate.run_episodes`, scenarios
+    from t = 0): per scenario class ``{"class", "n", "success", "lost_control"}`` (counts)."""
     import gymnasium as gym
 
-    from spaceplane_env.envs.episodes import run_episode
-    from train.envs import FixedFaults, suite_scenarios
-    from train.evaluate import scenario_class
+    from train.evaluate import PolicySpec, run_episodes, scenario_class
     from train.terms import ResidualBase
 
     gain = float(gain)
     if not (0.0 < gain <= 2.0):
         raise ValueError(f"gain must be in (0, 2], got {gain}")
-    kwargs = {"action_mode": "gimbal_cutoff", "allocation": "roll-tvc"}
-    if int(gym.spec(env_id).version or 0) < 1:
-        kwargs = {"action_mode": "gimbal", "allocation": "roll-tvc"}
+    mode = "gimbal_cutoff" if int(gym.spec(env_id).version or 0) >= 1 else "gimbal"
+    overrides = {"action_mode": mode, "allocation": "roll-tvc"}
+    # gain = 1 + scale * a with a = -1 (or +1 above unit gain): the omega_dot_gain residual
+    # with a constant action
+    scale, a = (1.0 - gain, -1.0) if gain < 1.0 else (max(gain - 1.0, 1e-9), 1.0)
+
+    def fixed(env_for):
+        res = ResidualBase(base, scale, env_for(overrides), target="omega_dot_gain")
+        return _FixedGain(res, a, overrides)
+
+    rows = run_episodes(
+        [PolicySpec(f"{base}@gain{gain:g}", fixed)], suite, list(machs), [int(seed)], env_id
+    )
     classes: dict[str, dict[str, Any]] = {}
-    for mach in machs:
-        for name, faults in suite_scenarios(suite, True, None):
-            env = FixedFaults(gym.make(env_id, mach=float(mach), **kwargs), faults, name)
-            # gain = 1 + scale * a with a = -1 (or +1 above unit gain): the omega_dot_gain
-            # residual with a constant action
-            scale, a = (1.0 - gain, -1.0) if gain < 1.0 else (max(gain - 1.0, 1e-9), 1.0)
-
-            pol = _FixedGain(ResidualBase(base, scale, env, target="omega_dot_gain"), a)
-            pol.reset()
-            _, info, _, _ = run_episode(env, pol, seed=int(seed))
-            env.close()
-            m = info["metrics"]
-            c = classes.setdefault(
-                scenario_class(name),
-                {"class": scenario_class(name), "n": 0, "success": 0, "lost_control": 0},
-            )
-            c["n"] += 1
-            c["success"] += int(bool(m["success"]))
-            c["lost_control"] += int(bool(m["lost_control"]))
+    for r in rows:
+        name = scenario_class(r["scenario"])
+        c = classes.setdefault(name, {"class": name, "n": 0, "success": 0, "lost_control": 0})
+        c["n"] += 1
+        c["success"] += int(r["success"])
+        c["lost_control"] += int(r["lost_control"])
     return list(classes.values())
-
-
-def _scenario_class(name: str) -> str:
-    return re.sub(r"_\d+$", "", name)
 
 
 def reward_gap(
@@ -210,7 +201,7 @@ def reward_gap(
     the second succeeds minus those where exactly the first does."""
     import yaml
 
-    from train.evaluate import run_episodes
+    from train.evaluate import run_episodes, scenario_class
 
     if len(policies) != 2:
         raise ValueError(f"policies must name two policies, got {policies!r}")
@@ -238,7 +229,7 @@ def reward_gap(
         by.setdefault((r["scenario"], r["mach"], r["seed"]), {})[r["policy"]] = r
     classes: dict[str, dict[str, Any]] = {}
     for (scenario, _, _), pair in by.items():
-        c = classes.setdefault(_scenario_class(scenario), {"n": 0, "gap": 0.0, "flips": 0})
+        c = classes.setdefault(scenario_class(scenario), {"n": 0, "gap": 0.0, "flips": 0})
         c["n"] += 1
         c["gap"] += pair[b]["return"] - pair[a]["return"]
         c["flips"] += int(pair[b]["success"]) - int(pair[a]["success"])

@@ -304,7 +304,7 @@ class ResidualAction(gym.Wrapper):
             self.observation_space = gym.spaces.Box(low, high, dtype=np.float32)
         else:
             self.action_space = gym.spaces.Box(
-                -1.0, 1.0, (self.residual.n_agent(n_act),), dtype=np.float32
+                -1.0, 1.0, (self.residual.n_agent,), dtype=np.float32
             )
         self._obs = None
         self._start = True

@@ -55,9 +55,6 @@ from train.envs import ENV_ID, FixedFaults, suite_scenarios
 from train.terms import ObsHistory, check_frame_stack
 
 CLASSIC = ("indi", "ndi", "ndi-tss", "lqr", "mf-lqr", "aindi", "lqi", "mf-lqi", "indi-ft")
-#: A classic policy's fault information (``NAME[:ASSIGNMENT][:FDI]``, or ``--fdi``):
-#: :data:`baselines.fdi.FDI_MODES`.
-
 EPISODE_COLUMNS = (
     "policy",
     "scenario",
@@ -184,12 +181,13 @@ class LearnedPolicy:
         start = np.array([False]) if episode_start is None else np.asarray(episode_start)
         if self.residual is None:
             return self._predict(obs, state, start, deterministic)
-        if self.residual.target == "omega_dot_gain":  # the agent corrects what the base reads
-            agent, state = self._predict(obs, state, start, True)
-            return self.residual.act(obs, agent, start), state
-        base = self.residual.base_action(obs, start)
-        agent, state = self._predict(np.concatenate([obs, base]), state, start, True)
-        return self.residual.combine(base, agent), state
+        out_state = [state]
+
+        def agent(x):
+            a, out_state[0] = self._predict(x, state, start, True)
+            return a
+
+        return self.residual.action(obs, start, agent), out_state[0]
 
     def _predict(self, obs, state, episode_start, deterministic):
         if self.frame_stack:
@@ -205,7 +203,9 @@ class LearnedPolicy:
 @dataclass(frozen=True)
 class PolicySpec:
     label: str
-    target: str  # a classic controller name or a model path
+    # a classic controller name, a model path, or a callable env_for -> policy (a policy built
+    # in code, flying the env of its ``env_overrides``)
+    target: Any
 
 
 ALLOCATIONS = ("thesis", "roll-tvc")
@@ -252,6 +252,8 @@ def _make_policy(spec: PolicySpec, env_for, fdi_default: str = "none", version: 
     """The policy of ``spec``; ``env_for(overrides)`` gives the env it flies (a classic policy
     with an assignment suffix is built from, and flies, the env with that allocation; with
     onboard detection, the env in ``gimbal_cutoff``; told by the oracle, the fault-aware env)."""
+    if callable(spec.target):
+        return spec.target(env_for)
     classic = _classic(spec.target)
     if classic is not None:
         from baselines.policies import make_policy

@@ -160,13 +160,30 @@ class ResidualBase:
             self.policy = cls.from_env(env)
         else:
             self.policy = cls(action_mode=action_mode, allocation=allocation)
+        if target == "action" and np.ndim(scale) and scale.size != self.policy.n_action:
+            raise ValueError(
+                f"residual scale has {scale.size} entries; the action has {self.policy.n_action}"
+            )
 
     def base_action(self, obs: np.ndarray, episode_start: np.ndarray) -> np.ndarray:
         return np.asarray(self.policy.predict(obs, episode_start=episode_start)[0], np.float32)
 
-    def n_agent(self, n_action: int) -> int:
-        """The agent's number of actions for an env of ``n_action`` actions."""
-        return n_action if self.target == "action" else 3
+    @property
+    def n_agent(self) -> int:
+        """The agent's number of actions: the env's for a residual on the action, one gain per
+        body axis for ``omega_dot_gain``."""
+        return self.policy.n_action if self.target == "action" else 3
+
+    def action(self, obs: np.ndarray, episode_start: np.ndarray, agent) -> np.ndarray:
+        """The env's action for ``obs`` (one row or a batch) where the agent acts at once on
+        what it sees: ``agent`` maps the agent's observation (``obs``, followed by the base
+        action for ``target="action"``) to its action. Evaluation's form
+        (:class:`train.evaluate.LearnedPolicy`, :class:`train.callbacks.GridEvaluator`); the
+        training wrappers show the agent the base action one step ahead instead."""
+        if self.target == "action":
+            base = self.base_action(obs, episode_start)
+            return self.combine(base, agent(np.concatenate([obs, base], axis=-1)))
+        return self.act(obs, agent(obs), episode_start)
 
     def act(self, obs: np.ndarray, agent: np.ndarray, episode_start: np.ndarray) -> np.ndarray:
         """``target="omega_dot_gain"``: the base controller's action for ``obs`` whose measured
@@ -179,10 +196,6 @@ class ResidualBase:
         return self.base_action(o, episode_start)
 
     def combine(self, base: np.ndarray, agent: np.ndarray) -> np.ndarray:
-        if np.ndim(self.scale) and np.shape(base)[-1] != self.scale.size:
-            raise ValueError(
-                f"residual scale has {self.scale.size} entries; the action has {np.shape(base)[-1]}"
-            )
         return np.clip(base + self.scale * np.asarray(agent, np.float32), -1.0, 1.0).astype(
             np.float32
         )

@@ -66,7 +66,7 @@ class ResidualVecEnv(VecEnvWrapper):
             high = np.concatenate([obs_space.high, np.ones(n_act, np.float32)])
             super().__init__(venv, observation_space=spaces.Box(low, high, dtype=np.float32))
         else:
-            act_space = spaces.Box(-1.0, 1.0, (self.residual.n_agent(n_act),), dtype=np.float32)
+            act_space = spaces.Box(-1.0, 1.0, (self.residual.n_agent,), dtype=np.float32)
             super().__init__(venv, action_space=act_space)
         self._base = np.zeros((venv.num_envs, n_act), np.float32)
         self._agent = None
