@@ -16,6 +16,9 @@ the script prints every run's rate and each checkout's median. Cases:
   (``drivers.step_batch_threads``: the caller and persistent workers);
 - ``lockstep-env``: ``TVCAttitudeVectorEnv(256, slosh=True, slosh_lockstep=True)`` steps
   [env-steps/s, best of 5 blocks];
+- ``adapter``: the SB3 adapter (``spaceplane_env.sb3.make_vec_env(64)``, Mach 5-20) stepping
+  random actions in [-0.3, 0.3] with its autoresets, as ``bench_train.py`` steps it
+  [env-steps/s, best of 5 blocks];
 - ``reset``: ``Fleet.reset_rows`` of one row of a 64-env vector env with a Mach range [us per
   call, mean of 2000].
 """
@@ -80,6 +83,25 @@ for _ in range(5):
     for _ in range(20):
         v.step(a)
     best = max(best, 20 * 256 / (time.perf_counter() - t0))
+print(f"{best:.0f}")
+""",
+    "adapter": r"""
+import time, numpy as np
+from spaceplane_env.sb3 import make_vec_env
+v = make_vec_env(64, seed=0, mach=[5.0, 20.0])
+rng = np.random.default_rng(0)
+acts = [rng.uniform(-0.3, 0.3, (64, 3)).astype(np.float32) for _ in range(16)]
+v.reset()
+for _ in range(40):
+    for a in acts:
+        v.step(a)
+best = 0.0
+for _ in range(5):
+    t0 = time.perf_counter()
+    for _ in range(20):
+        for a in acts:
+            v.step(a)
+    best = max(best, 20 * 16 * 64 / (time.perf_counter() - t0))
 print(f"{best:.0f}")
 """,
     "reset": r"""

@@ -107,11 +107,10 @@ class BatchedVecEnv(VecEnv):
         terminated = np.asarray(terminated, dtype=bool)
         truncated = np.asarray(truncated, dtype=bool)
         dones = terminated | truncated
-        infos: list[dict[str, Any]] = [{"TimeLimit.truncated": False} for _ in range(self.num_envs)]
-        cut = truncated & ~terminated
-        if cut.any():
-            for k in np.flatnonzero(cut).tolist():
-                infos[k]["TimeLimit.truncated"] = True
+        # one dict per sub-env, as DummyVecEnv's (a list of literals: the cheapest build)
+        infos: list[dict[str, Any]] = [
+            {"TimeLimit.truncated": c} for c in (truncated & ~terminated).tolist()
+        ]
         if self.monitor:
             # Monitor sums the float rewards in episode order; so does this, row by row
             self._ep_return += reward
@@ -120,11 +119,13 @@ class BatchedVecEnv(VecEnv):
             rows = np.flatnonzero(dones)
             now = time.time()
             for k in rows.tolist():
-                infos[k]["terminal_observation"] = obs[k].copy()
+                info = infos[k]
+                info["terminal_observation"] = obs[k].copy()
+                self.reset_infos[k] = {}
                 if self.monitor:
                     ep_r = float(self._ep_return[k])
                     ep_l = int(self._ep_len[k])
-                    infos[k]["episode"] = {
+                    info["episode"] = {
                         "r": round(ep_r, 6),
                         "l": ep_l,
                         "t": round(now - self._t_start[k], 6),
@@ -136,8 +137,6 @@ class BatchedVecEnv(VecEnv):
             self._ep_return[rows] = 0.0
             self._ep_len[rows] = 0
             self._t_start[rows] = now
-            for k in rows.tolist():
-                self.reset_infos[k] = {}
         return obs, reward.astype(np.float32), dones, infos
 
     def close(self) -> None:

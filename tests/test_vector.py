@@ -8,7 +8,7 @@ import pytest
 from gymnasium.vector import AutoresetMode
 
 import spaceplane_env.envs  # noqa: F401
-from spaceplane_env.dynamics.layout import N_AUX
+from spaceplane_env.dynamics.layout import N_AUX, N_RIGID
 from spaceplane_env.envs import ENV_ID, TVCAttitudeVectorEnv
 from spaceplane_env.faults import parse_scenario
 from spaceplane_env.wrappers import FaultScenario, RandomFault
@@ -75,12 +75,30 @@ def small_parallel(monkeypatch):
     monkeypatch.setattr(drivers, "PARALLEL_MIN_BATCH", 16)
 
 
-def test_vector_equals_single_envs_with_random_suite_parallel_kernel(small_parallel):
-    n = 17  # the parallel driver runs (small_parallel)
+@pytest.fixture(params=["rows", "plant"])
+def parallel_path(request, monkeypatch):
+    """Batches of 16 and more step on threads, by the path named (``_vehicle.step_path``):
+    the whole env step split between Python workers, or the env's passes around the plant's
+    GIL-free threaded batch step."""
+    from spaceplane_env.dynamics import drivers
+    from spaceplane_env.envs import _vehicle
+
+    monkeypatch.setattr(drivers, "PARALLEL_MIN_BATCH", 16)
+    if request.param == "plant":
+        if drivers.native_driver() is None:
+            pytest.skip("the plant's GIL-free workers do not run on this platform")
+        monkeypatch.setattr(_vehicle, "PLANT_PATH_MIN_ROWS", 16)
+    else:
+        monkeypatch.setattr(_vehicle, "ROWS_PATH_MIN_ROWS", 16)
+    return request.param
+
+
+def test_vector_equals_single_envs_with_random_suite_parallel_kernel(parallel_path):
+    n = 17  # a parallel path runs (parallel_path)
     vec = TVCAttitudeVectorEnv(
         n, mach=[8.0, 16.0], faults="training", task="random", max_episode_steps=10
     )
-    assert vec.fleet.parallel
+    assert vec.fleet.step_path == parallel_path
     singles = [
         RandomFault(
             gym.make(ENV_ID, mach=[8.0, 16.0], task="random", max_episode_steps=10), "training"
@@ -157,10 +175,10 @@ def test_env_batch_driver_equals_the_plant_kernel():
     "action_mode, sensor_faults",
     [("moment_fractions", False), ("gimbal", False), ("moment_fractions", True)],
 )
-def test_parallel_step_equals_single_envs(action_mode, sensor_faults, small_parallel):
-    """Large batches take the one-pass parallel step (K.step_rows); every sub-env still equals
-    its single env (which takes the separate calls) bit for bit, traces included, with sensor
-    noise (drawn from the same generators), delay and bias too."""
+def test_parallel_step_equals_single_envs(action_mode, sensor_faults, parallel_path):
+    """Large batches step on threads (either path); every sub-env still equals its single env
+    (one serial pass) bit for bit, traces included, with sensor noise (drawn from the same
+    generators), delay and bias too."""
     n = 20
     scen = [
         [],
@@ -181,7 +199,7 @@ def test_parallel_step_equals_single_envs(action_mode, sensor_faults, small_para
     scenarios = [scen[i % len(scen)] for i in range(n)]
     kw = dict(action_mode=action_mode, task="random", max_episode_steps=9, record_trace=True)
     vec = TVCAttitudeVectorEnv(n, mach=[6.0, 18.0], faults=scenarios, **kw)
-    assert vec.fleet.parallel
+    assert vec.fleet.step_path == parallel_path
     singles = [
         FaultScenario(gym.make(ENV_ID, mach=[6.0, 18.0], **kw), scenarios[i]) for i in range(n)
     ]
@@ -205,13 +223,30 @@ def test_parallel_step_with_slosh_equals_single_envs():
     assert n_ends >= n
 
 
-def test_small_rigid_batches_run_serially():
-    """Below the plant's threshold the separate serial calls are faster than waking a worker."""
+def test_batch_sizes_take_their_step_paths():
+    """Small batches step in one serial pass (waking a worker costs more than it saves); mid
+    batches of rigid vehicles or lockstep slosh take the plant's GIL-free threads where they
+    run; large batches split the whole env step between Python workers, and so do slosh
+    vehicles stepped one by one (the plant's batch step would group them)."""
     from spaceplane_env.dynamics import drivers
-    from spaceplane_env.dynamics.drivers import PARALLEL_MIN_BATCH
+    from spaceplane_env.envs._vehicle import (
+        PLANT_PATH_MIN_ROWS,
+        ROWS_PATH_MIN_ROWS,
+        step_path,
+    )
 
-    assert not TVCAttitudeVectorEnv(PARALLEL_MIN_BATCH - 1).fleet.parallel
-    vec = TVCAttitudeVectorEnv(PARALLEL_MIN_BATCH)
+    slosh_nx = N_RIGID + 2 * 3  # any state count above the rigid one
+    for nx, lockstep in ((N_RIGID, False), (slosh_nx, True)):
+        assert step_path(PLANT_PATH_MIN_ROWS - 1, nx, lockstep) == "serial"
+        assert step_path(ROWS_PATH_MIN_ROWS, nx, lockstep) == "rows"
+        if drivers.native_driver() is not None:
+            assert step_path(PLANT_PATH_MIN_ROWS, nx, lockstep) == "plant"
+            assert step_path(ROWS_PATH_MIN_ROWS - 1, nx, lockstep) == "plant"
+    # slosh vehicles one by one: the Python workers' path from the plant's slosh threshold
+    assert step_path(drivers.PARALLEL_MIN_BATCH_SLOSH - 1, slosh_nx) == "serial"
+    assert step_path(drivers.PARALLEL_MIN_BATCH_SLOSH, slosh_nx) == "rows"
+    assert TVCAttitudeVectorEnv(PLANT_PATH_MIN_ROWS - 1).fleet.step_path == "serial"
+    vec = TVCAttitudeVectorEnv(ROWS_PATH_MIN_ROWS)
     assert vec.fleet.parallel and vec.fleet.step_fn is drivers.step_batch_threads
 
 
@@ -294,6 +329,22 @@ def test_slosh_lockstep_equals_the_row_by_row_step_to_round_off(n, extra):
     assert worst < 1e-9
 
 
+def test_slosh_lockstep_paths_agree_bit_for_bit(monkeypatch):
+    """70 lockstep slosh rows through the plant's GIL-free threads and through the Python
+    workers' split of the whole env step: the same numbers bit for bit."""
+    from spaceplane_env.dynamics import drivers
+    from spaceplane_env.envs import _vehicle
+
+    if drivers.native_driver() is None:
+        pytest.skip("the plant's GIL-free workers do not run on this platform")
+    plant, _ = _run_lockstep_pair(70, 12, seed=11)
+    monkeypatch.setattr(_vehicle, "ROWS_PATH_MIN_ROWS", 64)
+    rows, _ = _run_lockstep_pair(70, 12, seed=11)
+    assert (plant.fleet.step_path, rows.fleet.step_path) == ("plant", "rows")
+    assert np.array_equal(plant.fleet.X, rows.fleet.X)
+    assert np.array_equal(plant.fleet.obs, rows.fleet.obs)
+
+
 def test_slosh_lockstep_rows_do_not_depend_on_the_batch():
     """A row's lockstep result depends on its own inputs only: the first 5 rows of a batch of
     70 (two threads) equal a batch of 5 bit for bit."""
@@ -331,3 +382,32 @@ def test_traces_longer_than_the_first_buffer_grow_and_keep_their_rows():
     assert tr.shape[0] == n_steps + 1 and single.unwrapped.fleet.tbuf.shape[1] >= n_steps + 1
     assert np.array_equal(tr[: early.shape[0]], early)
     assert np.array_equal(tr, vec.fleet.trace_columns(0))
+
+
+def test_the_callers_share_of_the_plant_rows_leaves_it_time_for_its_post_pass():
+    """On the plant path the calling thread steps fewer plant rows than each worker: it also
+    runs the post-plant pass of its rows while they step theirs."""
+    from spaceplane_env.dynamics import drivers
+
+    if drivers.native_driver() is None:
+        pytest.skip("the plant's GIL-free workers do not run on this platform")
+    from spaceplane_env.envs._threads import POST_TO_PLANT, caller_rows
+
+    for n in (32, 64, 100, 191):
+        for k in (2, 3, 4):
+            b = caller_rows(n, k)
+            assert 0 < b <= (n - b) / (k - 1)
+            # the most rows whose plant and post-plant pass take no longer than a worker's plant
+            assert b * (1.0 + POST_TO_PLANT) <= (n - b) / (k - 1)
+            assert (b + 1) * (1.0 + POST_TO_PLANT) > (n - b - 1) / (k - 1)
+
+
+def test_a_step_path_is_checked_when_chosen():
+    vec = TVCAttitudeVectorEnv(4, mach=15.0, slosh=True)
+    with pytest.raises(ValueError, match=r"path must be one of \('serial', 'rows', 'plant'\)"):
+        vec.fleet.use_step_path("fast")
+    # slosh row by row: the plant's batch step would put the rows in lockstep groups
+    with pytest.raises(ValueError, match="path 'plant' needs"):
+        vec.fleet.use_step_path("plant")
+    vec.fleet.use_step_path("rows")
+    assert vec.fleet.parallel

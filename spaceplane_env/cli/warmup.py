@@ -35,16 +35,18 @@ def _env_step(**kwargs) -> None:
     env.close()
 
 
-def _vector_step(**kwargs) -> None:
+def _vector_step(num_envs: int = 2, v1: bool = False, **kwargs) -> None:
+    """A step of the vector env (``v1``: TVCAttitude-v1's) of ``num_envs`` (from
+    ``PLANT_PATH_MIN_ROWS`` on: the plant path, where it runs; ``envs/_vehicle.step_path``)."""
     import gymnasium as gym
     import numpy as np
 
     import spaceplane_env  # noqa: F401
-    from spaceplane_env.envs import ENV_ID
+    from spaceplane_env.envs import ENV_ID, ENV_ID_V1
 
-    vec = gym.make_vec(ENV_ID, num_envs=2, **kwargs)
+    vec = gym.make_vec(ENV_ID_V1 if v1 else ENV_ID, num_envs=num_envs, **kwargs)
     vec.reset(seed=0)
-    vec.step(np.zeros((2, 3), dtype=np.float32))
+    vec.step(np.zeros(vec.action_space.shape, dtype=np.float32))
     vec.close()
 
 
@@ -88,6 +90,13 @@ def _v1_step() -> None:
 STEPS = (
     ("plant, trim and the env step (rigid)", _env_step, {}, "rigid", None),
     ("the vector env step (rigid)", _vector_step, {}, "rigid", None),
+    (
+        "the vector env step on the plant's threads (rigid, 32 sub-envs)",
+        _vector_step,
+        {"num_envs": 32},
+        "rigid",
+        None,
+    ),
     ("the env step with slosh", _env_step, {"slosh": True}, "rigid", "slosh"),
     (
         "the vector env's lockstep slosh step",
@@ -104,6 +113,20 @@ STEPS = (
         "all",
     ),
     ("TVCAttitude-v1's step under indi-ft", _v1_step, {}, "rigid", "all"),
+    (
+        "TVCAttitude-v1's vector env step on the plant's threads (32 sub-envs)",
+        _vector_step,
+        {"num_envs": 32, "v1": True},
+        "rigid",
+        "all",
+    ),
+    (
+        "the vector env's lockstep slosh step on the plant's threads (32 sub-envs)",
+        _vector_step,
+        {"num_envs": 32, "slosh": True, "slosh_lockstep": True},
+        "lockstep",
+        "slosh",
+    ),
 )
 
 

@@ -42,7 +42,14 @@ from . import batch
 from ._sync import C_DONE, C_ERR, C_JOB0, C_JOB1, N_CTRL, SEQ_EXIT, available
 from .layout import N_CONTROL
 
-__all__ = ["NativeRows", "available", "step_batch_native"]
+__all__ = [
+    "NativeRows",
+    "available",
+    "publish_plant",
+    "run_with_workers",
+    "step_batch_native",
+    "wait_workers",
+]
 
 # The job's slots of a control row (the signalling slots are _sync's).
 C_KIND = C_JOB0
@@ -141,12 +148,14 @@ def _post(CC, i, kind, n, seq, sysc):
 
 
 @njit(cache=True, nogil=True)
-def _run_all(CC, seq, X, U, P, AT, MT, IDX, has_idx, XO, AUX, sysc):
-    """One batch step over the rows of X: worker i (row i of CC) gets range i + 1 of
-    ``CC.shape[0] + 1`` contiguous ranges, this thread range 0. Returns whether any range
-    raised (the caller reruns the batch serially)."""
+def publish_plant(CC, seq, X, U, P, AT, MT, IDX, has_idx, XO, AUX, b_split, sysc):
+    """Hand rows ``b_split <= b < n`` of a plant batch step to the workers of ``CC`` as job
+    ``seq`` (contiguous ranges, one per worker); the caller steps rows ``[0, b_split)``
+    itself, may do other work on its own rows, and then calls :func:`wait_workers` before it
+    reads the workers' rows. The arrays must stay alive until then."""
     n = X.shape[0]
-    for i in range(CC.shape[0]):
+    nw = CC.shape[0]
+    for i in range(nw):
         C = CC[i]
         C[C_X] = X.ctypes.data
         C[C_U] = U.ctypes.data
@@ -163,8 +172,26 @@ def _run_all(CC, seq, X, U, P, AT, MT, IDX, has_idx, XO, AUX, sysc):
         C[C_NMTR] = MT.shape[0]
         C[C_NMT] = MT.shape[1]
         C[C_NAUX] = AUX.shape[1]
-        _post(CC, i, JOB_PLANT, n, seq, sysc)
-    b1 = n // (CC.shape[0] + 1)
+        C[C_KIND] = JOB_PLANT
+        C[C_NB] = n
+        C[C_B0] = b_split + (n - b_split) * i // nw
+        C[C_B1] = b_split + (n - b_split) * (i + 1) // nw
+        S.post(C, seq, sysc)
+
+
+@njit(cache=True, nogil=True)
+def wait_workers(CC, seq, sysc):
+    """Wait until every worker of ``CC`` has finished job ``seq``; whether any raised."""
+    return S.wait_all(CC, seq, sysc)
+
+
+@njit(cache=True, nogil=True)
+def _run_all(CC, seq, X, U, P, AT, MT, IDX, has_idx, XO, AUX, sysc):
+    """One batch step over the rows of X: the first of ``CC.shape[0] + 1`` contiguous ranges
+    on this thread, the others on the workers. Returns whether any range raised (the caller
+    reruns the batch serially)."""
+    b1 = X.shape[0] // (CC.shape[0] + 1)
+    publish_plant(CC, seq, X, U, P, AT, MT, IDX, has_idx, XO, AUX, b1, sysc)
     bad = False
     try:
         if has_idx:
@@ -173,7 +200,7 @@ def _run_all(CC, seq, X, U, P, AT, MT, IDX, has_idx, XO, AUX, sysc):
             batch._run_chunk(X, U, P, AT, MT, None, XO, AUX, np.int64(0), b1)
     except Exception:
         bad = True
-    return S.wait_all(CC, seq, sysc) or bad
+    return wait_workers(CC, seq, sysc) or bad
 
 
 @njit(cache=True, nogil=True)
@@ -258,6 +285,15 @@ class NativeRows:
             # raises the worker's (or this thread's) error with its message
             batch.step_batch_indexed_serial(X, U, P, AT, MT, MT_index, XO, AUX)
 
+    def run(self, fn, k: int, *args):
+        """``fn(CC, seq, sysc, *args)``, a compiled function that publishes job ``seq`` to the
+        control rows ``CC`` of ``k - 1`` workers (:func:`publish_plant`) and waits for them
+        (:func:`wait_workers`) itself; one caller at a time. Returns what ``fn`` returns."""
+        with self._lock:
+            CC = self._ready(k)
+            self._seq += 1
+            return fn(CC, self._seq, S.syscall, *args)
+
     def run_test(self, out: np.ndarray, bad_row: int, k: int) -> None:
         """The test job over k threads: ``out[r] = r``, ValueError("bad row") at ``bad_row``."""
         with self._lock:
@@ -271,6 +307,12 @@ class NativeRows:
 _NO_INDEX = np.zeros(1, np.int64)
 _RUNNER = NativeRows()
 atexit.register(_RUNNER._stop)
+
+
+def run_with_workers(fn, k: int, *args):
+    """:meth:`NativeRows.run` on the process's shared workers (``k`` threads in all, the
+    caller's included; k >= 2)."""
+    return _RUNNER.run(fn, k, *args)
 
 
 def step_batch_native(X, U, P, AT, MT, MT_index, XO, AUX, k: int) -> None:

@@ -411,12 +411,64 @@ def _finish_row(k, plant, actions, clock, readings, config, trace):
 
 
 @njit(cache=True)
-def finish_step(active, plant, actions, clock, readings, config, trace):
-    """Observations, rewards, loss-of-control flags and trace rows of the active rows (the
-    bundles of :func:`step_rows`)."""
-    for k in range(active.shape[0]):
-        if active[k]:
-            _finish_row(k, plant, actions, clock, readings, config, trace)
+def observe_reset_rows(rows, plant, actions, clock, readings, config):
+    """Observations of freshly reset vehicles ``rows``: exact sensors, zero angular
+    acceleration, no reward, control not lost (the bundles of :func:`step_rows`)."""
+    x, u, _, _, _, _, _, aux = plant
+    _, ac, action, _ = actions
+    cmd = clock[5]  # ClockRows.cmd
+    rates_meas, acc_meas, flight, obs, reward, lost = readings
+    rc, lo, hi = config
+    for k in rows:
+        for i in range(3):
+            aux[k, A_OMEGA_DOT + i] = 0.0
+            rates_meas[k, i] = x[k, X_P + i]
+            acc_meas[k, i] = 0.0
+        _observe_row(
+            k,
+            x,
+            aux,
+            cmd,
+            rates_meas,
+            acc_meas,
+            flight,
+            u,
+            action,
+            ac,
+            rc,
+            lo,
+            hi,
+            obs,
+            reward,
+            lost,
+        )
+        reward[k] = 0.0
+        lost[k] = False
+
+
+@njit(cache=True)
+def reset_state_rows(rows, x0, x, xo, u_trim, u, aux, steps, action, eta, episode, cut_step, tail):
+    """The state of freshly reset vehicles ``rows``: the design point's initial state and trim
+    command, no plant outputs, step 0, zero action and deflection command, the next episode,
+    every engine on at full thrust. One compiled pass: a dozen row assignments from Python
+    cost several times the rest of an autoreset."""
+    for k in rows:
+        for i in range(x.shape[1]):
+            x[k, i] = x0[k, i]
+            xo[k, i] = x0[k, i]
+        for i in range(u.shape[1]):
+            u[k, i] = u_trim[k, i]
+        for i in range(aux.shape[1]):
+            aux[k, i] = 0.0
+        steps[k] = 0
+        for i in range(action.shape[1]):
+            action[k, i] = 0.0
+        for i in range(eta.shape[1]):
+            eta[k, i] = 0.0
+        episode[k] += 1
+        for i in range(cut_step.shape[1]):
+            cut_step[k, i] = -1
+            tail[k, i] = 1.0
 
 
 @njit(cache=True)
@@ -543,19 +595,44 @@ def step_rows(
         for k in range(b0, b1):
             _pre_row(k, a_in, active, actions, u)
         run_lanes(x, u, p, at, mt, mt_index, xo, aux, b0, b1)
-    corrupt = faults[0]  # SensorFaultRows.corrupt
     for k in range(b0, b1):
         if lockstep is None:
             _pre_row(k, a_in, active, actions, u)
             advance_row(x, u, p, at, mt, mt_index[k], xo, aux, k, K, H, D, W)
-        _post_row(k, active, plant, clock, readings)
-        if sensors is not None:
-            sense_row(k, active[k], x, p, aux, readings[1], readings[3], sensors)
-        if corrupt:
-            _corrupt_row(k, active[k], clock[0], faults, readings)  # clock[0]: ClockRows.steps
-        if active[k]:
-            _finish_row(k, plant, actions, clock, readings, config, trace)
+        _after_plant_row(k, active, plant, actions, clock, readings, config, trace, faults, sensors)
     return keep_alive(WS)
+
+
+@njit(cache=True, inline="always")
+def _after_plant_row(k, active, plant, actions, clock, readings, config, trace, faults, sensors):
+    """Row ``k`` after its plant step: new state, clock and exact sensors, the v1 sensors, the
+    sensor faults, then observation, reward and trace row."""
+    x, _, p, _, _, _, _, aux = plant
+    _post_row(k, active, plant, clock, readings)
+    if sensors is not None:
+        sense_row(k, active[k], x, p, aux, readings[1], readings[3], sensors)
+    if faults[0]:  # SensorFaultRows.corrupt
+        _corrupt_row(k, active[k], clock[0], faults, readings)  # clock[0]: ClockRows.steps
+    if active[k]:
+        _finish_row(k, plant, actions, clock, readings, config, trace)
+
+
+@njit(cache=True, nogil=True)
+def pre_rows(a_in, active, actions, u, b0, b1):
+    """:func:`step_rows` up to the plant step, for rows b0 <= k < b1: the clipped actions and
+    the plant commands ``u``. With :func:`post_rows` it splits the env step around a plant
+    batch step that runs elsewhere (the plant's GIL-free threads,
+    :func:`spaceplane_env.dynamics.drivers.step_batch_threads`); the three give the same
+    numbers as :func:`step_rows` bit for bit, because every row's arithmetic is the same."""
+    for k in range(b0, b1):
+        _pre_row(k, a_in, active, actions, u)
+
+
+@njit(cache=True, nogil=True)
+def post_rows(active, plant, actions, clock, readings, config, trace, faults, sensors, b0, b1):
+    """:func:`step_rows` after the plant step (see :func:`pre_rows`), for rows b0 <= k < b1."""
+    for k in range(b0, b1):
+        _after_plant_row(k, active, plant, actions, clock, readings, config, trace, faults, sensors)
 
 
 @njit(cache=True)

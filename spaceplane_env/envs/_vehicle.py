@@ -140,3 +140,51 @@ def step_function(n: int, n_x: int = L.N_RIGID, lockstep: bool = False):
     if n >= drivers.parallel_min_batch(n_x, lockstep=lockstep):
         return drivers.step_batch_threads
     return batch.step_batch_indexed_serial
+
+
+#: How the env steps its rows (:func:`step_path`).
+PATH_SERIAL, PATH_ROWS, PATH_PLANT = "serial", "rows", "plant"
+STEP_PATHS = (PATH_SERIAL, PATH_ROWS, PATH_PLANT)
+#: The env's crossovers between its three paths, rigid or slosh in lockstep, where the plant's
+#: GIL-free workers run (measured side by side with ``benchmarks/bench_train.py``'s stepping
+#: table): below ``PLANT_PATH_MIN_ROWS`` a worker woken between the env's Python parts costs
+#: more than its half of the plant saves; from ``ROWS_PATH_MIN_ROWS`` on the serial passes
+#: before and after the plant cost more than the Python workers' hand-over, which split them
+#: too.
+PLANT_PATH_MIN_ROWS = 32
+ROWS_PATH_MIN_ROWS = 192
+
+
+def step_path(n: int, n_x: int = L.N_RIGID, lockstep: bool = False) -> str:
+    """How the env steps ``n`` rows with ``n_x`` states (``lockstep``: slosh in the plant's
+    lockstep groups):
+
+    - ``"plant"``: the env's bookkeeping before and after the plant in two serial compiled
+      passes (``_kernels.pre_rows``, ``post_rows``) around the plant's own threaded batch step,
+      whose workers never take the GIL (:mod:`spaceplane_env.dynamics.native_rows`). Only where
+      those workers run, and only where the plant's batch step does each row's arithmetic as
+      the env's row by row does (rigid vehicles, or slosh in lockstep groups: the plant's
+      batch step puts every slosh batch in lockstep groups); for ``PLANT_PATH_MIN_ROWS <= n <
+      ROWS_PATH_MIN_ROWS``.
+    - ``"rows"``: the whole env step (``_kernels.step_rows``) split by rows between Python
+      worker threads (:mod:`spaceplane_env.dynamics.threads`), from the plant's threshold for
+      Python workers on (and from ``ROWS_PATH_MIN_ROWS`` where the plant path runs).
+    - ``"serial"``: one compiled pass over all rows.
+
+    All three give the same numbers bit for bit (the rows are independent)."""
+    from spaceplane_env.dynamics import drivers
+
+    if plant_path_runs(n_x, lockstep) and PLANT_PATH_MIN_ROWS <= n < ROWS_PATH_MIN_ROWS:
+        return PATH_PLANT
+    if n >= drivers.parallel_min_batch(n_x, lockstep=lockstep):
+        return PATH_ROWS
+    return PATH_SERIAL
+
+
+def plant_path_runs(n_x: int, lockstep: bool) -> bool:
+    """Whether the plant path can step rows of ``n_x`` states: the plant's GIL-free workers
+    run here, and its batch step does each row's arithmetic as the env's pass does (rigid
+    vehicles, or slosh in lockstep groups)."""
+    from spaceplane_env.dynamics import drivers
+
+    return (n_x == L.N_RIGID or lockstep) and drivers.native_driver() is not None

@@ -15,17 +15,28 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+import numba
 import numpy as np
 import yaml
 
 from spaceplane_env.allocation import ActuatorFaults, make_allocator, plan_shutdowns
-from spaceplane_env.dynamics import drivers
+from spaceplane_env.dynamics import batch
 from spaceplane_env.dynamics import layout as L
 from spaceplane_env.dynamics.threads import run_rows
 from spaceplane_env.envs import _kernels as K
 from spaceplane_env.envs import _sensors as S
 from spaceplane_env.envs import layout as EL
-from spaceplane_env.envs._vehicle import VehicleRows, build_vehicle, step_function
+from spaceplane_env.envs._vehicle import (
+    PATH_PLANT,
+    PATH_ROWS,
+    PATH_SERIAL,
+    STEP_PATHS,
+    VehicleRows,
+    build_vehicle,
+    plant_path_runs,
+    step_function,
+    step_path,
+)
 from spaceplane_env.envs.fault_interface import FaultInterface
 from spaceplane_env.faults import FaultSpec, check_engine, parse_fault
 from spaceplane_env.mission import MACH_MAX, MACH_MIN
@@ -404,8 +415,8 @@ class Fleet:
         # the compiled step's switches, None or True (numba prunes a None branch: K.step_rows)
         self._switches = (True if self.lockstep else None, None if nx == L.N_RIGID else True)
         self.step_fn = step_function(n, nx, self.lockstep)
-        # large batches split the compiled step between threads (dynamics/threads.py)
-        self.parallel = self.step_fn is drivers.step_batch_threads
+        # larger batches step on threads (_vehicle.step_path)
+        self.use_step_path(step_path(n, nx, self.lockstep))
         self._noise_z = np.zeros((n, 2, 3))
         self._no_history = np.zeros((1, 1, 2, 3))
         # the sensor-fault bundle of a step without sensor faults, built once (the compiled step
@@ -604,25 +615,27 @@ class Fleet:
                 self._alloc[k].reset()
             self.events[k] = []
             self.shut_down[k] = []
-        # one row (an autoreset's usual case) by basic indexing: a fancy index costs several
-        # times more per assignment, and a reset is a dozen of them
-        idx = int(rows[0]) if rows.size == 1 else rows
-        self.X[idx] = self.X0[idx]
-        self.XO[idx] = self.X0[idx]
-        self.U[idx] = self.u_trim[idx]
-        self.AUX[idx] = 0.0
-        self.steps[idx] = 0
-        self.action[idx] = 0.0
-        self.eta[idx] = 0.0
-        self.episode[idx] += 1
-        self.fi.clear(idx)
+        K.reset_state_rows(
+            rows,
+            self.X0,
+            self.X,
+            self.XO,
+            self.u_trim,
+            self.U,
+            self.AUX,
+            self.steps,
+            self.action,
+            self.eta,
+            self.episode,
+            self.cut_step,
+            self.tail,
+        )
+        self.fi.clear(rows)
         if self.history is not None:
-            self.history[idx] = 0.0
-        self.cut_step[idx] = -1
-        self.tail[idx] = 1.0
+            self.history[rows] = 0.0
         if self._sensors is not None:
-            S.reset_rows(np.atleast_1d(rows), self.X, self._sensors)
-        self._observe_reset(idx)
+            S.reset_rows(rows, self.X, self._sensors)
+        self._observe_reset(rows)
 
     def _schedule(self, k: int, rng: np.random.Generator) -> None:
         ref = np.array([self.alpha_ref[k], 0.0, 0.0])
@@ -648,20 +661,14 @@ class Fleet:
         self.cmd[k] = self.cmd_vals[k, 0]
 
     def _observe_reset(self, rows) -> None:
-        """Observations of freshly reset vehicles ``rows`` (an int array, or one int: exact
-        sensors, zero angular acceleration, no reward); the trace's first row when recording."""
-        mask = np.zeros(self.n, dtype=bool)
-        mask[rows] = True
-        self.AUX[rows, L.A_OMEGA_DOT : L.A_OMEGA_DOT + 3] = 0.0
-        self.rates_meas[rows] = self.X[rows, L.X_P : L.X_P + 3]
-        self.acc_meas[rows] = 0.0
+        """Observations of freshly reset vehicles ``rows`` (an int array: exact sensors, zero
+        angular acceleration, no reward); the trace's first row when recording."""
         if self._sensors is not None:
-            S.observe_reset_rows(np.atleast_1d(rows), self.obs, self._sensors)
-        self._finish(mask, False)
-        self.reward[rows] = 0.0
-        self.lost[rows] = False
+            # the v1 columns first: the observation's clipping below covers them
+            S.observe_reset_rows(rows, self.obs, self._sensors)
+        K.observe_reset_rows(rows, *self._bundles())
         if self.record_trace:
-            for k in np.atleast_1d(rows).tolist():
+            for k in rows.tolist():
                 K.record_row(
                     k,
                     0,
@@ -832,6 +839,25 @@ class Fleet:
             self.reward[idle] = 0.0
             self.lost[idle] = False
 
+    def use_step_path(self, path: str) -> None:
+        """Step the rows by ``path`` from now on: ``"serial"``, ``"rows"`` or ``"plant"``
+        (``envs._vehicle.step_path`` chooses one by the batch size; all give the same numbers,
+        so benchmarks may compare them at any size)."""
+        if path not in STEP_PATHS:
+            raise ValueError(f"path must be one of {STEP_PATHS}, got {path!r}")
+        if path == PATH_PLANT:
+            if not plant_path_runs(self.nx, self.lockstep):
+                raise ValueError(
+                    "path 'plant' needs the plant's GIL-free workers (Linux x86-64) and rigid "
+                    "vehicles or slosh_lockstep"
+                )
+            # imported only where those workers run
+            from spaceplane_env.envs import _threads
+
+            self._threads = _threads
+        self.step_path = path
+        self.parallel = path != PATH_SERIAL
+
     def _step_rows(self, a: np.ndarray, act: np.ndarray) -> None:
         # one compiled pass over the rows (K.step_rows), split between threads in large batches
         fi = self.fi
@@ -863,24 +889,21 @@ class Fleet:
             )
         else:
             faults = self._no_sensor_faults
-        args = (
-            a,
-            act,
-            *self._bundles(),
-            (self.record_trace, self.tbuf),
-            faults,
-            *self._switches,
-            self._sensors,
-        )
-        if self.parallel:
+        bundles = self._bundles()
+        trace = (self.record_trace, self.tbuf)
+        if self.step_path == PATH_PLANT:
+            k = min(numba.get_num_threads(), self.n)
+            if k >= 2:
+                # the plant's GIL-free workers step part of the plant (envs/_threads.py)
+                if self._threads.step_on_workers(k, a, act, bundles, trace, faults, self._sensors):
+                    # a plant range raised: the serial plant step raises it with its message
+                    batch.step_batch_indexed_serial(*bundles[0])
+                return
+        args = (a, act, *bundles, trace, faults, *self._switches, self._sensors)
+        if self.step_path == PATH_ROWS:
             run_rows(K.step_rows, self.n, *args)
         else:
             K.step_rows(*args, 0, self.n)
-
-    def _finish(self, active: np.ndarray, record: bool) -> None:
-        """Observations, rewards and loss-of-control flags of the ``active`` rows (compiled);
-        with ``record``, their trace rows."""
-        K.finish_step(active, *self._bundles(), (record, self.tbuf))
 
     def _bundles(self) -> tuple:
         """The compiled step's bundles (:class:`~spaceplane_env.envs._kernels.PlantRows`,

@@ -11,6 +11,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from numba import njit
 
 from spaceplane_env.faults import SENSOR_SIGNALS, FaultSpec, check_engine
 
@@ -66,22 +67,26 @@ class FaultInterface:
     def clear(self, index=None) -> None:
         """Back to the nominal vehicle: vehicle ``index`` (an int or an int array of vehicles),
         all vehicles when None."""
-        idx = slice(None) if index is None else index
-        self.thrust_scale[idx] = 1.0
-        self.fluct_amplitude[idx] = 0.0
-        self.fluct_period_s[idx] = 1.0
-        self.fluct_phase_rad[idx] = 0.0
-        self.stuck[idx] = False
-        self.stuck_rad[idx] = 0.0
-        self.rate_limit_rps[idx] = math.inf
-        self.lag_s[idx] = 0.0
-        self.noise_std[idx] = 0.0
-        self.bias[idx] = 0.0
-        self.delay_steps[idx] = 0
-        for i in range(self.n) if index is None else np.atleast_1d(index).tolist():
+        rows = np.arange(self.n) if index is None else np.atleast_1d(index)
+        _clear_rows(
+            rows,
+            self.thrust_scale,
+            self.fluct_amplitude,
+            self.fluct_period_s,
+            self.fluct_phase_rad,
+            self.stuck,
+            self.stuck_rad,
+            self.rate_limit_rps,
+            self.lag_s,
+            self.noise_std,
+            self.bias,
+            self.delay_steps,
+            self.next_onset_s,
+        )
+        for i in rows.tolist():
             self.active[i] = []
             self.pending[i] = []
-        self.next_onset_s[idx] = math.inf
+        idx = slice(None) if index is None else index
         if self.sensor_corrupt:
             self.sensor_corrupt = bool(
                 self.noise_std.any() or self.bias.any() or self.delay_steps.any()
@@ -241,3 +246,30 @@ class FaultInterface:
         self.delay_steps[i, s] = max(self.delay_steps[i, s], steps)
         self.sensor_corrupt = True
         self._mark(i)
+
+
+@njit(cache=True)
+def _clear_rows(
+    rows, scale, fl_amp, fl_period, fl_phase, stuck, stuck_rad, rate_limit, lag, noise, bias,
+    delay, next_onset,
+):  # fmt: skip
+    """The nominal fault state of vehicles ``rows`` (see :meth:`FaultInterface.clear`), in
+    one compiled pass: an autoreset clears one vehicle, and a dozen row assignments from
+    Python cost more than the rest of its reset."""
+    for k in rows:
+        for i in range(scale.shape[1]):
+            scale[k, i] = 1.0
+            fl_amp[k, i] = 0.0
+            fl_period[k, i] = 1.0
+            fl_phase[k, i] = 0.0
+            stuck[k, i] = False
+            stuck_rad[k, i, 0] = 0.0
+            stuck_rad[k, i, 1] = 0.0
+        rate_limit[k] = math.inf
+        lag[k] = 0.0
+        for j in range(noise.shape[1]):
+            delay[k, j] = 0
+            for i in range(noise.shape[2]):
+                noise[k, j, i] = 0.0
+                bias[k, j, i] = 0.0
+        next_onset[k] = math.inf

@@ -176,16 +176,17 @@ class TVCAttitudeVectorEnv(VectorEnv):
                 raise ValueError(f"seed list must have {n} entries, got {len(seeds)}")
         else:
             raise ValueError(f"seed must be an int, a list of ints (or None) or None, got {seed!r}")
-        if options is not None and not isinstance(options, Mapping):
+        if options is not None and not isinstance(options, dict | Mapping):
             raise ValueError(f"options must be a dict or None, got {options!r}")
         mask = None if options is None else options.get("reset_mask")
         mask = np.ones(n, dtype=bool) if mask is None else np.asarray(mask, dtype=bool)
         if mask.shape != (n,):
             raise ValueError(f"options['reset_mask'] must be a bool array of shape ({n},)")
         rows = np.flatnonzero(mask)
-        for k in rows.tolist():
-            if seeds[k] is not None or not self._has_reset:
-                self._rngs[k] = seeding.np_random(seeds[k])[0]
+        if seed is not None or not self._has_reset:
+            for k in rows.tolist():
+                if seeds[k] is not None or not self._has_reset:
+                    self._rngs[k] = seeding.np_random(seeds[k])[0]
         self._reset_rows(rows)
         self.fleet.rngs = self._rngs
         self._autoreset[mask] = False
