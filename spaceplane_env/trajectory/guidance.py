@@ -1,0 +1,97 @@
+"""Ascent guidance: the angle of attack that flies the design points' Mach-altitude profile.
+
+The nominal attitude profile is Table 2.3's: ``alpha_ref(M)``, zero sideslip and bank
+(:func:`spaceplane_env.mission.design_point`, PCHIP between the design points). Flown open
+loop it does not climb as the design points do (docs/ascent.md: at Mach 20 the vehicle is
+17 km low), so the closed-loop option adds a correction on the altitude error against the
+profile ``h_ref(M)`` and on the climb-rate error:
+
+    alpha = alpha_ref(M) + k_h (h_ref(M) - h) + k_hdot (h_ref'(M) dM/dt - dh/dt)
+
+clipped to ``[alpha_min, alpha_max]``. ``h_ref'(M) dM/dt`` is the climb rate that keeps the
+vehicle on the profile at its current acceleration. The gains place the altitude loop's
+poles near 0.07 rad/s with damping about 0.7 at the vertical acceleration per radian of
+alpha that thrust and lift give (about 23-32 m/s^2/rad over the ascent).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from functools import lru_cache
+
+import numpy as np
+
+from spaceplane_env.mission import MACH_MAX, MACH_MIN
+
+__all__ = ["ProfileGuidance", "reference_profile"]
+
+
+@lru_cache(maxsize=1)
+def reference_profile(dmach: float = 0.01) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """(Mach grid, h_ref [m], dh_ref/dM [m], alpha_ref [rad]) of the design points on a grid of
+    ``dmach``."""
+    from spaceplane_env.mission import design_point
+
+    machs = np.linspace(MACH_MIN, MACH_MAX, int(round((MACH_MAX - MACH_MIN) / dmach)) + 1)
+    dps = [design_point(float(m)) for m in machs]
+    h = np.array([d.altitude_m for d in dps])
+    alpha = np.array([d.alpha_rad for d in dps])
+    dh = np.gradient(h, machs)
+    for a in (machs, h, dh, alpha):
+        a.setflags(write=False)
+    return machs, h, dh, alpha
+
+
+@dataclass(frozen=True)
+class ProfileGuidance:
+    """The commanded angle of attack [rad] along the ascent (see the module docstring).
+
+    Args:
+        closed_loop: correct on the altitude and climb-rate errors (False: Table 2.3's
+            alpha only).
+        k_h_radpm: gain on the altitude error [rad/m].
+        k_hdot_radpmps: gain on the climb-rate error [rad/(m/s)].
+        alpha_min_deg, alpha_max_deg: the command's range [deg] (the aerodynamic database
+            covers 0-45 deg).
+    """
+
+    closed_loop: bool = True
+    k_h_radpm: float = 2.0e-4
+    k_hdot_radpmps: float = 4.0e-3
+    alpha_min_deg: float = 0.0
+    alpha_max_deg: float = 30.0
+
+    def __post_init__(self):
+        if not isinstance(self.closed_loop, bool):
+            raise ValueError(f"closed_loop must be True or False, got {self.closed_loop!r}")
+        for name in ("k_h_radpm", "k_hdot_radpmps"):
+            v = float(getattr(self, name))
+            if not math.isfinite(v) or v < 0.0:
+                raise ValueError(f"{name} must be finite and >= 0, got {v!r}")
+        lo, hi = float(self.alpha_min_deg), float(self.alpha_max_deg)
+        if not (math.isfinite(lo) and math.isfinite(hi) and 0.0 <= lo < hi <= 45.0):
+            raise ValueError(
+                "alpha_min_deg and alpha_max_deg must satisfy 0 <= alpha_min_deg < "
+                f"alpha_max_deg <= 45 (the aerodynamic database's range), got {lo!r}, {hi!r}"
+            )
+
+    def reference(self, mach: float) -> tuple[float, float, float]:
+        """(h_ref [m], dh_ref/dM [m], alpha_ref [rad]) at ``mach`` (clamped to Mach 5-20)."""
+        machs, h, dh, alpha = reference_profile()
+        m = min(max(float(mach), MACH_MIN), MACH_MAX)
+        return (
+            float(np.interp(m, machs, h)),
+            float(np.interp(m, machs, dh)),
+            float(np.interp(m, machs, alpha)),
+        )
+
+    def alpha(self, mach: float, altitude_m: float, climb_mps: float, mach_rate: float) -> float:
+        """The commanded angle of attack [rad] at ``mach``, ``altitude_m`` [m], climb rate
+        ``climb_mps`` [m/s] and ``mach_rate`` dM/dt [1/s]."""
+        h_ref, dh_ref, a_ref = self.reference(mach)
+        a = a_ref
+        if self.closed_loop:
+            a += self.k_h_radpm * (h_ref - altitude_m)
+            a += self.k_hdot_radpmps * (dh_ref * mach_rate - climb_mps)
+        return min(max(a, math.radians(self.alpha_min_deg)), math.radians(self.alpha_max_deg))
