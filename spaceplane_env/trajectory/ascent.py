@@ -139,15 +139,16 @@ def fly_point_mass_ascent(
     t = 0.0
     fs = model.flight_state(y)
     prev_mach = fs.mach
-    mach_rate = 0.0
+    # the Mach rate at which the start's climb is the profile's (the guidance's first step)
+    mach_rate = fs.speed_mps * math.sin(fs.gamma_rad) / guidance.reference(fs.mach)[1]
     next_mach = math.floor(fs.mach) + 1
     records = []
     times, states = [t], [y.copy()]
     end = "time"
-    alpha = guidance.alpha(fs.mach, fs.altitude_m, fs.speed_mps * math.sin(fs.gamma_rad), 0.0)
+    alpha = None
     while t < max_duration_s - 1e-9:
         climb = fs.speed_mps * math.sin(fs.gamma_rad)
-        alpha = guidance.alpha(fs.mach, fs.altitude_m, climb, mach_rate)
+        alpha = guidance.step(alpha, dt_s, fs.mach, fs.altitude_m, climb, mach_rate)
         model.set_inputs(
             alpha_rad=alpha,
             thrust_vac_n=n_eng * t_vac,

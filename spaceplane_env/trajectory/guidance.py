@@ -8,8 +8,11 @@ profile ``h_ref(M)`` and on the climb-rate error:
 
     alpha = alpha_ref(M) + k_h (h_ref(M) - h) + k_hdot (h_ref'(M) dM/dt - dh/dt)
 
-clipped to ``[alpha_min, alpha_max]``. ``h_ref'(M) dM/dt`` is the climb rate that keeps the
-vehicle on the profile at its current acceleration. The gains place the altitude loop's
+clipped to ``[alpha_min, alpha_max]`` and rate-limited to ``alpha_rate_dps`` (:meth:`step`):
+an engine out changes dM/dt, and so the climb rate the profile asks for, at once, and an
+attitude loop follows a command of a few degrees per second, not a jump.
+``h_ref'(M) dM/dt`` is the climb rate that keeps the vehicle on the profile at its current
+acceleration. The gains place the altitude loop's
 poles near 0.07 rad/s with damping about 0.7 at the vertical acceleration per radian of
 alpha that thrust and lift give (about 23-32 m/s^2/rad over the ascent).
 """
@@ -54,6 +57,7 @@ class ProfileGuidance:
         k_hdot_radpmps: gain on the climb-rate error [rad/(m/s)].
         alpha_min_deg, alpha_max_deg: the command's range [deg] (the aerodynamic database
             covers 0-45 deg).
+        alpha_rate_dps: the command's rate limit [deg/s] (:meth:`step`).
     """
 
     closed_loop: bool = True
@@ -61,6 +65,7 @@ class ProfileGuidance:
     k_hdot_radpmps: float = 4.0e-3
     alpha_min_deg: float = 0.0
     alpha_max_deg: float = 30.0
+    alpha_rate_dps: float = 2.0
 
     def __post_init__(self):
         if not isinstance(self.closed_loop, bool):
@@ -69,6 +74,9 @@ class ProfileGuidance:
             v = float(getattr(self, name))
             if not math.isfinite(v) or v < 0.0:
                 raise ValueError(f"{name} must be finite and >= 0, got {v!r}")
+        rate = float(self.alpha_rate_dps)
+        if not math.isfinite(rate) or rate <= 0.0:
+            raise ValueError(f"alpha_rate_dps must be finite and > 0, got {self.alpha_rate_dps!r}")
         lo, hi = float(self.alpha_min_deg), float(self.alpha_max_deg)
         if not (math.isfinite(lo) and math.isfinite(hi) and 0.0 <= lo < hi <= 45.0):
             raise ValueError(
@@ -95,3 +103,20 @@ class ProfileGuidance:
             a += self.k_h_radpm * (h_ref - altitude_m)
             a += self.k_hdot_radpmps * (dh_ref * mach_rate - climb_mps)
         return min(max(a, math.radians(self.alpha_min_deg)), math.radians(self.alpha_max_deg))
+
+    def step(
+        self,
+        previous_rad: float | None,
+        dt_s: float,
+        mach: float,
+        altitude_m: float,
+        climb_mps: float,
+        mach_rate: float,
+    ) -> float:
+        """The next command [rad]: :meth:`alpha`, moved from ``previous_rad`` (None: the
+        first command, not limited) by at most ``alpha_rate_dps * dt_s``."""
+        a = self.alpha(mach, altitude_m, climb_mps, mach_rate)
+        if previous_rad is None:
+            return a
+        d = math.radians(self.alpha_rate_dps) * dt_s
+        return min(max(a, previous_rad - d), previous_rad + d)

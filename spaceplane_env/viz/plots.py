@@ -22,7 +22,7 @@ import numpy as np
 
 from spaceplane_env.trace import N_ENGINES, EpisodeTrace
 
-__all__ = ["plot_metrics_vs_mach", "plot_step_response", "trace_rgb_array"]
+__all__ = ["plot_ascent", "plot_metrics_vs_mach", "plot_step_response", "trace_rgb_array"]
 
 _ENGINE_STYLES = ("-", "--", ":")
 
@@ -245,4 +245,41 @@ def _flatten(row: Mapping[str, Any], prefix: str = "") -> dict[str, Any]:
             out.update(_flatten(v, key + "."))
         else:
             out[key] = v
+    return out
+
+
+def plot_ascent(
+    times_s: np.ndarray,
+    mach: np.ndarray,
+    altitude_m: np.ndarray,
+    downrange_m: np.ndarray,
+    alpha_rad: np.ndarray,
+    alpha_cmd_rad: np.ndarray,
+    path: str | Path,
+    title: str = "",
+) -> Path:
+    """The ascent's figure: altitude against Mach beside Table 2.3's design points, altitude
+    against downrange, and the angle of attack against its command over time; written to
+    ``path`` (PNG)."""
+    from spaceplane_env.mission import DESIGN_MACHS, design_point
+
+    fig = _figure((12, 4))
+    axs = fig.subplots(1, 3)
+    dps = [design_point(float(m)) for m in DESIGN_MACHS]
+    axs[0].plot(mach, np.asarray(altitude_m) / 1e3, label="flown")
+    axs[0].plot(
+        DESIGN_MACHS, [d.altitude_m / 1e3 for d in dps], "o", label="design points (Table 2.3)"
+    )
+    axs[0].set(xlabel="Mach", ylabel="altitude [km]")
+    axs[0].legend()
+    axs[1].plot(np.asarray(downrange_m) / 1e3, np.asarray(altitude_m) / 1e3)
+    axs[1].set(xlabel="downrange [km]", ylabel="altitude [km]")
+    axs[2].plot(times_s, np.degrees(alpha_rad), label="alpha")
+    axs[2].plot(times_s, np.degrees(alpha_cmd_rad), "--", label="command")
+    axs[2].set(xlabel="t [s]", ylabel="angle of attack [deg]")
+    axs[2].legend()
+    if title:
+        fig.suptitle(title)
+    out = Path(path)
+    fig.savefig(out, dpi=100)
     return out

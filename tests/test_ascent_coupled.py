@@ -1,0 +1,72 @@
+"""The coupled ascent (baselines.ascent, ``spaceplane ascent``): a classic controller flies the
+attitude on the rotational plant while the translational equations climb from Mach 5 to 20;
+issue 21's bar (Mach 20 within 5 km of the design points at every integer Mach, within the
+tanks' load, control kept with engine 2 out at 95 s on the roll-capable assignment)."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+import pytest
+
+from baselines.ascent import fly_ascent
+from spaceplane_env.cli import main
+
+
+@pytest.fixture(scope="module")
+def indi_flight():
+    return fly_ascent("indi")
+
+
+def test_indi_flies_the_ascent_to_mach_20(indi_flight):
+    f = indi_flight
+    assert f.end == "mach" and f.success and not f.lost_control
+    assert [r[0] for r in f.records] == [float(m) for m in range(6, 21)]
+    assert f.max_altitude_residual_m < 5000.0
+    assert f.propellant_used_kg < f.propellant_load_kg
+    # the attitude follows the guidance's rate-limited command closely
+    assert f.max_alpha_error_rad < math.radians(3.0)
+    assert np.max(np.abs(f.attitude[:, 1:])) < math.radians(0.5)
+    # the plant's own propellant count and the translational mass agree
+    assert f.states[-1, 6] == pytest.approx(193e3 - f.propellant_used_kg, rel=1e-3)
+
+
+def test_the_coupled_ascent_burns_as_the_point_mass_one(indi_flight):
+    """The attitude flown by INDI instead of exactly: the same trajectory within a few
+    hundred metres and seconds, the same propellant within 1 %."""
+    from spaceplane_env.trajectory.ascent import fly_point_mass_ascent
+
+    ref = fly_point_mass_ascent()
+    assert indi_flight.duration_s == pytest.approx(ref.duration_s, abs=2.0)
+    assert indi_flight.propellant_used_kg == pytest.approx(ref.propellant_used_kg, rel=0.01)
+    for (m, _t, h, _), rec in zip(indi_flight.records, ref.records, strict=True):
+        assert m == rec.mach
+        assert abs(h - rec.altitude_m) < 500.0
+
+
+def test_engine_2_out_at_95_s_keeps_control_on_the_roll_capable_assignment(capsys):
+    code = main(
+        ["ascent", "--controller", "indi", "--allocation", "roll-tvc", "--fault", "out:2@95",
+         "--json"]
+    )  # fmt: skip
+    out = json.loads(capsys.readouterr().out)
+    assert code == 0 and out["success"] and not out["lost_control"]
+    assert out["final_mach"] >= 20.0
+    assert out["faults"] == [{"type": "engine_out", "engine": 2, "onset_s": 95.0}]
+    for key in ("final_altitude_m", "max_altitude_residual_m", "propellant_used_kg", "duration_s"):
+        assert math.isfinite(out[key])
+    # two engines climb slower: later at Mach 20 than the nominal 219 s
+    assert out["duration_s"] > 240.0
+
+
+def test_ascent_inputs_are_checked(capsys):
+    with pytest.raises(ValueError, match="plant faults only"):
+        fly_ascent("indi", faults=["noise:rates:0.01"])
+    with pytest.raises(ValueError, match="controller must be one of"):
+        fly_ascent("pid")
+    with pytest.raises(ValueError, match=r"mach_end must be in \(5, 20\]"):
+        fly_ascent("indi", mach_end=3.0)
+    assert main(["ascent", "--fault", "out:7"]) == 2
+    assert "engine" in capsys.readouterr().err
