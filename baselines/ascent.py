@@ -39,6 +39,9 @@ from baselines.simulate import CONTROLLERS, load_controller_config, make_control
 from spaceplane_env.dynamics.layout import (
     A_OMEGA_DOT,
     A_STATUS,
+    E_FLUCT_AMP,
+    E_FLUCT_OMEGA,
+    E_FLUCT_PHASE,
     E_MDOT,
     E_SCALE,
     E_THRUST,
@@ -52,19 +55,25 @@ from spaceplane_env.dynamics.layout import (
     X_GIMBAL,
     X_P,
     X_SIGMA,
+    X_TIME,
     X_USED_FUEL,
     X_USED_OX,
     engine_slot,
 )
+from spaceplane_env.envs.core import ALLOCATIONS
 from spaceplane_env.faults import PLANT_FAULT_TYPES, apply_to_row, parse_scenario
 from spaceplane_env.metrics import LossOfControlBounds
-from spaceplane_env.trajectory import Earth, TranslationalModel, initial_state
-from spaceplane_env.trajectory.ascent import SEPARATION_MASS_KG, initial_flight_path_angle
+from spaceplane_env.trajectory import Earth, TranslationalModel
+from spaceplane_env.trajectory.ascent import (
+    mach_crossings,
+    nominal_engine,
+    propellant_load,
+    start_mach_rate,
+    start_state,
+)
 from spaceplane_env.trajectory.guidance import ProfileGuidance
 
 __all__ = ["AscentFlight", "fly_ascent"]
-
-ALLOCATIONS = ("thesis", "roll-tvc")
 
 
 @dataclass(frozen=True)
@@ -73,7 +82,8 @@ class AscentFlight:
     m), ``attitude`` (alpha, beta, sigma) [rad], ``alpha_cmd`` [rad], ``gimbal`` (6,) [rad],
     ``mach``, ``altitude_m`` and ``downrange_m`` (along the surface from the start).
     ``records``: (Mach, time [s], altitude [m], the design points' altitude [m]) at each
-    integer Mach passed. ``end``: ``"mach"``, ``"depleted"``, ``"lost"`` or ``"time"``."""
+    integer Mach passed. ``end``: ``"mach"``, ``"depleted"``, ``"lost"`` or ``"time"``;
+    ``propellant_load_kg`` the usable load."""
 
     controller: str
     allocation: str
@@ -106,7 +116,8 @@ class AscentFlight:
     @property
     def success(self) -> bool:
         """Mach 20 reached, control kept, within 5 km of the design points at every integer
-        Mach and within the tanks' load."""
+        Mach and within the tanks' usable load
+        (:class:`~spaceplane_env.trajectory.ascent.PropellantLoad`)."""
         return (
             self.end == "mach"
             and not self.lost_control
@@ -133,9 +144,15 @@ class AscentFlight:
         }
 
 
+def _nearest_point(mach: float) -> int:
+    """The integer-Mach design point the schedule flies at ``mach`` (5-20)."""
+    return int(min(max(round(mach), 5), 20))
+
+
 class _Schedule:
     """The design points of integer Mach: plant (its parameter row and aerodynamic table),
-    nominal model, controller and allocator, built on first use."""
+    nominal model and controller (the flight builds its own allocators), built on first
+    use."""
 
     def __init__(self, controller: str, allocation: str, config: dict):
         from spaceplane_env.dynamics.plant import Plant
@@ -147,13 +164,13 @@ class _Schedule:
         self._points: dict[int, tuple] = {}
 
     def point(self, mach: float) -> tuple:
-        m = int(min(max(round(mach), 5), 20))
+        m = _nearest_point(mach)
         p = self._points.get(m)
         if p is None:
             plant = self._plant_cls.from_config(float(m))
             model = NominalModel(plant, allocation=self.allocation)
             ctrl = make_controller(self.controller, model, self.config)
-            p = (m, plant, model, ctrl, model.make_allocator())
+            p = (m, plant, model, ctrl, None)
             self._points[m] = p
         return p
 
@@ -181,6 +198,46 @@ def _adopt(ctrl, other) -> None:
     ctrl.moment_max_b = other.moment_max_b
 
 
+def _thrust_factors(params: np.ndarray, t_s: float) -> np.ndarray:
+    """Each engine's thrust and mass-flow factor at time ``t_s`` [s] as the plant applies it:
+    the fault's scale times the sine fluctuation."""
+    f = np.empty(3)
+    for e in (1, 2, 3):
+        amp = params[engine_slot(e, E_FLUCT_AMP)]
+        om = params[engine_slot(e, E_FLUCT_OMEGA)]
+        ph = params[engine_slot(e, E_FLUCT_PHASE)]
+        f[e - 1] = params[engine_slot(e, E_SCALE)] * (1.0 + amp * math.sin(om * t_s + ph))
+    return f
+
+
+def _lost(aux: np.ndarray, x: np.ndarray, theta_ref: np.ndarray, loss) -> bool:
+    """Control lost: the plant's state invalid, or the attitude beyond the loss bounds."""
+    if aux[A_STATUS] != STATUS_OK or not np.all(np.isfinite(x)):
+        return True
+    err = x[X_ALPHA : X_ALPHA + 3] - theta_ref
+    return bool(
+        np.any(np.abs(err) > loss.angle_error_rad)
+        or np.any(np.abs(x[X_P : X_P + 3]) > loss.rate_radps)
+    )
+
+
+def _velocity_turn(y0: np.ndarray, y1: np.ndarray, sigma: float, omega: float, dt: float):
+    """How far the air-relative velocity turned over a step (states ``y0`` -> ``y1``) in the
+    inertial frame, towards the lift and towards the right wing [rad]: the first lowers alpha,
+    the second raises beta (the frozen plant holds the velocity's direction fixed)."""
+    c, s = math.cos(omega * dt), math.sin(omega * dt)
+    v1 = y1[3:6]
+    v1 = np.array([c * v1[0] - s * v1[1], s * v1[0] + c * v1[1], v1[2]])
+    v0 = y0[3:6] / np.linalg.norm(y0[3:6])
+    du = v1 / np.linalg.norm(v1) - v0
+    up = y0[:3] / np.linalg.norm(y0[:3])
+    l0 = up - (up @ v0) * v0
+    l0 /= np.linalg.norm(l0)
+    right = np.cross(v0, l0)
+    sg, cg = math.sin(sigma), math.cos(sigma)
+    return float(du @ (cg * l0 + sg * right)), float(du @ (cg * right - sg * l0))
+
+
 def fly_ascent(
     controller: str = "indi",
     allocation: str = "thesis",
@@ -200,62 +257,56 @@ def fly_ascent(
         raise ValueError(f"mach_end must be in (5, 20], got {mach_end!r}")
     if not (math.isfinite(max_duration_s) and 0.0 < max_duration_s <= 1200.0):
         raise ValueError(f"max_duration_s must be in (0, 1200] s, got {max_duration_s!r}")
-    from spaceplane_env.mass.vehicle import VehicleMassModel
-    from spaceplane_env.mission import design_point
-    from spaceplane_env.propulsion.engine import Engine
-    from spaceplane_env.resources import config_path
-
     guidance = guidance or ProfileGuidance()
     earth = earth or Earth()
     specs = parse_scenario(faults)
-    plant_specs = [f for f in specs if f.type in PLANT_FAULT_TYPES]
-    if len(plant_specs) != len(specs):
+    if any(f.type not in PLANT_FAULT_TYPES for f in specs):
         raise ValueError(
             "the ascent takes plant faults only (engine out, stuck nozzle, thrust, fluctuation, "
             f"gimbal dynamics); sensor faults need the env, got {[f.type for f in specs]}"
         )
-    pending = sorted(plant_specs, key=lambda f: f.onset_s)
+    pending = sorted(specs, key=lambda f: f.onset_s)
     applied: list = []
     sched = _schedule(controller, allocation, controller_config)
-    config = sched.config
-    engine = Engine.from_yaml(config_path("engine_fssc12.yaml"))
-    t_vac, mdot, a_exit = float(engine.vacuum_thrust()), float(engine.mass_flow()), engine.exit_area
-    load = float(np.sum(VehicleMassModel.from_yaml(config_path("vehicle_fssc12.yaml")).capacities))
+    eng = nominal_engine()
+    load, _ = propellant_load()
     loss = LossOfControlBounds()
     trans = TranslationalModel(earth=earth)
 
-    m_now, plant, model, _, alloc = sched.point(5.0)
-    ctrl = make_controller(controller, model, config)  # the flying instance
-    ctrl.reset()
-    alloc.reset()
+    m_now, plant, model, _, _ = sched.point(5.0)
+    ctrl = make_controller(controller, model, sched.config)  # the flying instance
+    alloc = model.make_allocator()  # the flight's own (its warm start is the flight's)
     x = np.asarray(plant.trim().x, dtype=float).copy()
-    d5 = design_point(5.0)
-    y = initial_state(
-        earth, d5.altitude_m, d5.velocity_mps, initial_flight_path_angle(), math.pi / 2,
-        mass_kg=SEPARATION_MASS_KG,
-    )  # fmt: skip
+    y = start_state(earth)
     dt = float(plant.control_dt_s)
     fs = trans.flight_state(y)
     omega_dot = np.zeros(3)
-    # the Mach rate at which the start's climb is the profile's (the guidance's first step)
     prev_mach = fs.mach
-    mach_rate = fs.speed_mps * math.sin(fs.gamma_rad) / guidance.reference(fs.mach)[1]
+    mach_rate = start_mach_rate(guidance, fs)
     t = 0.0
     next_mach = math.floor(fs.mach) + 1
     records = []
-    log_t, log_y, log_att, log_cmd, log_g, log_m, log_h = [], [], [], [], [], [], []
+    log: dict[str, list] = {k: [] for k in ("t", "y", "att", "cmd", "g", "mach", "h")}
     end = "time"
-    lost = False
-    scale = np.ones(3)
-    alpha_cmd = 0.0
+    alpha_cmd = None
+
+    def record(alpha_cmd: float) -> None:
+        log["t"].append(t)
+        log["y"].append(y.copy())
+        log["att"].append(x[X_ALPHA : X_ALPHA + 3].copy())
+        log["cmd"].append(alpha_cmd)
+        log["g"].append(x[X_GIMBAL : X_GIMBAL + 6].copy())
+        log["mach"].append(fs.mach)
+        log["h"].append(fs.altitude_m)
+
     while t < max_duration_s - 1e-9:
         # 1. the flight condition into the plant's row (the design point of the nearest Mach)
-        m_sched = int(min(max(round(fs.mach), 5), 20))
-        if m_sched != m_now:
-            m_now, plant, _, point_ctrl, alloc_new = sched.point(fs.mach)
+        if _nearest_point(fs.mach) != m_now:
+            m_now, plant, model, point_ctrl, _ = sched.point(fs.mach)
             _adopt(ctrl, point_ctrl)
-            alloc = alloc_new
-            alloc.reset()  # the schedule's allocators are shared between flights
+            new_alloc = model.make_allocator()
+            new_alloc.continue_from(alloc)
+            alloc = new_alloc
         params = plant.params.copy()
         while pending and pending[0].onset_s <= t + 1e-9:
             applied.append(pending.pop(0))
@@ -266,85 +317,55 @@ def fly_ascent(
         params[P_VEL] = fs.speed_mps
         params[P_PA] = fs.pressure_pa
         for e in (1, 2, 3):
-            params[engine_slot(e, E_THRUST)] = t_vac - fs.pressure_pa * a_exit
-            params[engine_slot(e, E_MDOT)] = mdot
-            scale[e - 1] = params[engine_slot(e, E_SCALE)]
+            params[engine_slot(e, E_THRUST)] = eng.thrust_vac_n - fs.pressure_pa * eng.exit_area_m2
+            params[engine_slot(e, E_MDOT)] = eng.mdot_kgps
         # 2. guidance
         climb = fs.speed_mps * math.sin(fs.gamma_rad)
-        alpha_cmd = guidance.step(
-            alpha_cmd if log_cmd else None, dt, fs.mach, fs.altitude_m, climb, mach_rate
-        )
+        alpha_cmd = guidance.step(alpha_cmd, dt, fs.mach, fs.altitude_m, climb, mach_rate)
         theta_ref = np.array([alpha_cmd, 0.0, 0.0])
+        record(alpha_cmd)
         # 3. controller, assignment, plant
         meas = Measurement(x[X_ALPHA : X_ALPHA + 3].copy(), x[X_P : X_P + 3].copy(), omega_dot)
         u = alloc(ctrl.command(meas, theta_ref))
-        log_t.append(t)
-        log_y.append(y.copy())
-        log_att.append(x[X_ALPHA : X_ALPHA + 3].copy())
-        log_cmd.append(alpha_cmd)
-        log_g.append(x[X_GIMBAL : X_GIMBAL + 6].copy())
-        log_m.append(fs.mach)
-        log_h.append(fs.altitude_m)
+        factors = _thrust_factors(params, float(x[X_TIME]) + 0.5 * dt)
         x = plant.step(x, u, params, check=False)
         aux = plant.last_aux
+        if _lost(aux, x, theta_ref, loss):
+            end = "lost"
+            t += dt
+            break
         omega_dot = aux[A_OMEGA_DOT : A_OMEGA_DOT + 3].copy()
         # 4. the translational step with the plant's attitude and the running engines
         trans.set_inputs(
             alpha_rad=float(x[X_ALPHA]),
             sigma_rad=float(x[X_SIGMA]),
-            thrust_vac_n=float(np.sum(scale * t_vac)),
-            exit_area_m2=float(np.sum(scale * a_exit)),
-            mdot_kgps=float(np.sum(scale * mdot)),
+            thrust_vac_n=float(np.sum(factors)) * eng.thrust_vac_n,
+            exit_area_m2=float(np.sum(params[[engine_slot(e, E_SCALE) for e in (1, 2, 3)]]))
+            * eng.exit_area_m2,
+            mdot_kgps=float(np.sum(factors)) * eng.mdot_kgps,
         )
         y_new = trans.step(y, dt)
-        # 5. the velocity's rotation over the step, in the inertial frame, into the angles
-        # (the air-relative velocity's direction at the end of the step, in the inertial
-        # frame that coincides with E at its start: rotated by the Earth's turn in the step)
-        c, s = math.cos(earth.omega_radps * dt), math.sin(earth.omega_radps * dt)
-        v1 = y_new[3:6]
-        v1 = np.array([c * v1[0] - s * v1[1], s * v1[0] + c * v1[1], v1[2]])
-        v0 = y[3:6] / np.linalg.norm(y[3:6])
-        du = v1 / np.linalg.norm(v1) - v0
-        up = y[:3] / np.linalg.norm(y[:3])
-        l0 = up - (up @ v0) * v0
-        l0 /= np.linalg.norm(l0)
-        right = np.cross(v0, l0)
-        sg, cg = math.sin(float(x[X_SIGMA])), math.cos(float(x[X_SIGMA]))
-        lift = cg * l0 + sg * right
-        side = cg * right - sg * l0
-        x[X_ALPHA] -= float(du @ lift)
-        x[X_BETA] += float(du @ side)
+        # 5. the velocity's turn over the step into the aerodynamic angles
+        d_lift, d_side = _velocity_turn(y, y_new, float(x[X_SIGMA]), earth.omega_radps, dt)
+        x[X_ALPHA] -= d_lift
+        x[X_BETA] += d_side
         fs_new = trans.flight_state(y_new)
-        while next_mach <= min(fs_new.mach, mach_end) + 1e-12:
-            f = (next_mach - fs.mach) / (fs_new.mach - fs.mach)
+        for m_int, f in mach_crossings(fs.mach, fs_new.mach, next_mach, mach_end):
             h = fs.altitude_m + f * (fs_new.altitude_m - fs.altitude_m)
-            records.append((float(next_mach), t + f * dt, h, guidance.reference(next_mach)[0]))
-            next_mach += 1
+            records.append((float(m_int), t + f * dt, h, guidance.reference(m_int)[0]))
+            next_mach = m_int + 1
         mach_rate = (fs_new.mach - prev_mach) / dt
         prev_mach = fs_new.mach
         y, fs, t = y_new, fs_new, t + dt
-        err = x[X_ALPHA : X_ALPHA + 3] - theta_ref
-        if (
-            aux[A_STATUS] != STATUS_OK
-            or not np.all(np.abs(err) <= loss.angle_error_rad)
-            or not np.all(np.abs(x[X_P : X_P + 3]) <= loss.rate_radps)
-        ):
-            end, lost = "lost", True
-            break
         if fs.mach >= mach_end:
             end = "mach"
             break
-        if x[X_USED_OX] + x[X_USED_FUEL] >= load:
+        if load.depleted(float(x[X_USED_OX]), float(x[X_USED_FUEL])):
             end = "depleted"
             break
-    log_t.append(t)
-    log_y.append(y.copy())
-    log_att.append(x[X_ALPHA : X_ALPHA + 3].copy())
-    log_cmd.append(log_cmd[-1] if log_cmd else 0.0)
-    log_g.append(x[X_GIMBAL : X_GIMBAL + 6].copy())
-    log_m.append(fs.mach)
-    log_h.append(fs.altitude_m)
-    r0, r1 = log_y[0][:3], np.array(log_y)[:, :3]
+    record(alpha_cmd if alpha_cmd is not None else 0.0)
+    states = np.array(log["y"])
+    r0, r1 = states[0, :3], states[:, :3]
     cosang = np.clip(r1 @ r0 / (np.linalg.norm(r1, axis=1) * np.linalg.norm(r0)), -1.0, 1.0)
     return AscentFlight(
         controller=controller,
@@ -355,15 +376,15 @@ def fly_ascent(
         final_altitude_m=fs.altitude_m,
         duration_s=t,
         propellant_used_kg=float(x[X_USED_OX] + x[X_USED_FUEL]),
-        propellant_load_kg=load,
-        lost_control=lost,
+        propellant_load_kg=load.usable_kg,
+        lost_control=end == "lost",
         records=tuple(records),
-        times_s=np.array(log_t),
-        states=np.array(log_y),
-        attitude=np.array(log_att),
-        alpha_cmd=np.array(log_cmd),
-        gimbal=np.array(log_g),
-        mach=np.array(log_m),
-        altitude_m=np.array(log_h),
+        times_s=np.array(log["t"]),
+        states=states,
+        attitude=np.array(log["att"]),
+        alpha_cmd=np.array(log["cmd"]),
+        gimbal=np.array(log["g"]),
+        mach=np.array(log["mach"]),
+        altitude_m=np.array(log["h"]),
         downrange_m=earth.radius_m * np.arccos(cosang),
     )

@@ -237,6 +237,11 @@ class Allocator:
     def reset(self) -> None:
         self._u_prev = np.zeros(7)
 
+    def continue_from(self, other: Allocator) -> None:
+        """Start from ``other``'s last command (a gain schedule's switch between design points:
+        the roll-capable assignment's iterations warm-start from it)."""
+        self._u_prev = np.array(other._u_prev, dtype=float, copy=True)
+
     def _working(self) -> np.ndarray:
         """Boolean (3,) engines that can be gimballed (thrusting and not stuck)."""
         w = self.faults.thrust_scale() > 0.0

@@ -70,3 +70,32 @@ def test_ascent_inputs_are_checked(capsys):
         fly_ascent("indi", mach_end=3.0)
     assert main(["ascent", "--fault", "out:7"]) == 2
     assert "engine" in capsys.readouterr().err
+
+
+def test_the_command_lines_choices_are_the_runners():
+    from baselines.simulate import CONTROLLERS as RUNNER
+    from spaceplane_env.cli import ascent as cli
+    from spaceplane_env.envs.core import ALLOCATIONS
+
+    assert cli.CONTROLLERS == RUNNER and cli.ALLOCATIONS == ALLOCATIONS
+
+
+def test_the_usable_load_is_the_hydrogens():
+    """The tanks hold O/F 7.58 and the engines burn 7.2: the hydrogen runs out first."""
+    from spaceplane_env.trajectory.ascent import propellant_load
+
+    load, _ = propellant_load()
+    assert load.usable_kg == pytest.approx(load.fuel_kg * (1 + load.of_ratio), rel=1e-12)
+    assert load.usable_kg < load.total_kg
+    assert not load.depleted(load.oxidizer_kg * 0.9, load.fuel_kg * 0.99)
+    assert load.depleted(load.oxidizer_kg * 0.9, load.fuel_kg)
+
+
+def test_a_thrust_fluctuation_acts_on_the_trajectory_too():
+    """The plant's fluctuating thrust feeds the translational thrust as well: a +-20 %
+    fluctuation of every engine changes the climb (mean thrust unchanged, so little)."""
+    nominal = fly_ascent("indi", max_duration_s=20.0)
+    fl = fly_ascent("indi", faults=["fluct:0.2:2.0"], max_duration_s=20.0)
+    assert fl.end == nominal.end == "time"
+    assert not np.array_equal(fl.states[-1], nominal.states[-1])
+    assert abs(fl.states[-1, 6] - nominal.states[-1, 6]) < 50.0  # mean mass flow the same

@@ -100,9 +100,11 @@ def pchip_slopes(x: np.ndarray, y: np.ndarray) -> np.ndarray:
     return d
 
 
-def _hermite(x: np.ndarray, y: np.ndarray, d: np.ndarray, xq: float) -> np.ndarray:
-    """Cubic Hermite with node values ``y`` and slopes ``d`` (axis 0) at ``xq`` in the grid."""
-    i = int(np.clip(np.searchsorted(x, xq, side="right") - 1, 0, x.size - 2))
+def hermite(x: np.ndarray, y: np.ndarray, d: np.ndarray, xq) -> np.ndarray:
+    """Cubic Hermite with node values ``y`` and slopes ``d`` (axis 0) on the grid ``x``, at
+    ``xq`` in the grid: one query (``y`` may have more axes), or an array of queries (``y``,
+    ``d`` one-dimensional)."""
+    i = np.clip(np.searchsorted(x, xq, side="right") - 1, 0, x.size - 2)
     h = x[i + 1] - x[i]
     s = (xq - x[i]) / h
     s2, s3 = s * s, s * s * s
@@ -119,7 +121,7 @@ def _pchip_along(x: np.ndarray, y: np.ndarray, xq: float, slopes=None) -> np.nda
     if x.size == 1:
         return y[0]
     d = pchip_slopes(x, y) if slopes is None else slopes
-    return _hermite(x, y, d, xq)
+    return hermite(x, y, d, xq)
 
 
 def _clamp(x: np.ndarray, xq: float) -> tuple[float, bool]:

@@ -40,9 +40,8 @@ def caller_rows(n: int, k: int) -> int:
 def _step(CC, seq, sysc, a_in, active, plant, actions, clock, readings, config, trace, faults,
           sensors, b_split):  # fmt: skip
     """One env step of all rows (the bundles of ``_kernels.step_rows``), rows ``[b_split, n)``
-    of the plant on the workers of ``CC``. Returns whether any plant range raised (then the
-    post-plant pass of the raising range did not run; the caller reruns the plant serially
-    to raise the error with its message)."""
+    of the plant on the workers of ``CC``. Returns whether any range raised: then the step is
+    incomplete (some rows may have moved on, others not), and the caller raises."""
     x, u, p, at, mt, mt_index, xo, aux = plant
     n = a_in.shape[0]
     zero = np.int64(0)
@@ -56,8 +55,11 @@ def _step(CC, seq, sysc, a_in, active, plant, actions, clock, readings, config, 
     except Exception:
         bad = True
     if not bad:
-        post_rows(active, plant, actions, clock, readings, config, trace, faults, sensors, zero,
-                  b_split)  # fmt: skip
+        try:
+            post_rows(active, plant, actions, clock, readings, config, trace, faults, sensors,
+                      zero, b_split)  # fmt: skip
+        except Exception:  # the workers still write into these arrays: wait for them first
+            bad = True
     if wait_workers(CC, seq, sysc):
         bad = True
     if not bad:

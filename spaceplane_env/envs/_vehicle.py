@@ -152,7 +152,7 @@ STEP_PATHS = (PATH_SERIAL, PATH_ROWS, PATH_PLANT)
 #: before and after the plant cost more than the Python workers' hand-over, which split them
 #: too.
 PLANT_PATH_MIN_ROWS = 32
-ROWS_PATH_MIN_ROWS = 192
+ROWS_PATH_MIN_ROWS = 256
 
 
 def step_path(n: int, n_x: int = L.N_RIGID, lockstep: bool = False) -> str:

@@ -896,8 +896,13 @@ class Fleet:
             if k >= 2:
                 # the plant's GIL-free workers step part of the plant (envs/_threads.py)
                 if self._threads.step_on_workers(k, a, act, bundles, trace, faults, self._sensors):
-                    # a plant range raised: the serial plant step raises it with its message
+                    # a range raised, and the batch is part stepped: the serial plant step
+                    # raises the plant's error with its message; else it was the env's pass
                     batch.step_batch_indexed_serial(*bundles[0])
+                    raise RuntimeError(
+                        "the env step on the plant's threads failed in the env's own pass; "
+                        "the batch is part stepped and must be reset"
+                    )
                 return
         args = (a, act, *bundles, trace, faults, *self._switches, self._sensors)
         if self.step_path == PATH_ROWS:

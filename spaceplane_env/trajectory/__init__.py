@@ -100,20 +100,6 @@ def atmosphere_table(h_max_m: float = 100_000.0, dh_m: float = 25.0) -> np.ndarr
     return table
 
 
-def _hermite_at(x: np.ndarray, y: np.ndarray, d: np.ndarray, xq: np.ndarray) -> np.ndarray:
-    """Cubic Hermite with node values ``y`` and slopes ``d`` on the grid ``x``, at ``xq``."""
-    i = np.clip(np.searchsorted(x, xq, side="right") - 1, 0, x.size - 2)
-    h = x[i + 1] - x[i]
-    s = (xq - x[i]) / h
-    s2, s3 = s * s, s * s * s
-    return (
-        (2 * s3 - 3 * s2 + 1) * y[i]
-        + (s3 - 2 * s2 + s) * h * d[i]
-        + (-2 * s3 + 3 * s2) * y[i + 1]
-        + (s3 - s2) * h * d[i + 1]
-    )
-
-
 @lru_cache(maxsize=2)
 def aero_table(dmach: float = 0.25, dalpha_deg: float = 0.5) -> np.ndarray:
     """The clean vehicle's CL and CD (surfaces at zero, zero sideslip) from the aerodynamic
@@ -122,7 +108,7 @@ def aero_table(dmach: float = 0.25, dalpha_deg: float = 0.5) -> np.ndarray:
     [rad], dalpha [rad], n_mach, n_alpha), then (CL, CD) per knot, alpha fastest. The
     database's own interpolation (PCHIP in Mach and alpha, its kernel arrays) gives the
     knots."""
-    from spaceplane_env.aero.database import K_CD, K_CL, AeroDatabase
+    from spaceplane_env.aero.database import K_CD, K_CL, AeroDatabase, hermite
 
     db = AeroDatabase.load()
     lo_m, hi_m = db.tables["CD0"].ranges["mach"]
@@ -139,7 +125,7 @@ def aero_table(dmach: float = 0.25, dalpha_deg: float = 0.5) -> np.ndarray:
         rows = slice(1 + i * n_a, 1 + (i + 1) * n_a)
         for col, k in ((0, K_CL), (1, K_CD)):
             y, d = ka.table[:, 1 + 2 * k], ka.table[:, 2 + 2 * k]
-            out[rows, col] = _hermite_at(ka.alpha_rad, y, d, alphas)
+            out[rows, col] = hermite(ka.alpha_rad, y, d, alphas)
     out.setflags(write=False)
     return out
 

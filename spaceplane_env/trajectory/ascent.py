@@ -26,7 +26,19 @@ import numpy as np
 from spaceplane_env.trajectory import Earth, TranslationalModel, initial_state
 from spaceplane_env.trajectory.guidance import ProfileGuidance
 
-__all__ = ["AscentResult", "MachRecord", "fly_point_mass_ascent", "initial_flight_path_angle"]
+__all__ = [
+    "AscentResult",
+    "EnginePoint",
+    "MachRecord",
+    "PropellantLoad",
+    "fly_point_mass_ascent",
+    "initial_flight_path_angle",
+    "mach_crossings",
+    "nominal_engine",
+    "propellant_load",
+    "start_mach_rate",
+    "start_state",
+]
 
 #: The orbiter's mass at separation [kg] (thesis Table 2.1).
 SEPARATION_MASS_KG = 193.0e3
@@ -52,8 +64,9 @@ class MachRecord:
 
 @dataclass(frozen=True)
 class AscentResult:
-    """The ascent's outcome. ``end``: ``"mach"`` (the end Mach reached), ``"depleted"`` (the
-    tanks' load burnt) or ``"time"``. ``records``: one per integer Mach passed."""
+    """The ascent's outcome. ``end``: ``"mach"`` (the end Mach reached), ``"depleted"`` (a
+    propellant burnt) or ``"time"``. ``records``: one per integer Mach passed;
+    ``propellant_load_kg`` the usable load (:class:`PropellantLoad`)."""
 
     final_mach: float
     final_altitude_m: float
@@ -73,7 +86,7 @@ class AscentResult:
     @property
     def success(self) -> bool:
         """Mach 20 reached within 5 km of the design points at every integer Mach, within the
-        tanks' load."""
+        tanks' usable load."""
         return (
             self.end == "mach"
             and self.max_altitude_residual_m <= 5000.0
@@ -81,12 +94,90 @@ class AscentResult:
         )
 
 
-def _engines():
+@dataclass(frozen=True)
+class EnginePoint:
+    """One engine at its nominal operating point (``configs/engine_fssc12.yaml``): vacuum
+    thrust [N], mass flow [kg/s], nozzle exit area [m^2]."""
+
+    thrust_vac_n: float
+    mdot_kgps: float
+    exit_area_m2: float
+
+
+def nominal_engine() -> EnginePoint:
+    """The FSSC-12 engine's nominal operating point from the engine model."""
     from spaceplane_env.propulsion.engine import Engine
     from spaceplane_env.resources import config_path
 
     e = Engine.from_yaml(config_path("engine_fssc12.yaml"))
-    return float(e.vacuum_thrust()), float(e.mass_flow()), float(e.exit_area)
+    return EnginePoint(float(e.vacuum_thrust()), float(e.mass_flow()), float(e.exit_area))
+
+
+@dataclass(frozen=True)
+class PropellantLoad:
+    """The tanks' load [kg] (configs/vehicle_fssc12.yaml) and how much of it the engines can
+    burn at their mixture ratio: they stop when either propellant runs out (the plant's
+    ``P_USED_OX_MAX`` / ``P_USED_FUEL_MAX``), so the usable mass is the smaller of the
+    oxidizer's and the fuel's share."""
+
+    oxidizer_kg: float
+    fuel_kg: float
+    of_ratio: float
+
+    @property
+    def total_kg(self) -> float:
+        return self.oxidizer_kg + self.fuel_kg
+
+    @property
+    def usable_kg(self) -> float:
+        r = self.of_ratio
+        return min(self.oxidizer_kg * (1.0 + r) / r, self.fuel_kg * (1.0 + r))
+
+    def depleted(self, used_ox_kg: float, used_fuel_kg: float) -> bool:
+        """Whether either propellant is burnt (within 1 g)."""
+        return used_ox_kg >= self.oxidizer_kg - 1e-3 or used_fuel_kg >= self.fuel_kg - 1e-3
+
+
+def propellant_load():
+    """The FSSC-12 tanks' load and the engines' mixture ratio."""
+    from spaceplane_env.mass.vehicle import VehicleMassModel
+    from spaceplane_env.resources import config_path
+
+    m = VehicleMassModel.from_yaml(config_path("vehicle_fssc12.yaml"))
+    return PropellantLoad(m.capacity("oxidizer"), m.capacity("fuel"), float(m.of_ratio)), m
+
+
+def start_state(earth: Earth) -> np.ndarray:
+    """The ascent's first state: the Mach 5 design point's altitude and speed, due east over
+    the equator, at :func:`initial_flight_path_angle`, the separation mass."""
+    from spaceplane_env.mission import design_point
+
+    d5 = design_point(5.0)
+    return initial_state(
+        earth,
+        d5.altitude_m,
+        d5.velocity_mps,
+        initial_flight_path_angle(),
+        math.pi / 2,
+        mass_kg=SEPARATION_MASS_KG,
+    )
+
+
+def start_mach_rate(guidance: ProfileGuidance, fs) -> float:
+    """The Mach rate [1/s] at which flight state ``fs``'s climb is the profile's: the
+    guidance's first climb-rate reference (no Mach rate is measured before the first step)."""
+    return fs.speed_mps * math.sin(fs.gamma_rad) / guidance.reference(fs.mach)[1]
+
+
+def mach_crossings(mach0: float, mach1: float, next_mach: int, mach_end: float):
+    """The integer Mach numbers from ``next_mach`` passed between ``mach0`` and ``mach1`` (up
+    to ``mach_end``), each with its fraction of the step (linear in the step)."""
+    out = []
+    m = next_mach
+    while m <= min(mach1, mach_end) + 1e-12:
+        out.append((m, (m - mach0) / (mach1 - mach0)))
+        m += 1
+    return out
 
 
 def initial_flight_path_angle(mach: float = 5.0, dmach: float = 0.1) -> float:
@@ -110,10 +201,6 @@ def fly_point_mass_ascent(
 ) -> AscentResult:
     """Fly the ascent (see the module docstring); ``keep_states``: return every step's time
     and state."""
-    from spaceplane_env.mass.vehicle import VehicleMassModel
-    from spaceplane_env.mission import design_point
-    from spaceplane_env.resources import config_path
-
     if not (math.isfinite(dt_s) and 0.0 < dt_s <= 1.0):
         raise ValueError(f"dt_s must be in (0, 1] s, got {dt_s!r}")
     if not (math.isfinite(mach_end) and 5.0 < mach_end <= 20.0):
@@ -122,60 +209,49 @@ def fly_point_mass_ascent(
         raise ValueError(f"max_duration_s must be > 0 s, got {max_duration_s!r}")
     guidance = guidance or ProfileGuidance()
     earth = earth or Earth()
-    mass_model = VehicleMassModel.from_yaml(config_path("vehicle_fssc12.yaml"))
-    load = float(np.sum(mass_model.capacities))
-    t_vac, mdot, a_exit = _engines()
+    load, mass_model = propellant_load()
+    eng = nominal_engine()
     n_eng = 3
     model = TranslationalModel(earth=earth)
-    d5 = design_point(5.0)
-    y = initial_state(
-        earth,
-        d5.altitude_m,
-        d5.velocity_mps,
-        initial_flight_path_angle(),
-        math.pi / 2,
-        mass_kg=SEPARATION_MASS_KG,
-    )
+    y = start_state(earth)
     t = 0.0
     fs = model.flight_state(y)
     prev_mach = fs.mach
-    # the Mach rate at which the start's climb is the profile's (the guidance's first step)
-    mach_rate = fs.speed_mps * math.sin(fs.gamma_rad) / guidance.reference(fs.mach)[1]
+    mach_rate = start_mach_rate(guidance, fs)
     next_mach = math.floor(fs.mach) + 1
     records = []
     times, states = [t], [y.copy()]
     end = "time"
     alpha = None
+    of = load.of_ratio
     while t < max_duration_s - 1e-9:
         climb = fs.speed_mps * math.sin(fs.gamma_rad)
         alpha = guidance.step(alpha, dt_s, fs.mach, fs.altitude_m, climb, mach_rate)
         model.set_inputs(
             alpha_rad=alpha,
-            thrust_vac_n=n_eng * t_vac,
-            exit_area_m2=n_eng * a_exit,
-            mdot_kgps=n_eng * mdot,
+            thrust_vac_n=n_eng * eng.thrust_vac_n,
+            exit_area_m2=n_eng * eng.exit_area_m2,
+            mdot_kgps=n_eng * eng.mdot_kgps,
         )
         y_new = model.step(y, dt_s)
         fs_new = model.flight_state(y_new)
         used = SEPARATION_MASS_KG - y_new[6]
-        # the integer Mach numbers passed in this step, by linear interpolation in the step
-        while next_mach <= min(fs_new.mach, mach_end) + 1e-12:
-            f = (next_mach - fs.mach) / (fs_new.mach - fs.mach)
+        for m_int, f in mach_crossings(fs.mach, fs_new.mach, next_mach, mach_end):
             m = y[6] + f * (y_new[6] - y[6])
             records.append(
                 MachRecord(
-                    float(next_mach),
+                    float(m_int),
                     t + f * dt_s,
                     fs.altitude_m + f * (fs_new.altitude_m - fs.altitude_m),
-                    guidance.reference(next_mach)[0],
+                    guidance.reference(m_int)[0],
                     m,
                     SEPARATION_MASS_KG - m,
-                    sum(mass_model.design_point_used_mass(float(next_mach))),
+                    sum(mass_model.design_point_used_mass(float(m_int))),
                     alpha,
                     fs.gamma_rad + f * (fs_new.gamma_rad - fs.gamma_rad),
                 )
             )
-            next_mach += 1
+            next_mach = m_int + 1
         mach_rate = (fs_new.mach - prev_mach) / dt_s
         prev_mach = fs_new.mach
         y, fs, t = y_new, fs_new, t + dt_s
@@ -185,7 +261,7 @@ def fly_point_mass_ascent(
         if fs.mach >= mach_end:
             end = "mach"
             break
-        if used >= load:
+        if load.depleted(used * of / (1.0 + of), used / (1.0 + of)):
             end = "depleted"
             break
     return AscentResult(
@@ -193,7 +269,7 @@ def fly_point_mass_ascent(
         final_altitude_m=fs.altitude_m,
         duration_s=t,
         propellant_used_kg=SEPARATION_MASS_KG - y[6],
-        propellant_load_kg=load,
+        propellant_load_kg=load.usable_kg,
         end=end,
         records=tuple(records),
         times_s=np.array(times),
@@ -210,7 +286,7 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     r = fly_point_mass_ascent(ProfileGuidance(closed_loop=not args.open_loop))
     model = TranslationalModel()
-    fs = model.flight_state(fly_point_mass_ascent(max_duration_s=1e-3, keep_states=True).states[0])
+    fs = model.flight_state(start_state(Earth()))
     print(
         f"start: Mach {fs.mach:.3f}, h {fs.altitude_m / 1e3:.2f} km, V {fs.speed_mps:.1f} m/s, "
         f"gamma {math.degrees(fs.gamma_rad):.2f} deg, mass {SEPARATION_MASS_KG:.0f} kg"
@@ -226,12 +302,12 @@ def main(argv: list[str] | None = None) -> int:
             f"  {rec.mach:4.0f} {rec.time_s:7.1f} {rec.altitude_m / 1e3:7.2f} "
             f"{rec.reference_altitude_m / 1e3:11.2f} {dh / 1e3:8.2f} "
             f"{rec.propellant_used_kg:10.0f} {rec.design_point_used_kg:18.0f} "
-            f"{res / rec.design_point_used_kg:+9.1%} {math.degrees(rec.alpha_rad):11.2f} "
+            f"{res / max(rec.design_point_used_kg, 1.0):+9.1%} {math.degrees(rec.alpha_rad):11.2f} "
             f"{math.degrees(rec.gamma_rad):12.2f}"
         )
     print(
         f"end: {r.end}, Mach {r.final_mach:.3f} at {r.final_altitude_m / 1e3:.2f} km after "
-        f"{r.duration_s:.2f} s; propellant used {r.propellant_used_kg:.0f} of "
+        f"{r.duration_s:.2f} s; propellant used {r.propellant_used_kg:.0f} of the usable "
         f"{r.propellant_load_kg:.0f} kg; largest altitude residual "
         f"{r.max_altitude_residual_m:.0f} m; success {r.success}"
     )
