@@ -151,6 +151,17 @@ def test_bad_inputs_name_the_parameter():
         model.set_inputs(alpha_rad=0.1, mdot_kgps=-1.0)
     with pytest.raises(ValueError, match="n_sub must be an int in"):
         TranslationalModel(n_sub=0)
+    y = initial_state(EARTH, 50e3, 2000.0, 0.1, mass_kg=1e5)
+    with pytest.raises(ValueError, match=r"y must be a finite state \(r, V, m\) of shape \(7,\)"):
+        model.step(y[:6], 0.04)
+    with pytest.raises(ValueError, match="a speed above 0"):
+        model.step(np.concatenate([y[:3], [0.0, 0.0, 0.0], [1e5]]), 0.04)
+    with pytest.raises(ValueError, match=r"dt_s must be in \(0, 10\] s"):
+        model.step(y, float("nan"))
+    with pytest.raises(ValueError, match="speed_mps must be a finite number > 0"):
+        initial_state(EARTH, 50e3, float("nan"), 0.1)
+    with pytest.raises(ValueError, match="gamma_rad and latitude_rad must be within"):
+        initial_state(EARTH, 50e3, 2000.0, 2.0)
 
 
 def test_the_guided_ascent_flies_the_design_points():

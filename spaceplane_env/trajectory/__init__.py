@@ -213,13 +213,19 @@ class TranslationalModel:
         q[eom.Q_MDOT] = mdot_kgps
 
     def step(self, y: np.ndarray, dt_s: float) -> np.ndarray:
-        """The state ``dt_s`` seconds after ``y`` (a new array), the inputs held."""
+        """The state ``dt_s`` seconds (0 < dt_s <= 10) after ``y`` (a new array), the inputs
+        held."""
+        y = _state(y)
+        dt = float(dt_s)
+        if not (math.isfinite(dt) and 0.0 < dt <= 10.0):
+            raise ValueError(f"dt_s must be in (0, 10] s, got {dt_s!r}")
         out = np.empty(N_Y)
-        eom.advance(y, self.q, self.atm, self.aero_tab, float(dt_s), self.n_sub, out)
+        eom.advance(y, self.q, self.atm, self.aero_tab, dt, self.n_sub, out)
         return out
 
     def flight_state(self, y: np.ndarray) -> FlightState:
-        eom.flight_state(y, self.q, self.atm, self.aero_tab, self._fs)
+        """The flight state of ``y`` (see :class:`FlightState`)."""
+        eom.flight_state(_state(y), self.q, self.atm, self.aero_tab, self._fs)
         f = self._fs
         return FlightState(
             float(f[F_H]),
@@ -234,6 +240,20 @@ class TranslationalModel:
             float(f[F_LIFT]),
             float(f[F_DRAG]),
         )
+
+
+def _state(y) -> np.ndarray:
+    """``y`` as the compiled equations read it, checked: (r, V, m), finite, the position off
+    the Earth's centre, the speed and the mass above zero."""
+    a = np.ascontiguousarray(y, dtype=np.float64)
+    if a.shape != (N_Y,) or not np.all(np.isfinite(a)):
+        raise ValueError(f"y must be a finite state (r, V, m) of shape ({N_Y},), got {y!r}")
+    if not (np.any(a[:3] != 0.0) and np.any(a[3:6] != 0.0) and a[6] > 0.0):
+        raise ValueError(
+            "y must have a position off the Earth's centre, a speed above 0 (the aerodynamic "
+            f"and thrust directions follow the velocity) and a mass above 0, got {y!r}"
+        )
+    return a
 
 
 def initial_state(
@@ -251,6 +271,19 @@ def initial_state(
     ``speed_mps`` at flight-path angle ``gamma_rad`` above the local horizontal and heading
     ``heading_rad`` from north towards east (default due east)."""
     _positive("mass_kg", mass_kg)
+    _positive("speed_mps", speed_mps)
+    for name, v in (
+        ("gamma_rad", gamma_rad),
+        ("heading_rad", heading_rad),
+        ("latitude_rad", latitude_rad),
+        ("longitude_rad", longitude_rad),
+    ):
+        if not math.isfinite(float(v)) or abs(float(v)) > 2.0 * math.pi:
+            raise ValueError(f"{name} must be finite and within +-2 pi, got {v!r}")
+    if abs(gamma_rad) > math.pi / 2 or abs(latitude_rad) > math.pi / 2:
+        raise ValueError(
+            f"gamma_rad and latitude_rad must be within +-pi/2, got {gamma_rad!r}, {latitude_rad!r}"
+        )
     if not math.isfinite(altitude_m) or altitude_m < -earth.radius_m / 2:
         raise ValueError(
             f"altitude_m must be finite and above the Earth's centre, got {altitude_m!r}"
