@@ -99,3 +99,28 @@ def test_a_thrust_fluctuation_acts_on_the_trajectory_too():
     assert fl.end == nominal.end == "time"
     assert not np.array_equal(fl.states[-1], nominal.states[-1])
     assert abs(fl.states[-1, 6] - nominal.states[-1, 6]) < 50.0  # mean mass flow the same
+
+
+def test_an_ascent_recording_holds_the_trajectory_and_the_series(tmp_path):
+    pytest.importorskip("rerun")
+    from spaceplane_env.mission import DESIGN_MACHS, design_point
+    from spaceplane_env.viz.rerun_adapter import ascent_chunks, read_rrd, write_ascent_rrd
+
+    f = fly_ascent("indi", max_duration_s=2.0)
+    chunks = ascent_chunks(
+        f.times_s,
+        f.mach,
+        f.altitude_m,
+        f.downrange_m,
+        f.attitude,
+        f.alpha_cmd,
+        np.asarray(DESIGN_MACHS, dtype=float),
+        np.array([design_point(float(m)).altitude_m for m in DESIGN_MACHS]),
+        title="indi",
+    )
+    rec = read_rrd(write_ascent_rrd(tmp_path / "a.rrd", chunks, title="indi"))
+    assert {"trajectory/vehicle", "profile/vehicle", "plots/alpha", "plots/mach"} <= set(
+        rec.temporal
+    )
+    assert {"trajectory/path", "profile/design_points"} <= set(rec.static)
+    np.testing.assert_allclose(rec.temporal["plots/alpha"].index["time"], f.times_s)

@@ -4,7 +4,7 @@ Examples::
 
     spaceplane ascent --controller indi --json
     spaceplane ascent --controller indi --allocation roll-tvc --fault out:2@95 --json
-    spaceplane ascent --controller indi --png ascent.png
+    spaceplane ascent --controller indi --png ascent.png --rrd ascent.rrd
 
 The attitude is flown by the controller on the rotational plant, the translational motion by
 :mod:`spaceplane_env.trajectory`, coupled at every 0.04 s step (:mod:`baselines.ascent`;
@@ -19,6 +19,8 @@ from __future__ import annotations
 
 import argparse
 import json
+
+import numpy as np
 
 from spaceplane_env.faults import FAULT_FORMS, parse_fault_text
 
@@ -46,6 +48,24 @@ def run(args: argparse.Namespace) -> int:
             title=f"{args.controller} ({args.allocation}) {' '.join(args.fault)}".strip(),
         )
         summary["png"] = args.png
+    if args.rrd:
+        from spaceplane_env.mission import DESIGN_MACHS, design_point
+        from spaceplane_env.viz.rerun_adapter import ascent_chunks, write_ascent_rrd
+
+        title = f"{args.controller} ({args.allocation}) {' '.join(args.fault)}".strip()
+        chunks = ascent_chunks(
+            flight.times_s,
+            flight.mach,
+            flight.altitude_m,
+            flight.downrange_m,
+            flight.attitude,
+            flight.alpha_cmd,
+            np.asarray(DESIGN_MACHS, dtype=float),
+            np.array([design_point(float(m)).altitude_m for m in DESIGN_MACHS]),
+            title=title,
+        )
+        write_ascent_rrd(args.rrd, chunks, title=title)
+        summary["rrd"] = args.rrd
     if args.json:
         print(json.dumps(summary, indent=2))
     else:
@@ -79,5 +99,8 @@ def register(subparsers) -> None:
         help="plant fault, repeatable: " + " | ".join(FAULT_FORMS[:5]) + ", @T for the onset",
     )
     p.add_argument("--png", help="write the trajectory and attitude plot here")
+    p.add_argument(
+        "--rrd", help="write a Rerun recording here (trajectory, profile, attitude series)"
+    )
     p.add_argument("--json", action="store_true", help="print the summary as JSON")
     p.set_defaults(func=run)

@@ -74,6 +74,7 @@ __all__ = [
     "APPLICATION_ID",
     "RERUN_MINOR",
     "RecordingData",
+    "ascent_chunks",
     "blueprint",
     "log_trace",
     "read_rrd",
@@ -82,6 +83,7 @@ __all__ = [
     "temporal_entity_paths",
     "trace_chunks",
     "warm_up",
+    "write_ascent_rrd",
     "write_blueprint",
     "write_rrd",
 ]
@@ -750,3 +752,92 @@ def read_rrd(path: str | Path) -> RecordingData:
         static=static,
         blueprints=len(reader.blueprints()),
     )
+
+
+def ascent_chunks(
+    times_s,
+    mach,
+    altitude_m,
+    downrange_m,
+    attitude_rad,
+    alpha_cmd_rad,
+    design_mach,
+    design_altitude_m,
+    title: str = "",
+) -> list:
+    """An ascent's recording as chunks: ``trajectory/path`` (altitude [km] against downrange
+    [km], static) with ``trajectory/vehicle`` moving along it, ``profile/design_points``
+    (Table 2.3's Mach-altitude points, static) with ``profile/flown`` and the vehicle's point
+    there, and the series ``plots/alpha`` (response, command) and ``plots/beta_sigma`` [deg],
+    ``plots/mach`` and ``plots/altitude`` [km], on the ``time`` timeline."""
+    rr, _ = require_rerun()
+    from rerun.chunk import Chunk
+
+    t = np.asarray(times_s, dtype=np.float64)
+    n = t.size
+    if n == 0:
+        raise ValueError("the ascent has no steps; nothing to record")
+    idx = [rr.TimeColumn(TIMELINE, duration=t)]
+    h_km = np.asarray(altitude_m, dtype=np.float64) / 1e3
+    x_km = np.asarray(downrange_m, dtype=np.float64) / 1e3
+    m = np.asarray(mach, dtype=np.float64)
+    att = np.degrees(np.asarray(attitude_rad, dtype=np.float64))
+    cmd = np.degrees(np.asarray(alpha_cmd_rad, dtype=np.float64))
+    path = np.stack([x_km, h_km], axis=1)
+    prof = np.stack([m, h_km], axis=1)
+    chunks = [
+        _static_chunk("trajectory/path", [rr.LineStrips2D([path], colors=[(60, 100, 230)])]),
+        _static_chunk(
+            "profile/design_points",
+            [
+                rr.Points2D(
+                    np.stack([design_mach, np.asarray(design_altitude_m) / 1e3], axis=1),
+                    colors=[(230, 120, 30)],
+                    radii=0.15,
+                )
+            ],
+        ),
+        _static_chunk("profile/flown", [rr.LineStrips2D([prof], colors=[(60, 100, 230)])]),
+        _static_chunk(
+            "info", [rr.TextDocument(f"# {title or 'Ascent'}", media_type=rr.MediaType.MARKDOWN)]
+        ),
+    ]
+    one = np.ones(n, dtype=np.int64)
+    for name, pts in (("trajectory/vehicle", path), ("profile/vehicle", prof)):
+        chunks.append(
+            Chunk.from_columns(
+                name, indexes=idx, columns=rr.Points2D.columns(positions=pts).partition(one)
+            )
+        )
+    series = (
+        ("plots/alpha", ("alpha", "command"), np.stack([att[:, 0], cmd], axis=1)),
+        ("plots/beta_sigma", ("beta", "sigma"), att[:, 1:3]),
+        ("plots/mach", ("Mach",), m[:, None]),
+        ("plots/altitude", ("altitude [km]",), h_km[:, None]),
+    )
+    for name, names, values in series:
+        plot = _Plot(
+            name, names, tuple(_rgb(c) for c in _AXIS_COLORS[: len(names)]), (2.0,) * len(names)
+        )
+        chunks.append(_static_chunk(name, [_series_lines(plot)]))
+        chunks.append(
+            Chunk.from_columns(name, indexes=idx, columns=rr.Scalars.columns(scalars=values))
+        )
+    return chunks
+
+
+def write_ascent_rrd(path: str | Path, chunks: list, title: str = "ascent") -> Path:
+    """Write :func:`ascent_chunks` to an ``.rrd`` file (parents created); the viewer picks
+    the layout."""
+    rr, _ = require_rerun()
+    from rerun.chunk import LazyChunkStream
+
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    info = rr.archetypes.RecordingInfo(name=str(title))
+    chunks = [*chunks, _static_chunk("/__properties", [info])]
+    rid = "ascent-" + uuid.uuid5(uuid.NAMESPACE_URL, str(title)).hex[:12]
+    LazyChunkStream.from_iter(chunks).write_rrd(
+        path, application_id=APPLICATION_ID, recording_id=rid
+    )
+    return path
