@@ -30,7 +30,7 @@ def test_warm_up_prints_a_line_per_step(capsys):
     assert main(["warm-up"]) == 0
     out = capsys.readouterr().out
     assert "warm-up 1/3: plant, trim and the env step (rigid) ..." in out
-    assert "warm-up 3/3: the vector env step on the plant's threads (rigid, 32 sub-envs)" in out
+    assert "warm-up 3/3: the vector env step on the plant's threads (rigid, 64 sub-envs)" in out
     assert "warm-up done in" in out
 
 

@@ -189,15 +189,15 @@ def test_thrust_sensors_show_faults_but_not_as_cuts():
 
 
 @pytest.mark.parametrize(
-    "mode, n", [("gimbal_cutoff", 3), ("moment_fractions", 3), ("gimbal_cutoff", 33)]
+    "mode, n", [("gimbal_cutoff", 3), ("moment_fractions", 3), ("gimbal_cutoff", 49)]
 )
 def test_vector_v1_equals_single_envs(mode, n):
-    """Sub-envs equal single envs bit for bit; 33 rows step on threads (the plant's GIL-free
+    """Sub-envs equal single envs bit for bit; 49 rows step on threads (the plant's GIL-free
     workers where they run)."""
     vec = gym.make_vec(ENV_ID_V1, num_envs=n, mach=[5.0, 20.0], action_mode=mode)
     from spaceplane_env.dynamics import drivers
 
-    if n >= 32 and drivers.native_driver() is not None:
+    if n >= 48 and drivers.native_driver() is not None:
         assert vec.unwrapped.fleet.step_path == "plant"
     singles = [gym.make(ENV_ID_V1, mach=[5.0, 20.0], action_mode=mode) for _ in range(n)]
     ov, _ = vec.reset(seed=7)

@@ -151,7 +151,7 @@ STEP_PATHS = (PATH_SERIAL, PATH_ROWS, PATH_PLANT)
 #: more than its half of the plant saves; from ``ROWS_PATH_MIN_ROWS`` on the serial passes
 #: before and after the plant cost more than the Python workers' hand-over, which split them
 #: too.
-PLANT_PATH_MIN_ROWS = 32
+PLANT_PATH_MIN_ROWS = 48
 ROWS_PATH_MIN_ROWS = 256
 
 
