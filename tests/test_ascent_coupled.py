@@ -124,3 +124,24 @@ def test_an_ascent_recording_holds_the_trajectory_and_the_series(tmp_path):
     )
     assert {"trajectory/path", "profile/design_points"} <= set(rec.static)
     np.testing.assert_allclose(rec.temporal["plots/alpha"].index["time"], f.times_s)
+
+
+@pytest.mark.parametrize("sigma", [0.0, 0.3])
+def test_the_velocity_turn_splits_into_lift_and_side_directions(sigma):
+    """A velocity turned by a small angle towards the (banked) lift lowers alpha by as much;
+    turned towards the right wing it raises beta by as much (closed form, Earth at rest)."""
+    from baselines.ascent import _velocity_turn
+
+    r = np.array([6.4e6, 0.0, 0.0])  # up = +x; flying along +y (east)
+    v = np.array([0.0, 3000.0, 0.0])
+    up, fwd = np.array([1.0, 0.0, 0.0]), np.array([0.0, 1.0, 0.0])
+    right = np.cross(fwd, up)
+    lift = math.cos(sigma) * up + math.sin(sigma) * right
+    side = math.cos(sigma) * right - math.sin(sigma) * up
+    d = 1e-4
+    for direction, expect in ((lift, (d, 0.0)), (side, (0.0, d))):
+        v1 = 3000.0 * (math.cos(d) * fwd + math.sin(d) * direction)
+        y0 = np.concatenate([r, v, [1e5]])
+        y1 = np.concatenate([r, v1, [1e5]])
+        got = _velocity_turn(y0, y1, sigma, 0.0, 0.04)
+        np.testing.assert_allclose(got, expect, atol=1e-8)
