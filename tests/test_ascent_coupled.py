@@ -103,20 +103,11 @@ def test_a_thrust_fluctuation_acts_on_the_trajectory_too():
 
 def test_an_ascent_recording_holds_the_trajectory_and_the_series(tmp_path):
     pytest.importorskip("rerun")
-    from spaceplane_env.mission import DESIGN_MACHS, design_point
     from spaceplane_env.viz.rerun_adapter import ascent_chunks, read_rrd, write_ascent_rrd
 
     f = fly_ascent("indi", max_duration_s=2.0)
     chunks = ascent_chunks(
-        f.times_s,
-        f.mach,
-        f.altitude_m,
-        f.downrange_m,
-        f.attitude,
-        f.alpha_cmd,
-        np.asarray(DESIGN_MACHS, dtype=float),
-        np.array([design_point(float(m)).altitude_m for m in DESIGN_MACHS]),
-        title="indi",
+        f.times_s, f.mach, f.altitude_m, f.downrange_m, f.attitude, f.alpha_cmd, title="indi"
     )
     rec = read_rrd(write_ascent_rrd(tmp_path / "a.rrd", chunks, title="indi"))
     assert {"trajectory/vehicle", "profile/vehicle", "plots/alpha", "plots/mach"} <= set(

@@ -20,8 +20,6 @@ from __future__ import annotations
 import argparse
 import json
 
-import numpy as np
-
 from spaceplane_env.faults import FAULT_FORMS, parse_fault_text
 
 CONTROLLERS = ("indi", "ndi", "ndi-tss", "lqr", "mf-lqr", "aindi", "lqi", "mf-lqi")
@@ -49,7 +47,6 @@ def run(args: argparse.Namespace) -> int:
         )
         summary["png"] = args.png
     if args.rrd:
-        from spaceplane_env.mission import DESIGN_MACHS, design_point
         from spaceplane_env.viz.rerun_adapter import ascent_chunks, write_ascent_rrd
 
         title = f"{args.controller} ({args.allocation}) {' '.join(args.fault)}".strip()
@@ -60,8 +57,6 @@ def run(args: argparse.Namespace) -> int:
             flight.downrange_m,
             flight.attitude,
             flight.alpha_cmd,
-            np.asarray(DESIGN_MACHS, dtype=float),
-            np.array([design_point(float(m)).altitude_m for m in DESIGN_MACHS]),
             title=title,
         )
         write_ascent_rrd(args.rrd, chunks, title=title)

@@ -761,8 +761,6 @@ def ascent_chunks(
     downrange_m,
     attitude_rad,
     alpha_cmd_rad,
-    design_mach,
-    design_altitude_m,
     title: str = "",
 ) -> list:
     """An ascent's recording as chunks: ``trajectory/path`` (altitude [km] against downrange
@@ -773,6 +771,10 @@ def ascent_chunks(
     rr, _ = require_rerun()
     from rerun.chunk import Chunk
 
+    from spaceplane_env.mission import DESIGN_MACHS, design_point
+
+    design_mach = np.asarray(DESIGN_MACHS, dtype=np.float64)
+    design_altitude_m = np.array([design_point(float(m)).altitude_m for m in DESIGN_MACHS])
     t = np.asarray(times_s, dtype=np.float64)
     n = t.size
     if n == 0:
