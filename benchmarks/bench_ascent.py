@@ -41,7 +41,58 @@ def main(argv: list[str] | None = None) -> int:
     print(f"{'coupled, ' + args.controller + ', design points built':>44} {warm:9.2f} {n:6d} "
           f"{warm / n * 1e6:8.0f}")  # fmt: skip
     print(f"{'point mass, attitude flown exactly':>44} {pm:9.2f} {n_pm:6d} {pm / n_pm * 1e6:8.0f}")
+    env_rate, v0_rate = _env_rates(args.rounds)
+    print(f"\n{'env.step [steps/s]':>44} {'rate':>9}")
+    print(f"{'TVCAscent-v0, INDI moment fractions':>44} {env_rate:9,.0f}")
+    print(f"{'TVCAttitude-v0, the same (the reference)':>44} {v0_rate:9,.0f}")
     return 0
+
+
+def _env_rates(rounds: int) -> tuple[float, float]:
+    """Best env.step rate of TVCAscent-v0 over its first 250 steps (the Mach 5 design point)
+    and of TVCAttitude-v0 at Mach 5 over a 250-step episode, both with INDI's moment
+    fractions (the controller's time excluded)."""
+    import gymnasium as gym
+    import numpy as np
+
+    import spaceplane_env  # noqa: F401
+    from baselines.controllers import Measurement
+    from baselines.model import NominalModel
+    from baselines.simulate import load_controller_config, make_controller
+    from spaceplane_env.envs import ASCENT_ENV_ID, ENV_ID
+    from spaceplane_env.envs.ascent import design_point_plant
+
+    cfg = load_controller_config()
+    ctrl = make_controller("indi", NominalModel(design_point_plant(5)), cfg)
+
+    def run(env, meas_of, ref_of) -> float:
+        best = 0.0
+        for _ in range(rounds):
+            env.reset(seed=0)
+            ctrl.reset()
+            spent = 0.0
+            for _ in range(250):
+                a = ctrl.command(meas_of(), ref_of()).astype(np.float32)
+                t0 = time.perf_counter()
+                env.step(a)
+                spent += time.perf_counter() - t0
+            best = max(best, 250 / spent)
+        return best
+
+    asc = gym.make(ASCENT_ENV_ID)
+    c = asc.unwrapped.coupled
+    r_asc = run(
+        asc, lambda: Measurement(c.x[0:3].copy(), c.x[3:6].copy(), c.omega_dot), lambda: c.theta_ref
+    )
+    v0 = gym.make(ENV_ID, mach=5.0, max_episode_steps=10_000)
+    fl = v0.unwrapped.fleet
+    ref = np.array([0.0, 0.0, 0.0])
+
+    def meas_v0():
+        ref[0] = fl.cmd[0, 0]
+        return Measurement(fl.X[0, 0:3].copy(), fl.X[0, 3:6].copy(), fl.acc_meas[0].copy())
+
+    return r_asc, run(v0, meas_v0, lambda: ref)
 
 
 if __name__ == "__main__":

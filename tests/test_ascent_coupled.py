@@ -121,7 +121,7 @@ def test_an_ascent_recording_holds_the_trajectory_and_the_series(tmp_path):
 def test_the_velocity_turn_splits_into_lift_and_side_directions(sigma):
     """A velocity turned by a small angle towards the (banked) lift lowers alpha by as much;
     turned towards the right wing it raises beta by as much (closed form, Earth at rest)."""
-    from baselines.ascent import _velocity_turn
+    from spaceplane_env.envs.ascent import velocity_turn as _velocity_turn
 
     r = np.array([6.4e6, 0.0, 0.0])  # up = +x; flying along +y (east)
     v = np.array([0.0, 3000.0, 0.0])

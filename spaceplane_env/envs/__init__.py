@@ -25,6 +25,16 @@ for _id, _cls in ((ENV_ID, "TVCAttitude"), (ENV_ID_V1, "TVCAttitudeV1")):
             max_episode_steps=MAX_EPISODE_STEPS,
         )
 
+#: The whole ascent Mach 5 to 20 as one episode (spaceplane_env.envs.ascent.TVCAscentEnv).
+ASCENT_ENV_ID = "spaceplane_env/TVCAscent-v0"
+ASCENT_MAX_EPISODE_STEPS = 15000
+if ASCENT_ENV_ID not in gymnasium.registry:
+    gymnasium.register(
+        id=ASCENT_ENV_ID,
+        entry_point="spaceplane_env.envs.ascent:TVCAscentEnv",
+        max_episode_steps=ASCENT_MAX_EPISODE_STEPS,
+    )
+
 # Gymnasium calls an env id "out of date" once a higher version is registered. v0 is not
 # deprecated: it is the thesis's benchmark (the perfect INDI sensor, an oracle's information),
 # v1 the one posed with the vehicle's own sensors; both stay in use.
@@ -38,6 +48,7 @@ _LAZY = {
     "TVCAttitudeV1VectorEnv": "spaceplane_env.envs.vector",
     "V1_OBSERVATION_NAMES": "spaceplane_env.envs.tvc_attitude",
     "FaultInterface": "spaceplane_env.envs.fault_interface",
+    "TVCAscentEnv": "spaceplane_env.envs.ascent",
 }
 
 
@@ -50,11 +61,14 @@ def __getattr__(name):
 
 
 __all__ = [
+    "ASCENT_ENV_ID",
+    "ASCENT_MAX_EPISODE_STEPS",
     "ENV_ID",
     "ENV_ID_V1",
     "MAX_EPISODE_STEPS",
     "OBSERVATION_NAMES",
     "FaultInterface",
+    "TVCAscentEnv",
     "TVCAttitudeEnv",
     "TVCAttitudeV1Env",
     "TVCAttitudeV1VectorEnv",
