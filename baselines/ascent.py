@@ -1,29 +1,18 @@
-"""The coupled ascent: a classic controller flies the attitude while the vehicle climbs.
+"""The coupled ascent flown by a classic controller, gain-scheduled on the measured Mach.
 
-:func:`fly_ascent` couples the rotational plant (:mod:`spaceplane_env.dynamics`, the thesis's
-attitude model with draining tanks, TVC and faults) to the translational equations of
-:mod:`spaceplane_env.trajectory` at the 0.04 s control step, by operator splitting:
-
-1. the flight condition of the translational state (Mach, dynamic pressure, speed, ambient
-   pressure) goes into the plant's parameter row, with each running engine's thrust at that
-   ambient pressure; the plant's aerodynamic table and the controller's design point are the
-   nearest integer-Mach design point's (gain scheduling on the measured Mach: the controller's
-   model, gains and authority switch there, its memory carries over);
-2. the guidance (:class:`~spaceplane_env.trajectory.guidance.ProfileGuidance`) commands the
-   angle of attack, zero sideslip and bank;
-3. the controller and the actuator assignment command the gimbals, the plant steps the
-   attitude and the propellant it burns (its mass tables move the COM and inertia);
-4. the translational model steps with the plant's alpha and bank, the running engines'
-   thrust and mass flow;
-5. the rotation of the velocity vector over the step changes the aerodynamic angles by as
-   much (the frozen plant treats the velocity's direction as fixed): alpha falls by the
-   rotation towards the lift, beta rises by the rotation towards the right wing.
+:func:`fly_ascent` flies :class:`spaceplane_env.envs.ascent.CoupledAscent` (the rotational
+plant and the translational equations coupled at every 0.04 s step; the coupling is
+described there and in docs/ascent.md) with one of the classic controllers of
+:mod:`baselines.simulate` and an actuator assignment. The schedule: at each integer-Mach
+design point a nominal model, the controller's gains and authority, and an assignment built
+on it; when the flight passes to the next point the flying controller takes that point's
+model, gains and authority and keeps its memory (INDI's last moment, an integrator), and the
+new assignment starts from the last one's command, so neither jumps.
 
 Faults (one grammar, :mod:`spaceplane_env.faults`; ``out:2@95`` for engine 2 out at 95 s)
-act on the plant's row from their onset; an engine out or scaled thrusts less and burns less
-in the translational model too. Control is lost when the attitude leaves the loss bounds of
-:class:`~spaceplane_env.metrics.SuccessEnvelope` (10 deg from the command, 20 deg/s) or the
-plant's state becomes invalid. docs/ascent.md describes the model and its results.
+act on the plant's row from their onset (plant faults only). Control is lost when the
+attitude leaves the loss bounds of :class:`~spaceplane_env.metrics.LossOfControlBounds`
+(10 deg from the command, 20 deg/s) or the plant's state becomes invalid.
 """
 
 from __future__ import annotations
