@@ -106,33 +106,51 @@ def nearest_point(mach: float) -> int:
     return int(min(max(round(mach), POINTS[0]), POINTS[-1]))
 
 
-def _thrust_factors(params: np.ndarray, t_s: float) -> np.ndarray:
-    """Each engine's thrust and mass-flow factor at time ``t_s`` [s] as the plant applies it:
-    the fault's scale times the sine fluctuation."""
-    f = np.empty(3)
-    for e in (1, 2, 3):
-        amp = params[engine_slot(e, E_FLUCT_AMP)]
-        om = params[engine_slot(e, E_FLUCT_OMEGA)]
-        ph = params[engine_slot(e, E_FLUCT_PHASE)]
-        f[e - 1] = params[engine_slot(e, E_SCALE)] * (1.0 + amp * math.sin(om * t_s + ph))
-    return f
+# the parameter-row slots of engines 1-3 that the coupling reads and writes
+_SCALE = np.array([engine_slot(e, E_SCALE) for e in (1, 2, 3)])
+_THRUST = np.array([engine_slot(e, E_THRUST) for e in (1, 2, 3)])
+_MDOT = np.array([engine_slot(e, E_MDOT) for e in (1, 2, 3)])
+_FLUCT = tuple(
+    (engine_slot(e, E_FLUCT_AMP), engine_slot(e, E_FLUCT_OMEGA), engine_slot(e, E_FLUCT_PHASE))
+    for e in (1, 2, 3)
+)
+
+
+def _thrust_factors(params: np.ndarray, t_s: float) -> float:
+    """The engines' summed thrust and mass-flow factor at time ``t_s`` [s] as the plant
+    applies it: each engine's fault scale times its sine fluctuation."""
+    total = 0.0
+    for scale, (amp, om, ph) in zip(_SCALE.tolist(), _FLUCT, strict=True):
+        total += params[scale] * (1.0 + params[amp] * math.sin(params[om] * t_s + params[ph]))
+    return float(total)
 
 
 def velocity_turn(y0: np.ndarray, y1: np.ndarray, sigma: float, omega: float, dt: float):
     """How far the air-relative velocity turned over a step (states ``y0`` -> ``y1``) in the
     inertial frame, towards the (banked) lift and towards the right wing [rad]: the first
-    lowers alpha, the second raises beta."""
+    lowers alpha, the second raises beta. (Scalar arithmetic: numpy's per-call cost on
+    3-vectors was a third of the ascent's step.)"""
     c, s = math.cos(omega * dt), math.sin(omega * dt)
-    v1 = y1[3:6]
-    v1 = np.array([c * v1[0] - s * v1[1], s * v1[0] + c * v1[1], v1[2]])
-    v0 = y0[3:6] / np.linalg.norm(y0[3:6])
-    du = v1 / np.linalg.norm(v1) - v0
-    up = y0[:3] / np.linalg.norm(y0[:3])
-    l0 = up - (up @ v0) * v0
-    l0 /= np.linalg.norm(l0)
-    right = np.cross(v0, l0)
+    w0, w1, w2 = float(y1[3]), float(y1[4]), float(y1[5])
+    v1x, v1y, v1z = c * w0 - s * w1, s * w0 + c * w1, w2
+    n1 = math.sqrt(v1x * v1x + v1y * v1y + v1z * v1z)
+    a0, a1, a2 = float(y0[3]), float(y0[4]), float(y0[5])
+    n0 = math.sqrt(a0 * a0 + a1 * a1 + a2 * a2)
+    ux, uy, uz = a0 / n0, a1 / n0, a2 / n0
+    dx, dy, dz = v1x / n1 - ux, v1y / n1 - uy, v1z / n1 - uz
+    r0, r1, r2 = float(y0[0]), float(y0[1]), float(y0[2])
+    nr = math.sqrt(r0 * r0 + r1 * r1 + r2 * r2)
+    wx, wy, wz = r0 / nr, r1 / nr, r2 / nr
+    d = wx * ux + wy * uy + wz * uz
+    lx, ly, lz = wx - d * ux, wy - d * uy, wz - d * uz
+    nl = math.sqrt(lx * lx + ly * ly + lz * lz)
+    lx, ly, lz = lx / nl, ly / nl, lz / nl
+    # right wing = V x up
+    sx, sy, sz = uy * lz - uz * ly, uz * lx - ux * lz, ux * ly - uy * lx
     sg, cg = math.sin(sigma), math.cos(sigma)
-    return float(du @ (cg * l0 + sg * right)), float(du @ (cg * right - sg * l0))
+    lift = (cg * lx + sg * sx) * dx + (cg * ly + sg * sy) * dy + (cg * lz + sg * sz) * dz
+    side = (cg * sx - sg * lx) * dx + (cg * sy - sg * ly) * dy + (cg * sz - sg * lz) * dz
+    return lift, side
 
 
 class CoupledAscent:
@@ -191,9 +209,8 @@ class CoupledAscent:
         params[P_QBAR] = fs.qbar_pa
         params[P_VEL] = fs.speed_mps
         params[P_PA] = fs.pressure_pa
-        for e in (1, 2, 3):
-            params[engine_slot(e, E_THRUST)] = eng.thrust_vac_n - fs.pressure_pa * eng.exit_area_m2
-            params[engine_slot(e, E_MDOT)] = eng.mdot_kgps
+        params[_THRUST] = eng.thrust_vac_n - fs.pressure_pa * eng.exit_area_m2
+        params[_MDOT] = eng.mdot_kgps
         return params
 
     def command(self) -> np.ndarray:
@@ -221,19 +238,18 @@ class CoupledAscent:
             self.t += dt
             return self.end
         self.omega_dot = self.aux[A_OMEGA_DOT : A_OMEGA_DOT + 3].copy()
-        scales = params[[engine_slot(e, E_SCALE) for e in (1, 2, 3)]]
         self.trans.set_inputs(
             alpha_rad=float(x[X_ALPHA]),
             sigma_rad=float(x[X_SIGMA]),
-            thrust_vac_n=float(np.sum(factors)) * eng.thrust_vac_n,
-            exit_area_m2=float(np.sum(scales)) * eng.exit_area_m2,
-            mdot_kgps=float(np.sum(factors)) * eng.mdot_kgps,
+            thrust_vac_n=factors * eng.thrust_vac_n,
+            exit_area_m2=float(params[_SCALE].sum()) * eng.exit_area_m2,
+            mdot_kgps=factors * eng.mdot_kgps,
         )
-        y, y_new = self.y, self.trans.step(self.y, dt)
+        y, y_new = self.y, self.trans.step(self.y, dt, check=False)
         d_lift, d_side = velocity_turn(y, y_new, float(x[X_SIGMA]), self.earth.omega_radps, dt)
         x[X_ALPHA] -= d_lift
         x[X_BETA] += d_side
-        fs, fs_new = self.fs, self.trans.flight_state(y_new)
+        fs, fs_new = self.fs, self.trans.flight_state(y_new, check=False)
         for m_int, f in mach_crossings(fs.mach, fs_new.mach, self.next_mach, self.mach_end):
             h = fs.altitude_m + f * (fs_new.altitude_m - fs.altitude_m)
             self.records.append(
@@ -254,13 +270,16 @@ class CoupledAscent:
 
     def _lost(self) -> bool:
         x = self.x
-        if self.aux[A_STATUS] != STATUS_OK or not np.all(np.isfinite(x)):
+        if self.aux[A_STATUS] != STATUS_OK:
             return True
-        err = x[X_ALPHA : X_ALPHA + 3] - self.theta_ref
-        return bool(
-            np.any(np.abs(err) > self.loss.angle_error_rad)
-            or np.any(np.abs(x[X_P : X_P + 3]) > self.loss.rate_radps)
-        )
+        ang, rate, ref = self.loss.angle_error_rad, self.loss.rate_radps, self.theta_ref
+        for i in range(3):
+            # written so that NaN fails both tests
+            if not (abs(float(x[X_ALPHA + i]) - float(ref[i])) <= ang):
+                return True
+            if not (abs(float(x[X_P + i])) <= rate):
+                return True
+        return False
 
     @property
     def propellant_used_kg(self) -> float:

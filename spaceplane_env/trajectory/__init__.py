@@ -212,20 +212,22 @@ class TranslationalModel:
         q[eom.Q_EXIT_AREA] = exit_area_m2
         q[eom.Q_MDOT] = mdot_kgps
 
-    def step(self, y: np.ndarray, dt_s: float) -> np.ndarray:
+    def step(self, y: np.ndarray, dt_s: float, check: bool = True) -> np.ndarray:
         """The state ``dt_s`` seconds (0 < dt_s <= 10) after ``y`` (a new array), the inputs
-        held."""
-        y = _state(y)
+        held. ``check=False`` skips the input checks (a caller stepping its own states)."""
         dt = float(dt_s)
-        if not (math.isfinite(dt) and 0.0 < dt <= 10.0):
-            raise ValueError(f"dt_s must be in (0, 10] s, got {dt_s!r}")
+        if check:
+            y = _state(y)
+            if not (math.isfinite(dt) and 0.0 < dt <= 10.0):
+                raise ValueError(f"dt_s must be in (0, 10] s, got {dt_s!r}")
         out = np.empty(N_Y)
         eom.advance(y, self.q, self.atm, self.aero_tab, dt, self.n_sub, out)
         return out
 
-    def flight_state(self, y: np.ndarray) -> FlightState:
-        """The flight state of ``y`` (see :class:`FlightState`)."""
-        eom.flight_state(_state(y), self.q, self.atm, self.aero_tab, self._fs)
+    def flight_state(self, y: np.ndarray, check: bool = True) -> FlightState:
+        """The flight state of ``y`` (see :class:`FlightState`; ``check`` as for
+        :meth:`step`)."""
+        eom.flight_state(_state(y) if check else y, self.q, self.atm, self.aero_tab, self._fs)
         f = self._fs
         return FlightState(
             float(f[F_H]),

@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from functools import lru_cache
 
 import numpy as np
 
@@ -180,6 +181,7 @@ def mach_crossings(mach0: float, mach1: float, next_mach: int, mach_end: float):
     return out
 
 
+@lru_cache(maxsize=8)
 def initial_flight_path_angle(mach: float = 5.0, dmach: float = 0.1) -> float:
     """The flight-path angle [rad] of the design points' climb at ``mach``: asin(h'(M) dM/dt /
     V), dM/dt from the energy schedule (:func:`spaceplane_env.mass.ascent.ascent_schedule`)."""
