@@ -30,10 +30,11 @@ from spaceplane_env.dynamics.layout import (
     X_GIMBAL,
     X_P,
 )
-from spaceplane_env.envs.ascent import CoupledAscent, design_point_plant, nearest_point
+from spaceplane_env.envs.ascent import CoupledAscent, design_point_plant
 from spaceplane_env.envs.core import ALLOCATIONS
-from spaceplane_env.faults import PLANT_FAULT_TYPES, apply_to_row, parse_scenario
+from spaceplane_env.faults import parse_scenario
 from spaceplane_env.trajectory import Earth
+from spaceplane_env.trajectory.ascent import ascent_success
 from spaceplane_env.trajectory.guidance import ProfileGuidance
 
 __all__ = ["AscentFlight", "fly_ascent"]
@@ -57,7 +58,6 @@ class AscentFlight:
     duration_s: float
     propellant_used_kg: float
     propellant_load_kg: float
-    lost_control: bool
     records: tuple
     times_s: np.ndarray = field(repr=False)
     states: np.ndarray = field(repr=False)
@@ -77,15 +77,14 @@ class AscentFlight:
         return float(np.max(np.abs(self.attitude[:, 0] - self.alpha_cmd), initial=0.0))
 
     @property
+    def lost_control(self) -> bool:
+        return self.end == "lost"
+
+    @property
     def success(self) -> bool:
-        """Mach 20 reached, control kept, within 5 km of the design points at every integer
-        Mach and within the tanks' usable load
-        (:class:`~spaceplane_env.trajectory.ascent.PropellantLoad`)."""
-        return (
-            self.end == "mach"
-            and not self.lost_control
-            and self.max_altitude_residual_m <= 5000.0
-            and self.propellant_used_kg <= self.propellant_load_kg
+        """:func:`~spaceplane_env.trajectory.ascent.ascent_success` of this flight."""
+        return ascent_success(
+            self.end, self.max_altitude_residual_m, self.propellant_used_kg, self.propellant_load_kg
         )
 
     def summary(self) -> dict:
@@ -108,9 +107,8 @@ class AscentFlight:
 
 
 class _Schedule:
-    """The design points of integer Mach: plant (its parameter row and aerodynamic table),
-    nominal model and controller (the flight builds its own allocators), built on first
-    use."""
+    """Per integer-Mach design point a nominal model and the controller designed on it (the
+    flight builds its own assignments), built on first use."""
 
     def __init__(self, controller: str, allocation: str, config: dict):
         self.controller = controller
@@ -118,15 +116,13 @@ class _Schedule:
         self.config = config
         self._points: dict[int, tuple] = {}
 
-    def point(self, mach: float) -> tuple:
-        m = nearest_point(mach)
-        p = self._points.get(m)
+    def point(self, point: int) -> tuple:
+        """(nominal model, controller) of design point ``point`` (an integer Mach)."""
+        p = self._points.get(point)
         if p is None:
-            plant = design_point_plant(m)
-            model = NominalModel(plant, allocation=self.allocation)
-            ctrl = make_controller(self.controller, model, self.config)
-            p = (m, plant, model, ctrl, None)
-            self._points[m] = p
+            model = NominalModel(design_point_plant(point), allocation=self.allocation)
+            p = (model, make_controller(self.controller, model, self.config))
+            self._points[point] = p
         return p
 
 
@@ -173,16 +169,11 @@ def fly_ascent(
     if not (math.isfinite(max_duration_s) and 0.0 < max_duration_s <= 1200.0):
         raise ValueError(f"max_duration_s must be in (0, 1200] s, got {max_duration_s!r}")
     specs = parse_scenario(faults)
-    if any(f.type not in PLANT_FAULT_TYPES for f in specs):
-        raise ValueError(
-            "the ascent takes plant faults only (engine out, stuck nozzle, thrust, fluctuation, "
-            f"gimbal dynamics); sensor faults need the env, got {[f.type for f in specs]}"
-        )
-    pending = sorted(specs, key=lambda f: f.onset_s)
-    applied: list = []
     sched = _schedule(controller, allocation, controller_config)
     c = CoupledAscent(earth, guidance, mach_end)
-    m_now, _, model, _, _ = sched.point(c.point)
+    c.schedule_faults(specs)
+    m_now = c.point
+    model, _ = sched.point(m_now)
     ctrl = make_controller(controller, model, sched.config)  # the flying instance
     alloc = model.make_allocator()  # the flight's own (its warm start is the flight's)
     log: dict[str, list] = {k: [] for k in ("t", "y", "att", "cmd", "g", "mach", "h")}
@@ -198,16 +189,13 @@ def fly_ascent(
 
     while c.t < max_duration_s - 1e-9:
         if c.point != m_now:  # the schedule's switch: the next design point's controller
-            m_now, _, model, point_ctrl, _ = sched.point(c.point)
+            m_now = c.point
+            model, point_ctrl = sched.point(m_now)
             _adopt(ctrl, point_ctrl)
             new_alloc = model.make_allocator()
             new_alloc.continue_from(alloc)
             alloc = new_alloc
         params = c.params()
-        while pending and pending[0].onset_s <= c.t + 1e-9:
-            applied.append(pending.pop(0))
-        for f in applied:
-            apply_to_row(params, f)
         theta_ref = c.command()
         record(c.alpha_cmd)
         x = c.x
@@ -229,7 +217,6 @@ def fly_ascent(
         duration_s=c.t,
         propellant_used_kg=c.propellant_used_kg,
         propellant_load_kg=c.load.usable_kg,
-        lost_control=end == "lost",
         records=tuple(c.records),
         times_s=np.array(log["t"]),
         states=states,

@@ -62,7 +62,7 @@ def test_an_engine_out_in_flight_acts_through_the_wrapper():
     assert info["faults"] == [] and info["time_s"] == pytest.approx(1.0)
     _, _, _, _, info = env.step(a)  # the step that starts at t = 1.0 s
     assert [f["type"] for f in info["faults"]] == ["engine_out"]
-    params = env.unwrapped._params()
+    params = env.unwrapped.coupled.params()  # the row the step flew with its faults
     from spaceplane_env.dynamics.layout import E_SCALE, engine_slot
 
     assert params[engine_slot(2, E_SCALE)] == 0.0 and params[engine_slot(1, E_SCALE)] == 1.0

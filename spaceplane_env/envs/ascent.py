@@ -65,9 +65,14 @@ from spaceplane_env.dynamics.layout import (
     engine_slot,
 )
 from spaceplane_env.envs import ASCENT_ENV_ID
+from spaceplane_env.envs import _kernels as K
+from spaceplane_env.envs.core import ALLOCATIONS
+from spaceplane_env.envs.fault_interface import FaultInterface
+from spaceplane_env.faults import PLANT_FAULT_TYPES
 from spaceplane_env.metrics import LossOfControlBounds
 from spaceplane_env.trajectory import Earth, TranslationalModel
 from spaceplane_env.trajectory.ascent import (
+    ascent_success,
     mach_crossings,
     nominal_engine,
     propellant_load,
@@ -153,15 +158,23 @@ def velocity_turn(y0: np.ndarray, y1: np.ndarray, sigma: float, omega: float, dt
     return lift, side
 
 
+_PLANT_ONLY = (
+    "the ascent takes plant faults only (engine out, stuck nozzle, thrust, fluctuation, "
+    "gimbal dynamics): its sensors are exact"
+)
+
+
 class CoupledAscent:
     """The rotational plant and the translational model stepped together (module docstring).
 
-    Per step: :meth:`params` (the design point's row with the flight condition; apply the
-    faults to it), :meth:`command` (the guidance's attitude command), then :meth:`step` with
-    the plant command ``u`` (7,). State: ``x`` the plant's, ``y`` the translational (r, V, m),
-    ``t`` [s], ``fs`` the flight state, ``point`` the design point flown, ``records`` (Mach,
-    time [s], altitude [m], the design points' altitude [m]) per integer Mach passed, ``end``
-    None while flying, else ``"mach"``, ``"depleted"`` or ``"lost"``.
+    Per step: :meth:`params` (the design point's row with the flight condition and the faults
+    due), :meth:`command` (the guidance's attitude command), then :meth:`step` with the plant
+    command ``u`` (7,). Faults go through :attr:`fault_interface` (what the fault wrappers
+    use; :meth:`schedule_faults` for parsed specs), plant faults only. State: ``x`` the
+    plant's, ``y`` the translational (r, V, m), ``t`` [s], ``fs`` the flight state,
+    ``point`` the design point flown, ``records`` (Mach, time [s], altitude [m], the design
+    points' altitude [m]) per integer Mach passed, ``end`` None while flying, else
+    ``"mach"``, ``"depleted"`` or ``"lost"``.
     """
 
     def __init__(
@@ -179,11 +192,16 @@ class CoupledAscent:
         self.engine = nominal_engine()
         self.load, _ = propellant_load()
         self.loss = LossOfControlBounds()
-        self.dt = float(design_point_plant(5).control_dt_s)
+        p5 = design_point_plant(5)
+        self.dt = float(p5.control_dt_s)
+        lim = float(min(p5.params[engine_slot(e, E_EPS_MAX)] for e in (1, 2, 3)))
+        self.fault_interface = FaultInterface(1, lim, self.dt)
+        self.fault_interface.clock = lambda index: self.t
         self.reset()
 
     def reset(self) -> None:
-        """Back to the Mach 5 design point, trimmed."""
+        """Back to the Mach 5 design point, trimmed, without faults."""
+        self.fault_interface.clear()
         self.point = 5
         self.plant = design_point_plant(5)
         self.x = np.asarray(self.plant.trim().x, dtype=float).copy()
@@ -200,18 +218,38 @@ class CoupledAscent:
         self.aux = np.zeros(N_AUX)
         self.end: str | None = None
 
+    def schedule_faults(self, specs) -> None:
+        """Apply parsed faults now if their onset has come, else from the first step at or
+        after it (:meth:`FaultInterface.schedule`); a sensor fault is refused at once."""
+        bad = [f.type for f in specs if f.type not in PLANT_FAULT_TYPES]
+        if bad:
+            raise ValueError(f"{_PLANT_ONLY}, got {bad}")
+        self.fault_interface.schedule(specs)
+
     def params(self) -> np.ndarray:
         """This step's plant parameter row (a new array): the design point's, with the flight
-        condition and each engine's thrust at the ambient pressure."""
-        fs, eng = self.fs, self.engine
-        params = self.plant.params.copy()
-        params[P_MACH] = fs.mach
-        params[P_QBAR] = fs.qbar_pa
-        params[P_VEL] = fs.speed_mps
-        params[P_PA] = fs.pressure_pa
-        params[_THRUST] = eng.thrust_vac_n - fs.pressure_pa * eng.exit_area_m2
-        params[_MDOT] = eng.mdot_kgps
-        return params
+        condition, each engine's thrust at the ambient pressure, and the faults whose onset
+        has come (the fault interface's state, as the attitude env syncs it)."""
+        fs, eng, fi = self.fs, self.engine, self.fault_interface
+        fi.apply_due(0)
+        if fi.sensor_corrupt:  # a wrapper scheduled one on the interface directly
+            raise ValueError(_PLANT_ONLY)
+        nominal = self.plant.params.copy()
+        nominal[P_MACH] = fs.mach
+        nominal[P_QBAR] = fs.qbar_pa
+        nominal[P_VEL] = fs.speed_mps
+        nominal[P_PA] = fs.pressure_pa
+        nominal[_THRUST] = eng.thrust_vac_n - fs.pressure_pa * eng.exit_area_m2
+        nominal[_MDOT] = eng.mdot_kgps
+        if not fi.active[0]:
+            return nominal
+        out = nominal[None].copy()
+        K.sync_params(
+            np.zeros(1, np.int64), out, nominal[None], fi.thrust_scale, np.ones((1, 3)),
+            fi.fluct_amplitude, fi.fluct_period_s, fi.fluct_phase_rad, fi.stuck, fi.stuck_rad,
+            fi.rate_limit_rps, fi.lag_s,
+        )  # fmt: skip
+        return out[0]
 
     def command(self) -> np.ndarray:
         """This step's attitude command (alpha, beta, sigma) [rad] from the guidance."""
@@ -291,12 +329,9 @@ class CoupledAscent:
 
     @property
     def success(self) -> bool:
-        """Mach 20 reached, control kept, within 5 km of the design points at every integer
-        Mach and within the tanks' usable load."""
-        return (
-            self.end == "mach"
-            and self.max_altitude_residual_m <= 5000.0
-            and self.propellant_used_kg <= self.load.usable_kg
+        """:func:`~spaceplane_env.trajectory.ascent.ascent_success` of the flight so far."""
+        return ascent_success(
+            self.end, self.max_altitude_residual_m, self.propellant_used_kg, self.load.usable_kg
         )
 
 
@@ -356,20 +391,16 @@ class TVCAscentEnv(gym.Env):
     metadata = {"render_modes": []}
 
     def __init__(self, action_mode: str = "moment_fractions", allocation: str = "thesis"):
-        from spaceplane_env.envs.fault_interface import FaultInterface
-
         if action_mode not in ACTION_MODES:
             raise ValueError(f"action_mode must be one of {ACTION_MODES}, got {action_mode!r}")
-        if allocation not in ("thesis", "roll-tvc"):
-            raise ValueError(f"allocation must be 'thesis' or 'roll-tvc', got {allocation!r}")
+        if allocation not in ALLOCATIONS:
+            names = " or ".join(repr(a) for a in ALLOCATIONS)
+            raise ValueError(f"allocation must be {names}, got {allocation!r}")
         self.action_mode = action_mode
         self.allocation = allocation
         self.n_action = 3 if action_mode == "moment_fractions" else 7
         self.coupled = CoupledAscent()
-        p5 = design_point_plant(5).params
-        lim = float(min(p5[engine_slot(e, E_EPS_MAX)] for e in (1, 2, 3)))
-        self.fault_interface = FaultInterface(1, lim, self.coupled.dt)
-        self.fault_interface.clock = lambda index: self.coupled.t
+        self.fault_interface = self.coupled.fault_interface
         self.action_space = gym.spaces.Box(-1.0, 1.0, (self.n_action,), np.float32)
         low = np.concatenate([_LOW, -np.ones(self.n_action)]).astype(np.float32)
         high = np.concatenate([_HIGH, np.ones(self.n_action)]).astype(np.float32)
@@ -401,20 +432,6 @@ class TVCAscentEnv(gym.Env):
             lim[2 * e - 1] = params[engine_slot(e, E_PSI_MAX)]
         lim[6] = params[P_RCS_MAX]
         return lim
-
-    def _params(self) -> np.ndarray:
-        """This step's plant row: the flight condition's, with the fault interface's state."""
-        from spaceplane_env.envs import _kernels as K
-
-        fi = self.fault_interface
-        nominal = self.coupled.params()[None]
-        out = nominal.copy()
-        K.sync_params(
-            np.zeros(1, np.int64), out, nominal, fi.thrust_scale, np.ones((1, 3)),
-            fi.fluct_amplitude, fi.fluct_period_s, fi.fluct_phase_rad, fi.stuck, fi.stuck_rad,
-            fi.rate_limit_rps, fi.lag_s,
-        )  # fmt: skip
-        return out[0]
 
     def _observation(self) -> np.ndarray:
         c = self.coupled
@@ -458,7 +475,6 @@ class TVCAscentEnv(gym.Env):
     def reset(self, *, seed: int | None = None, options: dict | None = None):
         super().reset(seed=seed)
         self.coupled.reset()
-        self.fault_interface.clear()
         self._prev = np.zeros(self.n_action)
         self._alloc, self._alloc_point = None, None
         self.coupled.command()
@@ -472,14 +488,7 @@ class TVCAscentEnv(gym.Env):
             raise ValueError("action must be finite")
         a = np.clip(a, -1.0, 1.0)
         c = self.coupled
-        fi = self.fault_interface
-        fi.apply_due(0)
-        if fi.sensor_corrupt:
-            raise ValueError(
-                "TVCAscent-v0 takes plant faults only (engine out, stuck nozzle, thrust, "
-                "fluctuation, gimbal dynamics): its sensors are exact"
-            )
-        params = self._params()
+        params = c.params()
         if self.action_mode == "moment_fractions":
             u = self._allocator()(a)
         else:

@@ -176,7 +176,7 @@ class TVCAttitudeVectorEnv(VectorEnv):
                 raise ValueError(f"seed list must have {n} entries, got {len(seeds)}")
         else:
             raise ValueError(f"seed must be an int, a list of ints (or None) or None, got {seed!r}")
-        if options is not None and not isinstance(options, dict | Mapping):
+        if options is not None and not isinstance(options, Mapping):
             raise ValueError(f"options must be a dict or None, got {options!r}")
         mask = None if options is None else options.get("reset_mask")
         mask = np.ones(n, dtype=bool) if mask is None else np.asarray(mask, dtype=bool)

@@ -28,10 +28,12 @@ from spaceplane_env.trajectory import Earth, TranslationalModel, initial_state
 from spaceplane_env.trajectory.guidance import ProfileGuidance
 
 __all__ = [
+    "ALTITUDE_TOLERANCE_M",
     "AscentResult",
     "EnginePoint",
     "MachRecord",
     "PropellantLoad",
+    "ascent_success",
     "fly_point_mass_ascent",
     "initial_flight_path_angle",
     "mach_crossings",
@@ -43,6 +45,18 @@ __all__ = [
 
 #: The orbiter's mass at separation [kg] (thesis Table 2.1).
 SEPARATION_MASS_KG = 193.0e3
+
+
+#: The largest altitude residual [m] against the design points at an integer Mach that a
+#: successful ascent may have (issue 21's bar).
+ALTITUDE_TOLERANCE_M = 5000.0
+
+
+def ascent_success(end: str | None, max_residual_m: float, used_kg: float, usable_kg: float):
+    """The ascent's success: the end Mach reached (``end == "mach"``, so control kept),
+    within :data:`ALTITUDE_TOLERANCE_M` of the design points' altitude at every integer Mach
+    passed (``max_residual_m``), and no more propellant burnt than the usable load."""
+    return end == "mach" and max_residual_m <= ALTITUDE_TOLERANCE_M and used_kg <= usable_kg
 
 
 @dataclass(frozen=True)
@@ -86,12 +100,9 @@ class AscentResult:
 
     @property
     def success(self) -> bool:
-        """Mach 20 reached within 5 km of the design points at every integer Mach, within the
-        tanks' usable load."""
-        return (
-            self.end == "mach"
-            and self.max_altitude_residual_m <= 5000.0
-            and self.propellant_used_kg <= self.propellant_load_kg
+        """:func:`ascent_success` of this ascent."""
+        return ascent_success(
+            self.end, self.max_altitude_residual_m, self.propellant_used_kg, self.propellant_load_kg
         )
 
 
