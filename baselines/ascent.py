@@ -35,6 +35,7 @@ from spaceplane_env.envs.core import ALLOCATIONS
 from spaceplane_env.faults import parse_scenario
 from spaceplane_env.trajectory import Earth
 from spaceplane_env.trajectory.ascent import ascent_success
+from spaceplane_env.trajectory.eom import F_H, F_MACH
 from spaceplane_env.trajectory.guidance import ProfileGuidance
 
 __all__ = ["AscentFlight", "fly_ascent"]
@@ -170,54 +171,56 @@ def fly_ascent(
         raise ValueError(f"max_duration_s must be in (0, 1200] s, got {max_duration_s!r}")
     specs = parse_scenario(faults)
     sched = _schedule(controller, allocation, controller_config)
-    c = CoupledAscent(earth, guidance, mach_end)
+    c = CoupledAscent(1, earth, guidance, mach_end, mode="external")
     c.schedule_faults(specs)
-    m_now = c.point
+    m_now = int(c.point[0])
     model, _ = sched.point(m_now)
     ctrl = make_controller(controller, model, sched.config)  # the flying instance
     alloc = model.make_allocator()  # the flight's own (its warm start is the flight's)
     log: dict[str, list] = {k: [] for k in ("t", "y", "att", "cmd", "g", "mach", "h")}
+    x, y, fsv = c.x[0], c.y[0], c.fsv[0]
 
-    def record(alpha_cmd: float) -> None:
-        log["t"].append(c.t)
-        log["y"].append(c.y.copy())
-        log["att"].append(c.x[X_ALPHA : X_ALPHA + 3].copy())
-        log["cmd"].append(alpha_cmd)
-        log["g"].append(c.x[X_GIMBAL : X_GIMBAL + 6].copy())
-        log["mach"].append(c.fs.mach)
-        log["h"].append(c.fs.altitude_m)
+    def record() -> None:
+        log["t"].append(float(c.t[0]))
+        log["y"].append(y.copy())
+        log["att"].append(x[X_ALPHA : X_ALPHA + 3].copy())
+        log["cmd"].append(float(c.cmd[0, 0]))
+        log["g"].append(x[X_GIMBAL : X_GIMBAL + 6].copy())
+        log["mach"].append(float(fsv[F_MACH]))
+        log["h"].append(float(fsv[F_H]))
 
-    while c.t < max_duration_s - 1e-9:
-        if c.point != m_now:  # the schedule's switch: the next design point's controller
-            m_now = c.point
+    while c.t[0] < max_duration_s - 1e-9:
+        if c.point[0] != m_now:  # the schedule's switch: the next design point's controller
+            m_now = int(c.point[0])
             model, point_ctrl = sched.point(m_now)
             _adopt(ctrl, point_ctrl)
             new_alloc = model.make_allocator()
             new_alloc.continue_from(alloc)
             alloc = new_alloc
-        params = c.params()
-        theta_ref = c.command()
-        record(c.alpha_cmd)
-        x = c.x
-        meas = Measurement(x[X_ALPHA : X_ALPHA + 3].copy(), x[X_P : X_P + 3].copy(), c.omega_dot)
-        if c.step(alloc(ctrl.command(meas, theta_ref)), params) is not None:
+        record()
+        meas = Measurement(
+            x[X_ALPHA : X_ALPHA + 3].copy(), x[X_P : X_P + 3].copy(), c.omega_dot[0].copy()
+        )
+        c.u[0] = alloc(ctrl.command(meas, c.cmd[0].copy()))
+        c.step()
+        if c.end[0] != 0:
             break
-    record(c.alpha_cmd if c.alpha_cmd is not None else 0.0)
+    record()
     states = np.array(log["y"])
     r0, r1 = states[0, :3], states[:, :3]
     cosang = np.clip(r1 @ r0 / (np.linalg.norm(r1, axis=1) * np.linalg.norm(r0)), -1.0, 1.0)
-    end = c.end or "time"
+    end = c.end_name(0) or "time"
     return AscentFlight(
         controller=controller,
         allocation=allocation,
         faults=tuple(f.to_dict() for f in specs),
         end=end,
-        final_mach=c.fs.mach,
-        final_altitude_m=c.fs.altitude_m,
-        duration_s=c.t,
-        propellant_used_kg=c.propellant_used_kg,
+        final_mach=float(fsv[F_MACH]),
+        final_altitude_m=float(fsv[F_H]),
+        duration_s=float(c.t[0]),
+        propellant_used_kg=c.propellant_used_kg(0),
         propellant_load_kg=c.load.usable_kg,
-        records=tuple(c.records),
+        records=tuple(c.records(0)),
         times_s=np.array(log["t"]),
         states=states,
         attitude=np.array(log["att"]),

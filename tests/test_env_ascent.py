@@ -43,12 +43,12 @@ def test_the_env_flown_by_indi_is_the_coupled_runner():
     ctrl = _indi_at_mach_5()
     c = env.unwrapped.coupled
     for k in range(300):
-        assert np.array_equal(c.y, ref.states[k])
-        assert np.array_equal(c.x[:3], ref.attitude[k])
+        assert np.array_equal(c.y[0], ref.states[k])
+        assert np.array_equal(c.x[0, :3], ref.attitude[k])
         # the controller reads the exact state, as the runner's does (the observation is
         # float32)
-        meas = Measurement(c.x[0:3].copy(), c.x[3:6].copy(), c.omega_dot)
-        obs, reward, term, trunc, info = env.step(ctrl.command(meas, c.theta_ref))
+        meas = Measurement(c.x[0, 0:3].copy(), c.x[0, 3:6].copy(), c.omega_dot[0].copy())
+        obs, reward, term, trunc, info = env.step(ctrl.command(meas, c.cmd[0].copy()))
         assert not term and not trunc and reward <= 0.0
     assert info["point"] == 5 and info["mach"] > 5.25
 
@@ -62,7 +62,7 @@ def test_an_engine_out_in_flight_acts_through_the_wrapper():
     assert info["faults"] == [] and info["time_s"] == pytest.approx(1.0)
     _, _, _, _, info = env.step(a)  # the step that starts at t = 1.0 s
     assert [f["type"] for f in info["faults"]] == ["engine_out"]
-    params = env.unwrapped.coupled.params()  # the row the step flew with its faults
+    params = env.unwrapped.coupled.p[0]  # the row the step flew with its faults
     from spaceplane_env.dynamics.layout import E_SCALE, engine_slot
 
     assert params[engine_slot(2, E_SCALE)] == 0.0 and params[engine_slot(1, E_SCALE)] == 1.0
@@ -93,3 +93,111 @@ def test_without_control_the_ascent_ends_lost():
         if term:
             break
     assert term and info["end"] == "lost" and not info["success"] and reward == -100.0
+
+
+def _single_side_by_side(n, scenarios, actions):
+    """``n`` single envs (each with its scenario through the FaultScenario wrapper) stepped
+    with ``actions`` (steps, n, 3), autoreset on the step after an end as the vector env's
+    NEXT_STEP: (observations, rewards, terminated) per step."""
+    envs = [
+        FaultScenario(gym.make(ASCENT_ENV_ID), sc) if sc else gym.make(ASCENT_ENV_ID)
+        for sc in scenarios
+    ]
+    obs = [e.reset(seed=0)[0] for e in envs]
+    done = [False] * n
+    out = []
+    for a in actions:
+        step_obs, step_rew, step_term = [], [], []
+        for i, e in enumerate(envs):
+            if done[i]:
+                o, _ = e.reset(seed=0)
+                r, te = 0.0, False
+            else:
+                o, r, te, _, _ = e.step(a[i])
+            done[i] = te
+            step_obs.append(o)
+            step_rew.append(r)
+            step_term.append(te)
+        out.append((np.array(step_obs), np.array(step_rew), np.array(step_term)))
+    return obs, out
+
+
+def test_the_vector_env_equals_single_envs_through_faults_and_autoresets():
+    """Sub-env i of TVCAscentVectorEnv is a single TVCAscent-v0 env bit for bit: faults with
+    onsets in flight, losses of control and the autoresets after them."""
+    from spaceplane_env.envs.ascent import TVCAscentVectorEnv
+
+    scenarios = [None, ["out:3@0.5"], ["stuck:1:1:0@0.2", "thrust:0.9@0.4"]]
+    rng = np.random.default_rng(3)
+    actions = rng.uniform(-0.1, 0.1, (160, 3, 3)).astype(np.float32)
+    obs0, ref = _single_side_by_side(3, scenarios, actions)
+    venv = TVCAscentVectorEnv(3, faults=scenarios)
+    obs, _ = venv.reset(seed=0)
+    assert np.array_equal(obs, np.array(obs0))
+    n_term = 0
+    for a, (o, r, te) in zip(actions, ref, strict=True):
+        obs, rew, term, trunc, info = venv.step(a)
+        assert np.array_equal(obs, o) and np.array_equal(rew, r) and np.array_equal(term, te)
+        assert not trunc.any()
+        if term.any():
+            assert set(info["end"][term]) == {"lost"} and not info["success"][term].any()
+        n_term += int(term.sum())
+    assert n_term >= 3  # every sub-env ended at least once: the autoresets were compared
+
+
+def test_threaded_rows_equal_one_row():
+    """From THREAD_MIN_ROWS rows on the rows are split between threads; every row still flies
+    as a batch of one (the rows are independent)."""
+    from spaceplane_env.envs.ascent import THREAD_MIN_ROWS, TVCAscentVectorEnv
+
+    n = max(THREAD_MIN_ROWS, 9)
+    rng = np.random.default_rng(5)
+    actions = rng.uniform(-0.05, 0.05, (60, n, 7))
+    big = TVCAscentVectorEnv(n, action_mode="gimbal")
+    one = TVCAscentVectorEnv(1, action_mode="gimbal")
+    big.reset()
+    obs_one = []
+    for i in (0, n - 1):
+        one.reset()
+        obs_one.append([one.step(a[i : i + 1])[0][0] for a in actions])
+    obs_big = [big.step(a)[0] for a in actions]
+    for j, i in enumerate((0, n - 1)):
+        assert np.array_equal(np.array([o[i] for o in obs_big]), np.array(obs_one[j]))
+
+
+def test_the_vector_env_through_make_vec_and_the_sb3_adapter():
+    from spaceplane_env.envs.ascent import TVCAscentVectorEnv
+    from spaceplane_env.sb3 import make_vec_env
+
+    venv = gym.make_vec(ASCENT_ENV_ID, num_envs=2, vectorization_mode="vector_entry_point")
+    assert isinstance(venv, TVCAscentVectorEnv)
+    assert venv.single_observation_space == gym.make(ASCENT_ENV_ID).observation_space
+    obs, _ = venv.reset()
+    assert venv.observation_space.contains(obs)
+    sb3_env = make_vec_env(2, seed=0, env_id=ASCENT_ENV_ID)
+    obs = sb3_env.reset()
+    assert obs.shape == (2, venv.single_observation_space.shape[0])
+    sb3_env.step_async(np.zeros((2, 3), np.float32))
+    obs, rew, done, infos = sb3_env.step_wait()
+    assert obs.shape[0] == 2 and rew.shape == (2,) and len(infos) == 2
+
+
+def test_the_vector_env_refuses_bad_input():
+    from spaceplane_env.envs.ascent import TVCAscentVectorEnv
+
+    with pytest.raises(ValueError, match="num_envs must be an integer >= 1"):
+        TVCAscentVectorEnv(0)
+    with pytest.raises(ValueError, match="takes plant faults only"):
+        TVCAscentVectorEnv(2, faults=["noise:rates:0.1"])
+    with pytest.raises(ValueError, match="action_mode must be one of"):
+        TVCAscentVectorEnv(2, action_mode="thrust")
+    venv = TVCAscentVectorEnv(2)
+    with pytest.raises(RuntimeError, match="reset"):
+        venv.step(np.zeros((2, 3)))
+    venv.reset()
+    with pytest.raises(ValueError, match=r"actions must have shape \(2, 3\)"):
+        venv.step(np.zeros((3, 3)))
+    with pytest.raises(ValueError, match="actions must be finite"):
+        venv.step(np.array([[0.0, np.nan, 0.0], [0.0, 0.0, 0.0]]))
+    with pytest.raises(ValueError, match="reset_mask"):
+        venv.reset(options={"reset_mask": np.ones(3, bool)})

@@ -32,6 +32,7 @@ if ASCENT_ENV_ID not in gymnasium.registry:
     gymnasium.register(
         id=ASCENT_ENV_ID,
         entry_point="spaceplane_env.envs.ascent:TVCAscentEnv",
+        vector_entry_point="spaceplane_env.envs.ascent:TVCAscentVectorEnv",
         max_episode_steps=ASCENT_MAX_EPISODE_STEPS,
     )
 
@@ -49,6 +50,7 @@ _LAZY = {
     "V1_OBSERVATION_NAMES": "spaceplane_env.envs.tvc_attitude",
     "FaultInterface": "spaceplane_env.envs.fault_interface",
     "TVCAscentEnv": "spaceplane_env.envs.ascent",
+    "TVCAscentVectorEnv": "spaceplane_env.envs.ascent",
 }
 
 
@@ -69,6 +71,7 @@ __all__ = [
     "OBSERVATION_NAMES",
     "FaultInterface",
     "TVCAscentEnv",
+    "TVCAscentVectorEnv",
     "TVCAttitudeEnv",
     "TVCAttitudeV1Env",
     "TVCAttitudeV1VectorEnv",

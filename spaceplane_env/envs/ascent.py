@@ -31,61 +31,54 @@ controllers.
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping, Sequence
 from functools import lru_cache
+from typing import Any
 
 import gymnasium as gym
 import numpy as np
+from gymnasium import spaces
+from gymnasium.vector import AutoresetMode, VectorEnv
+from gymnasium.vector.utils import batch_space
 
+from spaceplane_env.allocation import engine_geometry
 from spaceplane_env.dynamics.layout import (
-    A_OMEGA_DOT,
-    A_STATUS,
     E_EPS_MAX,
-    E_FLUCT_AMP,
-    E_FLUCT_OMEGA,
-    E_FLUCT_PHASE,
-    E_MDOT,
-    E_PSI_MAX,
-    E_SCALE,
-    E_THRUST,
     N_AUX,
-    P_MACH,
-    P_PA,
-    P_QBAR,
-    P_RCS_MAX,
-    P_VEL,
-    STATUS_OK,
-    X_ALPHA,
-    X_BETA,
-    X_GIMBAL,
-    X_P,
-    X_SIGMA,
-    X_TIME,
+    N_CONTROL,
+    N_PARAM,
     X_USED_FUEL,
     X_USED_OX,
     engine_slot,
 )
-from spaceplane_env.envs import ASCENT_ENV_ID
-from spaceplane_env.envs import _kernels as K
+from spaceplane_env.dynamics.threads import run_rows
+from spaceplane_env.envs import ASCENT_ENV_ID, ASCENT_MAX_EPISODE_STEPS
+from spaceplane_env.envs import _ascent_kernels as AK
+from spaceplane_env.envs._vehicle import allocation_constants
 from spaceplane_env.envs.core import ALLOCATIONS
 from spaceplane_env.envs.fault_interface import FaultInterface
-from spaceplane_env.faults import PLANT_FAULT_TYPES
+from spaceplane_env.envs.layout import N_AC
+from spaceplane_env.faults import PLANT_FAULT_TYPES, parse_scenario
 from spaceplane_env.metrics import LossOfControlBounds
-from spaceplane_env.trajectory import Earth, TranslationalModel
+from spaceplane_env.trajectory import Earth, FlightState, TranslationalModel, eom
 from spaceplane_env.trajectory.ascent import (
     ascent_success,
-    mach_crossings,
     nominal_engine,
     propellant_load,
     start_mach_rate,
     start_state,
 )
-from spaceplane_env.trajectory.guidance import ProfileGuidance
+from spaceplane_env.trajectory.eom import N_F, N_Y
+from spaceplane_env.trajectory.guidance import ProfileGuidance, reference_profile
 
 __all__ = [
     "ASCENT_ENV_ID",
     "ASCENT_OBSERVATION_NAMES",
+    "END_NAMES",
     "CoupledAscent",
+    "RollTvcRows",
     "TVCAscentEnv",
+    "TVCAscentVectorEnv",
     "design_point_plant",
     "nearest_point",
     "velocity_turn",
@@ -111,230 +104,6 @@ def nearest_point(mach: float) -> int:
     return int(min(max(round(mach), POINTS[0]), POINTS[-1]))
 
 
-# the parameter-row slots of engines 1-3 that the coupling reads and writes
-_SCALE = np.array([engine_slot(e, E_SCALE) for e in (1, 2, 3)])
-_THRUST = np.array([engine_slot(e, E_THRUST) for e in (1, 2, 3)])
-_MDOT = np.array([engine_slot(e, E_MDOT) for e in (1, 2, 3)])
-_FLUCT = tuple(
-    (engine_slot(e, E_FLUCT_AMP), engine_slot(e, E_FLUCT_OMEGA), engine_slot(e, E_FLUCT_PHASE))
-    for e in (1, 2, 3)
-)
-
-
-def _thrust_factors(params: np.ndarray, t_s: float) -> float:
-    """The engines' summed thrust and mass-flow factor at time ``t_s`` [s] as the plant
-    applies it: each engine's fault scale times its sine fluctuation."""
-    total = 0.0
-    for scale, (amp, om, ph) in zip(_SCALE.tolist(), _FLUCT, strict=True):
-        total += params[scale] * (1.0 + params[amp] * math.sin(params[om] * t_s + params[ph]))
-    return float(total)
-
-
-def velocity_turn(y0: np.ndarray, y1: np.ndarray, sigma: float, omega: float, dt: float):
-    """How far the air-relative velocity turned over a step (states ``y0`` -> ``y1``) in the
-    inertial frame, towards the (banked) lift and towards the right wing [rad]: the first
-    lowers alpha, the second raises beta. (Scalar arithmetic: numpy's per-call cost on
-    3-vectors was a third of the ascent's step.)"""
-    c, s = math.cos(omega * dt), math.sin(omega * dt)
-    w0, w1, w2 = float(y1[3]), float(y1[4]), float(y1[5])
-    v1x, v1y, v1z = c * w0 - s * w1, s * w0 + c * w1, w2
-    n1 = math.sqrt(v1x * v1x + v1y * v1y + v1z * v1z)
-    a0, a1, a2 = float(y0[3]), float(y0[4]), float(y0[5])
-    n0 = math.sqrt(a0 * a0 + a1 * a1 + a2 * a2)
-    ux, uy, uz = a0 / n0, a1 / n0, a2 / n0
-    dx, dy, dz = v1x / n1 - ux, v1y / n1 - uy, v1z / n1 - uz
-    r0, r1, r2 = float(y0[0]), float(y0[1]), float(y0[2])
-    nr = math.sqrt(r0 * r0 + r1 * r1 + r2 * r2)
-    wx, wy, wz = r0 / nr, r1 / nr, r2 / nr
-    d = wx * ux + wy * uy + wz * uz
-    lx, ly, lz = wx - d * ux, wy - d * uy, wz - d * uz
-    nl = math.sqrt(lx * lx + ly * ly + lz * lz)
-    lx, ly, lz = lx / nl, ly / nl, lz / nl
-    # right wing = V x up
-    sx, sy, sz = uy * lz - uz * ly, uz * lx - ux * lz, ux * ly - uy * lx
-    sg, cg = math.sin(sigma), math.cos(sigma)
-    lift = (cg * lx + sg * sx) * dx + (cg * ly + sg * sy) * dy + (cg * lz + sg * sz) * dz
-    side = (cg * sx - sg * lx) * dx + (cg * sy - sg * ly) * dy + (cg * sz - sg * lz) * dz
-    return lift, side
-
-
-_PLANT_ONLY = (
-    "the ascent takes plant faults only (engine out, stuck nozzle, thrust, fluctuation, "
-    "gimbal dynamics): its sensors are exact"
-)
-
-
-class CoupledAscent:
-    """The rotational plant and the translational model stepped together (module docstring).
-
-    Per step: :meth:`params` (the design point's row with the flight condition and the faults
-    due), :meth:`command` (the guidance's attitude command), then :meth:`step` with the plant
-    command ``u`` (7,). Faults go through :attr:`fault_interface` (what the fault wrappers
-    use; :meth:`schedule_faults` for parsed specs), plant faults only. State: ``x`` the
-    plant's, ``y`` the translational (r, V, m), ``t`` [s], ``fs`` the flight state,
-    ``point`` the design point flown, ``records`` (Mach, time [s], altitude [m], the design
-    points' altitude [m]) per integer Mach passed, ``end`` None while flying, else
-    ``"mach"``, ``"depleted"`` or ``"lost"``.
-    """
-
-    def __init__(
-        self,
-        earth: Earth | None = None,
-        guidance: ProfileGuidance | None = None,
-        mach_end: float = 20.0,
-    ):
-        if not (math.isfinite(mach_end) and 5.0 < mach_end <= 20.0):
-            raise ValueError(f"mach_end must be in (5, 20], got {mach_end!r}")
-        self.earth = earth or Earth()
-        self.guidance = guidance or ProfileGuidance()
-        self.mach_end = float(mach_end)
-        self.trans = TranslationalModel(earth=self.earth)
-        self.engine = nominal_engine()
-        self.load, _ = propellant_load()
-        self.loss = LossOfControlBounds()
-        p5 = design_point_plant(5)
-        self.dt = float(p5.control_dt_s)
-        lim = float(min(p5.params[engine_slot(e, E_EPS_MAX)] for e in (1, 2, 3)))
-        self.fault_interface = FaultInterface(1, lim, self.dt)
-        self.fault_interface.clock = lambda index: self.t
-        self.reset()
-
-    def reset(self) -> None:
-        """Back to the Mach 5 design point, trimmed, without faults."""
-        self.fault_interface.clear()
-        self.point = 5
-        self.plant = design_point_plant(5)
-        self.x = np.asarray(self.plant.trim().x, dtype=float).copy()
-        self.y = start_state(self.earth)
-        self.t = 0.0
-        self.fs = self.trans.flight_state(self.y)
-        self.mach_rate = start_mach_rate(self.guidance, self.fs)
-        self.prev_mach = self.fs.mach
-        self.next_mach = math.floor(self.fs.mach) + 1
-        self.records: list[tuple[float, float, float, float]] = []
-        self.alpha_cmd: float | None = None
-        self.theta_ref = np.zeros(3)
-        self.omega_dot = np.zeros(3)
-        self.aux = np.zeros(N_AUX)
-        self.end: str | None = None
-
-    def schedule_faults(self, specs) -> None:
-        """Apply parsed faults now if their onset has come, else from the first step at or
-        after it (:meth:`FaultInterface.schedule`); a sensor fault is refused at once."""
-        bad = [f.type for f in specs if f.type not in PLANT_FAULT_TYPES]
-        if bad:
-            raise ValueError(f"{_PLANT_ONLY}, got {bad}")
-        self.fault_interface.schedule(specs)
-
-    def params(self) -> np.ndarray:
-        """This step's plant parameter row (a new array): the design point's, with the flight
-        condition, each engine's thrust at the ambient pressure, and the faults whose onset
-        has come (the fault interface's state, as the attitude env syncs it)."""
-        fs, eng, fi = self.fs, self.engine, self.fault_interface
-        fi.apply_due(0)
-        if fi.sensor_corrupt:  # a wrapper scheduled one on the interface directly
-            raise ValueError(_PLANT_ONLY)
-        nominal = self.plant.params.copy()
-        nominal[P_MACH] = fs.mach
-        nominal[P_QBAR] = fs.qbar_pa
-        nominal[P_VEL] = fs.speed_mps
-        nominal[P_PA] = fs.pressure_pa
-        nominal[_THRUST] = eng.thrust_vac_n - fs.pressure_pa * eng.exit_area_m2
-        nominal[_MDOT] = eng.mdot_kgps
-        if not fi.active[0]:
-            return nominal
-        out = nominal[None].copy()
-        K.sync_params(
-            np.zeros(1, np.int64), out, nominal[None], fi.thrust_scale, np.ones((1, 3)),
-            fi.fluct_amplitude, fi.fluct_period_s, fi.fluct_phase_rad, fi.stuck, fi.stuck_rad,
-            fi.rate_limit_rps, fi.lag_s,
-        )  # fmt: skip
-        return out[0]
-
-    def command(self) -> np.ndarray:
-        """This step's attitude command (alpha, beta, sigma) [rad] from the guidance."""
-        fs = self.fs
-        climb = fs.speed_mps * math.sin(fs.gamma_rad)
-        self.alpha_cmd = self.guidance.step(
-            self.alpha_cmd, self.dt, fs.mach, fs.altitude_m, climb, self.mach_rate
-        )
-        self.theta_ref = np.array([self.alpha_cmd, 0.0, 0.0])
-        return self.theta_ref
-
-    def step(self, u: np.ndarray, params: np.ndarray) -> str | None:
-        """One control step with plant command ``u`` (7,) and parameter row ``params``;
-        returns :attr:`end`."""
-        if self.end is not None:
-            raise RuntimeError(f"the ascent has ended ({self.end}); reset() first")
-        dt, eng = self.dt, self.engine
-        factors = _thrust_factors(params, float(self.x[X_TIME]) + 0.5 * dt)
-        x = self.plant.step(self.x, u, params, check=False)
-        self.aux = self.plant.last_aux.copy()
-        self.x = x
-        if self._lost():
-            self.end = "lost"
-            self.t += dt
-            return self.end
-        self.omega_dot = self.aux[A_OMEGA_DOT : A_OMEGA_DOT + 3].copy()
-        self.trans.set_inputs(
-            alpha_rad=float(x[X_ALPHA]),
-            sigma_rad=float(x[X_SIGMA]),
-            thrust_vac_n=factors * eng.thrust_vac_n,
-            exit_area_m2=float(params[_SCALE].sum()) * eng.exit_area_m2,
-            mdot_kgps=factors * eng.mdot_kgps,
-        )
-        y, y_new = self.y, self.trans.step(self.y, dt, check=False)
-        d_lift, d_side = velocity_turn(y, y_new, float(x[X_SIGMA]), self.earth.omega_radps, dt)
-        x[X_ALPHA] -= d_lift
-        x[X_BETA] += d_side
-        fs, fs_new = self.fs, self.trans.flight_state(y_new, check=False)
-        for m_int, f in mach_crossings(fs.mach, fs_new.mach, self.next_mach, self.mach_end):
-            h = fs.altitude_m + f * (fs_new.altitude_m - fs.altitude_m)
-            self.records.append(
-                (float(m_int), self.t + f * dt, h, self.guidance.reference(m_int)[0])
-            )
-            self.next_mach = m_int + 1
-        self.mach_rate = (fs_new.mach - self.prev_mach) / dt
-        self.prev_mach = fs_new.mach
-        self.y, self.fs, self.t = y_new, fs_new, self.t + dt
-        if fs_new.mach >= self.mach_end:
-            self.end = "mach"
-        elif self.load.depleted(float(x[X_USED_OX]), float(x[X_USED_FUEL])):
-            self.end = "depleted"
-        p = nearest_point(fs_new.mach)
-        if p != self.point:
-            self.point, self.plant = p, design_point_plant(p)
-        return self.end
-
-    def _lost(self) -> bool:
-        x = self.x
-        if self.aux[A_STATUS] != STATUS_OK:
-            return True
-        ang, rate, ref = self.loss.angle_error_rad, self.loss.rate_radps, self.theta_ref
-        for i in range(3):
-            # written so that NaN fails both tests
-            if not (abs(float(x[X_ALPHA + i]) - float(ref[i])) <= ang):
-                return True
-            if not (abs(float(x[X_P + i])) <= rate):
-                return True
-        return False
-
-    @property
-    def propellant_used_kg(self) -> float:
-        return float(self.x[X_USED_OX] + self.x[X_USED_FUEL])
-
-    @property
-    def max_altitude_residual_m(self) -> float:
-        return max((abs(r[2] - r[3]) for r in self.records), default=0.0)
-
-    @property
-    def success(self) -> bool:
-        """:func:`~spaceplane_env.trajectory.ascent.ascent_success` of the flight so far."""
-        return ascent_success(
-            self.end, self.max_altitude_residual_m, self.propellant_used_kg, self.load.usable_kg
-        )
-
-
 #: Observation entries of TVCAscent-v0 (before the previous action's, one per action entry).
 ASCENT_OBSERVATION_NAMES = (
     "alpha", "beta", "sigma",                 # aerodynamic angles [rad]
@@ -356,11 +125,295 @@ _HIGH = np.array(
     + [0.2] * 6
 )  # fmt: skip
 ACTION_MODES = ("moment_fractions", "gimbal")
+
+
+def observation_bounds(n_action: int) -> tuple[np.ndarray, np.ndarray]:
+    """float32 (low, high) of TVCAscent-v0's observation with ``n_action`` action entries."""
+    low = np.concatenate([_LOW, -np.ones(n_action)]).astype(np.float32)
+    high = np.concatenate([_HIGH, np.ones(n_action)]).astype(np.float32)
+    return low, high
+
+
 #: Reward: -(tanh(sum((err / ANGLE_SCALE)^2)) + EFFORT_WEIGHT mean(action^2)) per step, and
 #: -LOSS_PENALTY on the step that loses control.
 ANGLE_SCALE_RAD = math.radians(0.5)
 EFFORT_WEIGHT = 0.01
 LOSS_PENALTY = 100.0
+
+
+def velocity_turn(y0: np.ndarray, y1: np.ndarray, sigma: float, omega: float, dt: float):
+    """How far the air-relative velocity turned over a step (states ``y0`` -> ``y1``) in the
+    inertial frame, towards the (banked) lift and towards the right wing [rad]: the first
+    lowers alpha, the second raises beta (the compiled step's own arithmetic)."""
+    y0 = np.ascontiguousarray(y0, dtype=np.float64)
+    y1 = np.ascontiguousarray(y1, dtype=np.float64)
+    lift, side = AK.velocity_turn(y0, y1, float(sigma), float(omega), float(dt))
+    return float(lift), float(side)
+
+
+_PLANT_ONLY = (
+    "the ascent takes plant faults only (engine out, stuck nozzle, thrust, fluctuation, "
+    "gimbal dynamics): its sensors are exact"
+)
+
+#: How a vehicle's flight ended, by the compiled step's code: None while flying.
+END_NAMES = (None, "mach", "depleted", "lost")
+#: How the plant command comes from the action (:class:`CoupledAscent` ``mode``).
+MODES = ("thesis", "gimbal", "external")
+_MODE_CODE = {"thesis": AK.MODE_THESIS, "gimbal": AK.MODE_GIMBAL, "external": AK.MODE_EXTERNAL}
+#: From this many vehicles on, :meth:`CoupledAscent.step` splits the rows between threads
+#: (:func:`spaceplane_env.dynamics.threads.run_rows`; measured with
+#: ``benchmarks/bench_ascent.py``'s vector table: below it a worker's hand-over costs more
+#: than its half of the rows saves).
+THREAD_MIN_ROWS = 8
+
+
+@lru_cache(maxsize=1)
+def _points() -> tuple[np.ndarray, np.ndarray]:
+    """The design points' nominal parameter rows (16, N_PARAM) and aerodynamic tables (16,
+    n_alpha, AT_COLS), Mach 5 to 20 (read-only)."""
+    plants = [design_point_plant(p) for p in POINTS]
+    rows = np.array([pl.params for pl in plants], dtype=np.float64)
+    tables = np.array([pl.aero_table for pl in plants], dtype=np.float64)
+    for a in (rows, tables):
+        a.setflags(write=False)
+    return rows, tables
+
+
+class CoupledAscent:
+    """``n`` vehicles flying the ascent side by side, each one the rotational plant and the
+    translational model stepped together (module docstring), by one compiled pass per step
+    (:mod:`spaceplane_env.envs._ascent_kernels`); the rows are independent, so a vehicle's
+    flight does not depend on ``n`` or on its row.
+
+    Per step :meth:`step` with the rows' actions (``mode="thesis"``: moment fractions through
+    the thesis's assignment of the design point flown, built at the vehicle's state when it
+    enters that point; ``"gimbal"``: gimbal and roll-thruster fractions; ``"external"``: the
+    plant command written into :attr:`u` by the caller). The guidance's command for the next
+    step is in :attr:`cmd` after each step and after :meth:`reset`. Faults act through
+    :attr:`fault_interface` (what the fault wrappers use; :meth:`schedule_faults` for parsed
+    specs), plant faults only, each from the first step that starts at or after its onset.
+
+    State per row (arrays, first axis the vehicle): ``x`` the plant's, ``y`` the translational
+    (r, V, m), ``t`` [s] since Mach 5, ``fsv`` the flight state (slots of
+    :mod:`spaceplane_env.trajectory.eom`; :meth:`flight_state`), ``point`` the design point
+    flown, ``cmd`` the attitude command (alpha, beta, sigma) [rad], ``omega_dot`` the plant's
+    angular acceleration [rad/s^2], ``end`` the compiled end code (:meth:`end_name`: None
+    while flying, else ``"mach"``, ``"depleted"`` or ``"lost"``), ``switched`` whether the
+    last step entered a new design point; :meth:`records` the (Mach, time [s], altitude [m],
+    the design points' altitude [m]) at each integer Mach passed.
+    """
+
+    def __init__(
+        self,
+        n: int = 1,
+        earth: Earth | None = None,
+        guidance: ProfileGuidance | None = None,
+        mach_end: float = 20.0,
+        mode: str = "external",
+        n_action: int = 3,
+    ):
+        if not isinstance(n, (int, np.integer)) or isinstance(n, bool) or n < 1:
+            raise ValueError(f"n must be an integer >= 1, got {n!r}")
+        if not (math.isfinite(mach_end) and 5.0 < mach_end <= 20.0):
+            raise ValueError(f"mach_end must be in (5, 20], got {mach_end!r}")
+        if mode not in MODES:
+            raise ValueError(f"mode must be one of {MODES}, got {mode!r}")
+        n = int(n)
+        self.n = n
+        self.mode = mode
+        self.earth = earth or Earth()
+        self.guidance = g = guidance or ProfileGuidance()
+        self.mach_end = float(mach_end)
+        self.trans = TranslationalModel(earth=self.earth)
+        self.engine = eng = nominal_engine()
+        self.load, _ = propellant_load()
+        self.loss = LossOfControlBounds()
+        p5 = design_point_plant(5)
+        self.dt = dt = float(p5.control_dt_s)
+        lim = float(min(p5.params[engine_slot(e, E_EPS_MAX)] for e in (1, 2, 3)))
+        self.fault_interface = FaultInterface(n, lim, dt)
+        self.fault_interface.clock = lambda index: float(self.t[index])
+        points_p, points_at = _points()
+        nx = p5.n_x
+        self.x = np.zeros((n, nx))
+        self.u = np.zeros((n, N_CONTROL))
+        self.p = np.zeros((n, N_PARAM))
+        self._at = np.ascontiguousarray(np.repeat(points_at[:1], n, axis=0))
+        self._mt = np.ascontiguousarray(p5.mass_table, dtype=np.float64).reshape(1, -1)
+        self._mt_index = np.zeros(n, dtype=np.int64)
+        self._xo = np.zeros((n, nx))
+        self.aux = np.zeros((n, N_AUX))
+        self.y = np.zeros((n, N_Y))
+        self._q = np.tile(self.trans.q, (n, 1))
+        self.fsv = np.zeros((n, N_F))
+        self.t = np.zeros(n)
+        self.cmd = np.zeros((n, 3))
+        self.omega_dot = np.zeros((n, 3))
+        self._mach_rate = np.zeros(n)
+        self._prev_mach = np.zeros(n)
+        self._next_mach = np.zeros(n, dtype=np.int64)
+        self.point = np.full(n, POINTS[0], dtype=np.int64)
+        self.end = np.zeros(n, dtype=np.int64)
+        self.switched = np.zeros(n, dtype=bool)
+        self._rec = np.zeros((n, AK.MAX_RECORDS, AK.N_REC_COLS))
+        self._n_rec = np.zeros(n, dtype=np.int64)
+        self.steps = np.zeros(n, dtype=np.int64)
+        self.ac = np.zeros((n, N_AC))
+        self.action = np.zeros((n, int(n_action)))
+        self.reward = np.zeros(n)
+        self.obs = np.zeros((n, len(ASCENT_OBSERVATION_NAMES) + int(n_action)), np.float32)
+        self.obs_low, self.obs_high = observation_bounds(int(n_action))
+        machs, h, dh, alpha = reference_profile()
+        self._prof = np.ascontiguousarray(np.stack([machs, h, dh, alpha]))
+        cst = np.zeros(AK.N_CST)
+        cst[AK.C_DT] = dt
+        cst[AK.C_T_VAC] = eng.thrust_vac_n
+        cst[AK.C_MDOT] = eng.mdot_kgps
+        cst[AK.C_EXIT_AREA] = eng.exit_area_m2
+        cst[AK.C_OMEGA] = self.earth.omega_radps
+        cst[AK.C_MACH_END] = self.mach_end
+        cst[AK.C_OX_KG] = self.load.oxidizer_kg
+        cst[AK.C_FUEL_KG] = self.load.fuel_kg
+        cst[AK.C_LOSS_ANGLE] = self.loss.angle_error_rad
+        cst[AK.C_LOSS_RATE] = self.loss.rate_radps
+        cst[AK.C_ANGLE_SCALE] = ANGLE_SCALE_RAD
+        cst[AK.C_EFFORT_WEIGHT] = EFFORT_WEIGHT
+        cst[AK.C_LOSS_PENALTY] = LOSS_PENALTY
+        cst[AK.C_K_H] = g.k_h_radpm
+        cst[AK.C_K_HDOT] = g.k_hdot_radpmps
+        cst[AK.C_ALPHA_MIN] = math.radians(g.alpha_min_deg)
+        cst[AK.C_ALPHA_MAX] = math.radians(g.alpha_max_deg)
+        cst[AK.C_ALPHA_RATE] = math.radians(g.alpha_rate_dps)
+        cst[AK.C_CLOSED_LOOP] = 1.0 if g.closed_loop else 0.0
+        cst[AK.C_MACH_MIN], cst[AK.C_MACH_MAX] = machs[0], machs[-1]
+        self._cst = cst
+        # the start, the same for every episode: trimmed at Mach 5, the first command
+        x0 = np.asarray(p5.trim().x, dtype=np.float64).copy()
+        y0 = start_state(self.earth)
+        fs0 = np.zeros(N_F)
+        eom.flight_state(y0, self.trans.q, self.trans.atm, self.trans.aero_tab, fs0)
+        mach_rate0 = start_mach_rate(g, self.trans.flight_state(y0))
+        climb0 = fs0[eom.F_V] * math.sin(fs0[eom.F_GAMMA])
+        alpha0 = AK.first_command(
+            fs0[eom.F_MACH], fs0[eom.F_H], climb0, mach_rate0, self._prof, cst
+        )
+        self._start = (x0, y0, fs0, float(mach_rate0), float(alpha0))
+        self._ac0 = allocation_constants(engine_geometry(p5, x0))
+        self._plant = (
+            self.x, self.u, self.p, self._at, self._mt, self._mt_index, self._xo, self.aux,
+        )  # fmt: skip
+        self._points_b = (points_p, points_at)
+        self._trans = (self.y, self._q, self.fsv, self.trans.atm, self.trans.aero_tab)
+        self._flight = (
+            self.t, self.cmd, self.omega_dot, self._mach_rate, self._prev_mach,
+            self._next_mach, self.point, self.end, self.switched, self._rec, self._n_rec,
+            self.steps,
+        )  # fmt: skip
+        fi = self.fault_interface
+        self._faults = (
+            fi.thrust_scale, fi.fluct_amplitude, fi.fluct_period_s, fi.fluct_phase_rad,
+            fi.stuck, fi.stuck_rad, fi.rate_limit_rps, fi.lag_s,
+        )  # fmt: skip
+        self._act = (_MODE_CODE[mode], self.ac, self.action)
+        self._out = (self.obs, self.reward, self.obs_low, self.obs_high)
+        self._all = np.ones(n, dtype=bool)
+        self.reset()
+
+    # -- episodes ------------------------------------------------------------------------------
+    def reset(self, rows=None) -> None:
+        """Vehicles ``rows`` (all when None) back to the Mach 5 design point, trimmed, without
+        faults, with the guidance's first command."""
+        rows = np.arange(self.n) if rows is None else np.asarray(rows, dtype=np.int64).ravel()
+        self.fault_interface.clear(rows)
+        self.fault_interface.clear_dirty()
+        AK.reset_rows(rows, self._plant, self._trans, self._flight, self._start, _points()[1])
+        self.ac[rows] = self._ac0
+        self.action[rows] = 0.0
+        self.reward[rows] = 0.0
+        AK.observe_rows(
+            rows, self._plant, self._trans, self._flight, self._prof, self._cst, self._act,
+            self._out,
+        )  # fmt: skip
+
+    def schedule_faults(self, specs, index: int = 0) -> None:
+        """Apply parsed faults to vehicle ``index`` now if their onset has come, else from the
+        first step at or after it (:meth:`FaultInterface.schedule`); a sensor fault is
+        refused at once."""
+        bad = [f.type for f in specs if f.type not in PLANT_FAULT_TYPES]
+        if bad:
+            raise ValueError(f"{_PLANT_ONLY}, got {bad}")
+        self.fault_interface.schedule(specs, index)
+
+    # -- stepping ------------------------------------------------------------------------------
+    def step(self, actions=None, active=None) -> None:
+        """One control step of the flying vehicles (``active``: a bool mask of the rows to
+        step, all when None; every stepped row must be flying). ``actions`` (n, n_action):
+        finite, clipped to [-1, 1]; ignored (may be None) in mode ``"external"``, where the
+        caller wrote :attr:`u`."""
+        act = self._all if active is None else active
+        if np.any(self.end[act] != AK.END_FLYING):
+            k = int(np.flatnonzero(act & (self.end != AK.END_FLYING))[0])
+            raise RuntimeError(
+                f"vehicle {k}'s ascent has ended ({self.end_name(k)}); reset() it first"
+            )
+        fi = self.fault_interface
+        if fi.pending_any:
+            for k in np.flatnonzero((fi.next_onset_s <= self.t + 1e-9) & act).tolist():
+                fi.apply_due(k)
+        if fi.sensor_corrupt:  # a wrapper scheduled one on the interface directly
+            raise ValueError(_PLANT_ONLY)
+        a = self.action if actions is None else actions
+        args = (
+            a, act, self._plant, self._points_b, self._trans, self._flight, self._faults,
+            self._prof, self._cst, self._act, self._out, None,
+        )  # fmt: skip
+        if self.n >= THREAD_MIN_ROWS:
+            run_rows(AK.step_rows, self.n, *args)
+        else:
+            AK.step_rows(*args, 0, self.n)
+        if self.mode == "thesis" and self.switched.any():
+            for k in np.flatnonzero(self.switched).tolist():
+                geometry = engine_geometry(design_point_plant(int(self.point[k])), self.x[k])
+                self.ac[k] = allocation_constants(geometry)
+
+    # -- per-vehicle views ---------------------------------------------------------------------
+    def end_name(self, k: int = 0) -> str | None:
+        """How vehicle ``k``'s flight ended: None while flying, ``"mach"``, ``"depleted"`` or
+        ``"lost"``."""
+        return END_NAMES[int(self.end[k])]
+
+    def plant_of(self, k: int = 0):
+        """The :class:`~spaceplane_env.dynamics.plant.Plant` of the design point vehicle ``k``
+        flies."""
+        return design_point_plant(int(self.point[k]))
+
+    def flight_state(self, k: int = 0) -> FlightState:
+        """Vehicle ``k``'s flight state."""
+        f = self.fsv[k]
+        return FlightState(*(float(f[i]) for i in range(N_F)))
+
+    def records(self, k: int = 0) -> list[tuple[float, float, float, float]]:
+        """(Mach, time [s], altitude [m], the design points' altitude [m]) at each integer
+        Mach vehicle ``k`` passed."""
+        return [tuple(float(v) for v in r) for r in self._rec[k, : self._n_rec[k]]]
+
+    def propellant_used_kg(self, k: int = 0) -> float:
+        return float(self.x[k, X_USED_OX] + self.x[k, X_USED_FUEL])
+
+    def max_altitude_residual_m(self, k: int = 0) -> float:
+        r = self._rec[k, : self._n_rec[k]]
+        return float(np.max(np.abs(r[:, AK.R_ALT] - r[:, AK.R_REF_ALT]), initial=0.0))
+
+    def success(self, k: int = 0) -> bool:
+        """:func:`~spaceplane_env.trajectory.ascent.ascent_success` of vehicle ``k``'s flight
+        so far."""
+        return ascent_success(
+            self.end_name(k),
+            self.max_altitude_residual_m(k),
+            self.propellant_used_kg(k),
+            self.load.usable_kg,
+        )
 
 
 class TVCAscentEnv(gym.Env):
@@ -391,94 +444,48 @@ class TVCAscentEnv(gym.Env):
     metadata = {"render_modes": []}
 
     def __init__(self, action_mode: str = "moment_fractions", allocation: str = "thesis"):
-        if action_mode not in ACTION_MODES:
-            raise ValueError(f"action_mode must be one of {ACTION_MODES}, got {action_mode!r}")
-        if allocation not in ALLOCATIONS:
-            names = " or ".join(repr(a) for a in ALLOCATIONS)
-            raise ValueError(f"allocation must be {names}, got {allocation!r}")
+        mode = _check_modes(action_mode, allocation)
         self.action_mode = action_mode
         self.allocation = allocation
         self.n_action = 3 if action_mode == "moment_fractions" else 7
-        self.coupled = CoupledAscent()
-        self.fault_interface = self.coupled.fault_interface
+        self.coupled = c = CoupledAscent(1, mode=mode, n_action=self.n_action)
+        self.fault_interface = c.fault_interface
+        self._roll = RollTvcRows(c) if mode == "external" else None
         self.action_space = gym.spaces.Box(-1.0, 1.0, (self.n_action,), np.float32)
-        low = np.concatenate([_LOW, -np.ones(self.n_action)]).astype(np.float32)
-        high = np.concatenate([_HIGH, np.ones(self.n_action)]).astype(np.float32)
-        self.observation_space = gym.spaces.Box(low, high, dtype=np.float32)
-        self._prev = np.zeros(self.n_action)
-        self._alloc = None
-        self._alloc_point = None
+        self.observation_space = gym.spaces.Box(c.obs_low, c.obs_high, dtype=np.float32)
+        self._a = np.zeros((1, self.n_action))
+        self._rows = np.zeros(1, dtype=np.int64)
 
     @property
     def time_s(self) -> float:
         """Time since Mach 5 [s]."""
-        return self.coupled.t
-
-    def _allocator(self):
-        from spaceplane_env.allocation import engine_geometry, make_allocator
-
-        c = self.coupled
-        if self._alloc_point != c.point:
-            new = make_allocator(self.allocation, engine_geometry(c.plant, c.x))
-            if self._alloc is not None:
-                new.continue_from(self._alloc)
-            self._alloc, self._alloc_point = new, c.point
-        return self._alloc
-
-    def _limits(self, params: np.ndarray) -> np.ndarray:
-        lim = np.empty(7)
-        for e in (1, 2, 3):
-            lim[2 * e - 2] = params[engine_slot(e, E_EPS_MAX)]
-            lim[2 * e - 1] = params[engine_slot(e, E_PSI_MAX)]
-        lim[6] = params[P_RCS_MAX]
-        return lim
-
-    def _observation(self) -> np.ndarray:
-        c = self.coupled
-        x, fs = c.x, c.fs
-        h_ref = c.guidance.reference(fs.mach)[0]
-        obs = np.concatenate(
-            [
-                x[X_ALPHA : X_ALPHA + 3],
-                x[X_P : X_P + 3],
-                c.omega_dot,
-                c.theta_ref,
-                c.theta_ref - x[X_ALPHA : X_ALPHA + 3],
-                [fs.mach, fs.qbar_pa / 1e3, (fs.altitude_m - h_ref) / 1e3, fs.gamma_rad],
-                x[X_GIMBAL : X_GIMBAL + 6],
-                self._prev,
-            ]
-        )
-        obs = np.where(np.isfinite(obs), obs, 0.0)
-        return np.clip(obs, self.observation_space.low, self.observation_space.high).astype(
-            np.float32
-        )
+        return float(self.coupled.t[0])
 
     def _info(self) -> dict:
         c = self.coupled
         info = {
-            "mach": c.fs.mach,
-            "altitude_m": c.fs.altitude_m,
-            "time_s": c.t,
-            "point": c.point,
+            "mach": float(c.fsv[0, eom.F_MACH]),
+            "altitude_m": float(c.fsv[0, eom.F_H]),
+            "time_s": float(c.t[0]),
+            "point": int(c.point[0]),
             "faults": [dict(f) for f in self.fault_interface.active[0]],
         }
-        if c.end is not None:
+        end = c.end_name(0)
+        if end is not None:
             info.update(
-                end=c.end,
-                success=c.success,
-                max_altitude_residual_m=c.max_altitude_residual_m,
-                propellant_used_kg=c.propellant_used_kg,
+                end=end,
+                success=c.success(0),
+                max_altitude_residual_m=c.max_altitude_residual_m(0),
+                propellant_used_kg=c.propellant_used_kg(0),
             )
         return info
 
     def reset(self, *, seed: int | None = None, options: dict | None = None):
         super().reset(seed=seed)
         self.coupled.reset()
-        self._prev = np.zeros(self.n_action)
-        self._alloc, self._alloc_point = None, None
-        self.coupled.command()
-        return self._observation(), self._info()
+        if self._roll is not None:
+            self._roll.reset(self._rows)
+        return self.coupled.obs[0].copy(), self._info()
 
     def step(self, action):
         a = np.asarray(action, dtype=np.float64).reshape(-1)
@@ -486,23 +493,211 @@ class TVCAscentEnv(gym.Env):
             raise ValueError(f"action must have shape ({self.n_action},), got {np.shape(action)}")
         if not np.all(np.isfinite(a)):
             raise ValueError("action must be finite")
-        a = np.clip(a, -1.0, 1.0)
         c = self.coupled
-        params = c.params()
-        if self.action_mode == "moment_fractions":
-            u = self._allocator()(a)
-        else:
-            u = a * self._limits(params)
-        end = c.step(u, params)
-        self._prev = a
-        err = c.theta_ref - c.x[X_ALPHA : X_ALPHA + 3]
-        if end == "lost":
-            reward = -LOSS_PENALTY
-        else:
-            reward = -(
-                math.tanh(float(np.sum((err / ANGLE_SCALE_RAD) ** 2)))
-                + EFFORT_WEIGHT * float(np.mean(a * a))
+        self._a[0] = a
+        if self._roll is not None:
+            if c.end[0] == 0:
+                self._roll.write_u(self._a, self._rows)
+        c.step(self._a)
+        end = c.end_name(0)
+        return c.obs[0].copy(), float(c.reward[0]), end is not None, False, self._info()
+
+
+def _check_modes(action_mode: str, allocation: str) -> str:
+    """The :class:`CoupledAscent` mode of an env's ``action_mode`` and ``allocation``."""
+    if action_mode not in ACTION_MODES:
+        raise ValueError(f"action_mode must be one of {ACTION_MODES}, got {action_mode!r}")
+    if allocation not in ALLOCATIONS:
+        names = " or ".join(repr(a) for a in ALLOCATIONS)
+        raise ValueError(f"allocation must be {names}, got {allocation!r}")
+    if action_mode == "gimbal":
+        return "gimbal"
+    return "thesis" if allocation == "thesis" else "external"
+
+
+class RollTvcRows:
+    """The roll-capable assignment of each vehicle of a :class:`CoupledAscent` (a bounded
+    least squares, in Python): built on the vehicle's geometry when it enters a design point,
+    warm-started from the last point's command, as the thesis assignment's constants are
+    rebuilt in the compiled step's mode ``"thesis"``."""
+
+    def __init__(self, coupled: CoupledAscent):
+        self.coupled = coupled
+        self._alloc: list = [None] * coupled.n
+        self._point = np.zeros(coupled.n, dtype=np.int64)
+
+    def reset(self, rows) -> None:
+        for k in np.asarray(rows).tolist():
+            self._alloc[k] = None
+
+    def write_u(self, actions: np.ndarray, rows) -> None:
+        """The plant commands of vehicles ``rows`` for their moment fractions ``actions``
+        (n, 3) into the coupled ascent's ``u``."""
+        from spaceplane_env.allocation import make_allocator
+
+        c = self.coupled
+        for k in np.asarray(rows).tolist():
+            old = self._alloc[k]
+            if old is None or self._point[k] != c.point[k]:
+                new = make_allocator("roll-tvc", engine_geometry(c.plant_of(k), c.x[k]))
+                if old is not None:
+                    new.continue_from(old)
+                self._alloc[k], self._point[k] = new, c.point[k]
+            c.u[k] = self._alloc[k](np.clip(actions[k], -1.0, 1.0))
+
+
+class TVCAscentVectorEnv(VectorEnv):
+    """``num_envs`` copies of :class:`TVCAscentEnv` in one batch: one compiled pass per step
+    over all sub-envs (:class:`CoupledAscent`, split between threads from
+    :data:`THREAD_MIN_ROWS` sub-envs on).
+
+    Sub-env ``i`` equals a single env stepped side by side (observations, rewards, flags and
+    trajectories bit for bit). Autoreset is ``NEXT_STEP``: the step after a sub-env ends
+    resets it (its action is ignored) and returns its first observation with reward 0.
+    Truncation after ``max_episode_steps`` replaces the single env's ``TimeLimit``.
+
+    Args:
+        num_envs: number of sub-envs.
+        action_mode, allocation: as for the single env.
+        faults: None; one scenario (a list of fault specs in the one grammar of
+            :mod:`spaceplane_env.faults`, e.g. ``["out:2@95"]``) for every sub-env; or a list
+            of ``num_envs`` scenarios (None for none). Plant faults only; each episode of a
+            sub-env flies its scenario, onsets in seconds after Mach 5.
+        max_episode_steps: episode length in control steps (0.04 s each).
+
+    ``infos`` is empty except on steps where a sub-env's flight ends: then ``"end"`` (the
+    end's name, ``"mach"``, ``"depleted"`` or ``"lost"``), ``"success"`` and
+    ``"max_altitude_residual_m"``, each with its Gymnasium mask (``"_end"``, ...) of the
+    sub-envs that ended (``"time"`` for a truncation). The fault state is in
+    :attr:`fault_interface`.
+    """
+
+    metadata = {"autoreset_mode": AutoresetMode.NEXT_STEP, "render_modes": []}
+
+    def __init__(
+        self,
+        num_envs: int = 1,
+        action_mode: str = "moment_fractions",
+        allocation: str = "thesis",
+        faults: Any = None,
+        max_episode_steps: int = ASCENT_MAX_EPISODE_STEPS,
+        render_mode: str | None = None,
+    ):
+        if (
+            not isinstance(num_envs, (int, np.integer))
+            or isinstance(num_envs, bool)
+            or (num_envs < 1)
+        ):
+            raise ValueError(f"num_envs must be an integer >= 1, got {num_envs!r}")
+        if render_mode is not None:
+            raise ValueError("the vector env does not render")
+        if not isinstance(max_episode_steps, (int, np.integer)) or max_episode_steps < 1:
+            raise ValueError(
+                f"max_episode_steps must be an integer >= 1, got {max_episode_steps!r}"
             )
-        if end is None:
-            c.command()
-        return self._observation(), float(reward), end is not None, False, self._info()
+        mode = _check_modes(action_mode, allocation)
+        n = int(num_envs)
+        self.num_envs = n
+        self.action_mode, self.allocation = action_mode, allocation
+        self.max_episode_steps = int(max_episode_steps)
+        self.render_mode = None
+        self.n_action = 3 if action_mode == "moment_fractions" else 7
+        self.coupled = c = CoupledAscent(n, mode=mode, n_action=self.n_action)
+        self._roll = RollTvcRows(c) if mode == "external" else None
+        lim_deg = math.degrees(c.fault_interface.gimbal_limit_rad)
+        self._scenarios: list | None = None
+        if faults is not None:
+            fl = list(faults)
+            if len(fl) == n and all(
+                f is None or (isinstance(f, Sequence) and not isinstance(f, (str, Mapping)))
+                for f in fl
+            ):
+                self._scenarios = [parse_scenario(f or [], lim_deg) for f in fl]
+            else:
+                self._scenarios = [parse_scenario(fl, lim_deg)] * n
+            for sc in self._scenarios:
+                bad = [f.type for f in sc if f.type not in PLANT_FAULT_TYPES]
+                if bad:
+                    raise ValueError(f"faults: {_PLANT_ONLY}, got {bad}")
+        self.single_action_space = spaces.Box(-1.0, 1.0, (self.n_action,), np.float32)
+        self.single_observation_space = spaces.Box(c.obs_low, c.obs_high, dtype=np.float32)
+        self.action_space = batch_space(self.single_action_space, n)
+        self.observation_space = batch_space(self.single_observation_space, n)
+        self._autoreset = np.zeros(n, dtype=bool)
+        self._a = np.zeros((n, self.n_action))
+        self._has_reset = False
+
+    @property
+    def fault_interface(self) -> FaultInterface:
+        """The batch's :class:`~spaceplane_env.envs.fault_interface.FaultInterface`."""
+        return self.coupled.fault_interface
+
+    def _reset_rows(self, rows: np.ndarray) -> None:
+        c = self.coupled
+        c.reset(rows)
+        if self._roll is not None:
+            self._roll.reset(rows)
+        if self._scenarios is not None:
+            for k in rows.tolist():
+                c.schedule_faults(self._scenarios[k], k)
+
+    def reset(self, *, seed: int | Sequence[int] | None = None, options: dict | None = None):
+        """All sub-envs (or ``options["reset_mask"]``'s) back to Mach 5. The ascent has no
+        random draw: ``seed`` is accepted for the API and changes nothing."""
+        n = self.num_envs
+        if seed is not None and not isinstance(seed, (int, np.integer, Sequence, np.ndarray)):
+            raise ValueError(f"seed must be an int, a list of ints or None, got {seed!r}")
+        if options is not None and not isinstance(options, Mapping):
+            raise ValueError(f"options must be a dict or None, got {options!r}")
+        mask = None if options is None else options.get("reset_mask")
+        mask = np.ones(n, dtype=bool) if mask is None else np.asarray(mask, dtype=bool)
+        if mask.shape != (n,):
+            raise ValueError(f"options['reset_mask'] must be a bool array of shape ({n},)")
+        self._reset_rows(np.flatnonzero(mask))
+        self._autoreset[mask] = False
+        self._has_reset = True
+        return self.coupled.obs.copy(), {}
+
+    def step(self, actions):
+        if not self._has_reset:
+            raise RuntimeError("call reset() before step()")
+        c, ar = self.coupled, self._autoreset
+        n = self.num_envs
+        a = np.asarray(actions, dtype=np.float64)
+        if a.shape != (n, self.n_action):
+            raise ValueError(f"actions must have shape {(n, self.n_action)}, got {a.shape}")
+        active = ~ar
+        if not np.all(np.isfinite(a[active])):
+            raise ValueError("actions must be finite")
+        self._a[:] = a
+        if ar.any():
+            self._reset_rows(np.flatnonzero(ar))
+        if self._roll is not None:
+            self._roll.write_u(self._a, np.flatnonzero(active))
+        c.step(self._a, active)
+        terminated = (c.end != 0) & active
+        truncated = (c.steps >= self.max_episode_steps) & active
+        infos: dict = {}
+        ended = terminated | truncated
+        if ended.any():
+            infos = self._end_infos(ended)
+        self._autoreset = ended
+        return c.obs.copy(), c.reward.copy(), terminated, truncated, infos
+
+    def _end_infos(self, ended: np.ndarray) -> dict:
+        c = self.coupled
+        rows = np.flatnonzero(ended).tolist()
+        end = np.full(self.num_envs, None, dtype=object)
+        success = np.zeros(self.num_envs, dtype=bool)
+        resid = np.zeros(self.num_envs)
+        for k in rows:
+            end[k] = c.end_name(k) or "time"
+            success[k] = c.success(k)
+            resid[k] = c.max_altitude_residual_m(k)
+        return {
+            "end": end, "_end": ended.copy(), "success": success, "_success": ended.copy(),
+            "max_altitude_residual_m": resid, "_max_altitude_residual_m": ended.copy(),
+        }  # fmt: skip
+
+    def close_extras(self, **kwargs):
+        pass
