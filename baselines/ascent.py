@@ -142,14 +142,6 @@ def _schedule(controller: str, allocation: str, config: dict | None) -> _Schedul
     return _SCHEDULES[key]
 
 
-def _adopt(ctrl, other) -> None:
-    """Switch ``ctrl`` to ``other``'s design point (model, gains, authority) keeping its own
-    memory (INDI's last moment, an integrator): the schedule's bumpless transfer."""
-    ctrl.model = other.model
-    ctrl.gains = other.gains
-    ctrl.moment_max_b = other.moment_max_b
-
-
 def fly_ascent(
     controller: str = "indi",
     allocation: str = "thesis",
@@ -193,7 +185,7 @@ def fly_ascent(
         if c.point[0] != m_now:  # the schedule's switch: the next design point's controller
             m_now = int(c.point[0])
             model, point_ctrl = sched.point(m_now)
-            _adopt(ctrl, point_ctrl)
+            ctrl.adopt_design(point_ctrl)
             new_alloc = model.make_allocator()
             new_alloc.continue_from(alloc)
             alloc = new_alloc

@@ -133,6 +133,14 @@ class Controller:
     def reset(self) -> None:
         """Forget the internal state (start of an episode)."""
 
+    def adopt_design(self, other: Controller) -> None:
+        """Take ``other``'s design point (nominal model, gains, authority) and keep this
+        controller's memory (INDI's last moment, an integrator): a gain schedule's bumpless
+        switch between design points."""
+        self.model = other.model
+        self.gains = other.gains
+        self.moment_max_b = other.moment_max_b
+
     def command(self, measurement, reference) -> np.ndarray:
         m = Measurement.from_any(measurement)
         m_c = self.control_moment_b(m, _reference(reference))

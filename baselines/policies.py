@@ -14,7 +14,12 @@ driving it by hand. In ``action_mode="gimbal"`` the moment fractions go through 
 allocator of the env's assignment and come out as normalised gimbal commands.
 
 A Mach range env is handled by building (and caching) the nominal model at the Mach number the
-observation reports.
+observation reports. ``schedule="design_points"`` (what :meth:`ClassicPolicy.from_env` picks
+for ``TVCAscent-v0``, the whole ascent) is the gain schedule of a flight whose Mach moves: each
+row flies the controller of the integer-Mach design point nearest the measured Mach, and on
+passing to the next it takes that point's model, gains and authority and keeps its memory
+(:meth:`baselines.controllers.Controller.adopt_design`; the batched kernels' memory row stays),
+as ``baselines.ascent.fly_ascent`` schedules its controllers.
 
 TVCAttitude-v1's ``action_mode="gimbal_cutoff"`` takes the gimbal-mode actions and three cutoff
 channels (-1: keep the engine, +1: cut it). ``fdi="onboard"`` (gimbal modes of v1) adds onboard
@@ -51,6 +56,7 @@ __all__ = [
     "NdiPolicy",
     "NdiTssPolicy",
     "POLICIES",
+    "SCHEDULES",
     "make_policy",
 ]
 
@@ -81,6 +87,7 @@ class ClassicPolicy:
         batched: bool = True,
         fdi: str = "none",
         fdi_shutdown: bool = True,
+        schedule: str = "exact",
     ):
         from spaceplane_env.envs.core import ALLOCATIONS, N_ACTION, V1_ACTION_MODES
 
@@ -100,6 +107,12 @@ class ClassicPolicy:
                 "fdi='onboard' allocates the moments itself: it needs action_mode 'gimbal' or "
                 "'gimbal_cutoff' (TVCAttitude-v1), got 'moment_fractions'"
             )
+        if schedule not in SCHEDULES:
+            raise ValueError(f"schedule must be one of {SCHEDULES}, got {schedule!r}")
+        if schedule == "design_points" and fdi == "onboard":
+            raise ValueError("fdi='onboard' reads TVCAttitude-v1's sensors; schedule "
+                             "'design_points' is the ascent's (TVCAscent-v0)")  # fmt: skip
+        self.schedule = schedule
         self.fdi = fdi
         self.fdi_shutdown = bool(fdi_shutdown)
         self.n_action = N_ACTION[action_mode]
@@ -146,9 +159,17 @@ class ClassicPolicy:
         """The policy for ``env`` (any wrapper stack over the TVC attitude env, or its vector
         env): same action mode, allocation, slosh setting and plant configuration."""
         base = env.unwrapped
+        if getattr(base, "coupled", None) is not None:  # TVCAscent-v0, single or vector
+            kwargs.setdefault("allocation", base.allocation)
+            kwargs.setdefault("schedule", "design_points")
+            pol = cls(action_mode=base.action_mode, controller=controller, **kwargs)
+            pol._model(5.0)
+            return pol
         fleet = getattr(base, "fleet", None)
         if fleet is None:
-            raise ValueError(f"from_env needs a spaceplane_env TVCAttitude env, got {base!r}")
+            raise ValueError(
+                f"from_env needs a spaceplane_env TVCAttitude or TVCAscent env, got {base!r}"
+            )
         kwargs.setdefault("allocation", fleet.allocation)
         pol = cls(
             action_mode=fleet.action_mode,
@@ -180,6 +201,14 @@ class ClassicPolicy:
             _MODELS[key] = model
         return model
 
+    def _scheduled(self, mach):
+        """The Mach number (array or float) whose design point flies at ``mach``: rounded to
+        6 decimals, or with ``schedule="design_points"`` the nearest integer Mach in 5-20."""
+        m = np.round(mach, 6)
+        if self.schedule == "design_points":
+            m = np.clip(np.rint(m), 5.0, 20.0)
+        return m
+
     def _controller(self, i: int, mach: float):
         import copy
 
@@ -187,7 +216,11 @@ class ClassicPolicy:
             self._ctrl.append(None)
             self._alloc.append(None)
             self._mach.append(float("nan"))
-        key = round(float(mach), 6)
+        key = float(self._scheduled(float(mach)))
+        if self._ctrl[i] is not None and self._mach[i] != key and self.schedule != "exact":
+            # the gain schedule's switch: the next point's design, this row's memory
+            self._ctrl[i].adopt_design(self._controller_proto(key))
+            self._mach[i] = key
         if self._ctrl[i] is None or self._mach[i] != key:
             # each sub-env gets its own shallow copy of the design point's controller, with
             # fresh memory
@@ -382,14 +415,15 @@ class ClassicPolicy:
             self._row_mach = np.concatenate([self._row_mach, np.full(grow, np.nan)])
             self._row_design = np.concatenate([self._row_design, np.zeros(grow, np.int64)])
             self._fresh = np.concatenate([self._fresh, np.ones(grow, dtype=bool)])
-        mach = np.round(batch[:, EL.O_MACH], 6)
+        mach = self._scheduled(batch[:, EL.O_MACH])
         moved = mach != self._row_mach[rows]
         for k in np.flatnonzero(moved).tolist():
-            # a new design point: its parameters, and memory started afresh
+            # a new design point: its parameters, and memory started afresh (kept, in the
+            # gain schedule of design_points: a bumpless switch)
             i = int(rows[k])
             self._row_design[i] = self._design_index(float(mach[k]))
             self._row_mach[i] = mach[k]
-        self._fresh[rows] |= starts | moved
+        self._fresh[rows] |= starts | (moved if self.schedule == "exact" else False)
         restart = self._fresh[rows].copy()  # (the controller's pass takes the flags down)
         # the controller's pass (each row's control moment), then the action mode's
         n = len(batch)
@@ -633,6 +667,8 @@ POLICIES.update(
 )
 #: the controllers whose batch runs in one compiled pass (baselines.batch_kernels)
 BATCHED_CONTROLLERS = ("indi", "ndi", "ndi-tss", "lqr", "mf-lqr")
+#: how a policy picks its design point from the measured Mach (ClassicPolicy ``schedule``)
+SCHEDULES = ("exact", "design_points")
 #: the fault information a policy itself handles (the oracle is the env's: ``fault_aware``)
 FDI_MODES_POLICY = FDI_MODES[:2]
 

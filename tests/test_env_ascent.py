@@ -201,3 +201,45 @@ def test_the_vector_env_refuses_bad_input():
         venv.step(np.array([[0.0, np.nan, 0.0], [0.0, 0.0, 0.0]]))
     with pytest.raises(ValueError, match="reset_mask"):
         venv.reset(options={"reset_mask": np.ones(3, bool)})
+
+
+def _fly(venv, policy, max_steps=15000):
+    """Step ``venv`` with ``policy`` until every sub-env's first flight has ended: per
+    sub-env (end, success, max altitude residual [m])."""
+    obs, _ = venv.reset()
+    starts = np.ones(venv.num_envs, bool)
+    ended = {}
+    for _ in range(max_steps):
+        a, _ = policy.predict(obs, episode_start=starts)
+        obs, _, term, trunc, info = venv.step(a)
+        starts = term | trunc
+        for i in np.flatnonzero(starts).tolist():
+            ended.setdefault(i, (info["end"][i], bool(info["success"][i]),
+                                 float(info["max_altitude_residual_m"][i])))  # fmt: skip
+        if len(ended) == venv.num_envs:
+            break
+    return ended
+
+
+@pytest.mark.parametrize("action_mode", ["moment_fractions", "gimbal"])
+def test_the_classic_policies_fly_the_ascent_env_on_their_gain_schedule(action_mode):
+    """``IndiPolicy.from_env`` on TVCAscent-v0 schedules on the measured Mach (the nearest
+    design point, memory kept at a switch) and flies the whole ascent through the vector
+    env: Mach 20 within 5 km of the design points."""
+    from baselines.policies import IndiPolicy
+    from spaceplane_env.envs.ascent import TVCAscentVectorEnv
+
+    venv = TVCAscentVectorEnv(2, action_mode=action_mode)
+    policy = IndiPolicy.from_env(venv)
+    assert policy.schedule == "design_points"
+    for end, success, resid in _fly(venv, policy).values():
+        assert end == "mach" and success and resid < 5000.0
+
+
+def test_a_classic_policy_keeps_control_with_engine_2_out_in_the_ascent_env():
+    from baselines.policies import make_policy
+    from spaceplane_env.envs.ascent import TVCAscentVectorEnv
+
+    venv = TVCAscentVectorEnv(1, allocation="roll-tvc", faults=["out:2@95"])
+    ((end, success, resid),) = _fly(venv, make_policy("ndi", venv)).values()
+    assert end == "mach" and success and resid < 5000.0
