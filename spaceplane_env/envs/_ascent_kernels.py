@@ -68,13 +68,14 @@ from spaceplane_env.trajectory.eom import (
     F_QBAR,
     F_V,
     N_F,
+    N_WS_ROWS,
     N_Y,
     Q_ALPHA,
     Q_EXIT_AREA,
     Q_MDOT,
     Q_SIGMA,
     Q_T_VAC,
-    advance,
+    advance_ws,
     flight_state,
 )
 
@@ -336,16 +337,17 @@ def step_rows(a_in, active, plant, points, trans, flight, faults, prof, cst, act
         W = Ws
     y_new = np.empty(N_Y)
     fs_new = np.empty(N_F)
+    ws_trans = np.empty((N_WS_ROWS, N_Y))
     for k in range(b0, b1):
         if active[k]:
             _step_row(k, a_in, plant, points, trans, flight, faults, prof, cst, act, out,
-                      K, H, D, W, y_new, fs_new)  # fmt: skip
+                      K, H, D, W, y_new, fs_new, ws_trans)  # fmt: skip
     return keep_alive(WS)
 
 
 @njit(cache=True, inline="always")
 def _step_row(k, a_in, plant, points, trans, flight, faults, prof, cst, act, out, K, H, D, W,
-              y_new, fs_new):  # fmt: skip
+              y_new, fs_new, ws_trans):  # fmt: skip
     x, u, p, at, mt, mt_index, xo, aux = plant
     points_p, points_at = points
     y, q, fsv, atm, aero = trans
@@ -403,7 +405,7 @@ def _step_row(k, a_in, plant, points, trans, flight, faults, prof, cst, act, out
     q[k, Q_EXIT_AREA] = scale_sum * cst[C_EXIT_AREA]
     q[k, Q_MDOT] = factors * cst[C_MDOT]
     yk = y[k]
-    advance(yk, q[k], atm, aero, dt, 1, y_new)
+    advance_ws(yk, q[k], atm, aero, dt, 1, y_new, ws_trans)
     d_lift, d_side = velocity_turn(yk, y_new, x[k, X_SIGMA], cst[C_OMEGA], dt)
     x[k, X_ALPHA] -= d_lift
     x[k, X_BETA] += d_side

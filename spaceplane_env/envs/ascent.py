@@ -54,6 +54,7 @@ from spaceplane_env.dynamics.layout import (
 from spaceplane_env.dynamics.threads import run_rows
 from spaceplane_env.envs import ASCENT_ENV_ID, ASCENT_MAX_EPISODE_STEPS
 from spaceplane_env.envs import _ascent_kernels as AK
+from spaceplane_env.envs._kernels import actions_finite
 from spaceplane_env.envs._vehicle import allocation_constants
 from spaceplane_env.envs.core import ALLOCATIONS
 from spaceplane_env.envs.fault_interface import FaultInterface
@@ -165,7 +166,7 @@ _MODE_CODE = {"thesis": AK.MODE_THESIS, "gimbal": AK.MODE_GIMBAL, "external": AK
 #: (:func:`spaceplane_env.dynamics.threads.run_rows`; measured with
 #: ``benchmarks/bench_ascent.py``'s vector table: below it a worker's hand-over costs more
 #: than its half of the rows saves).
-THREAD_MIN_ROWS = 8
+THREAD_MIN_ROWS = 32
 
 
 @lru_cache(maxsize=1)
@@ -317,7 +318,8 @@ class CoupledAscent:
         )  # fmt: skip
         self._act = (_MODE_CODE[mode], self.ac, self.action)
         self._out = (self.obs, self.reward, self.obs_low, self.obs_high)
-        self._all = np.ones(n, dtype=bool)
+        #: every row (the ``active`` mask of a step of all)
+        self.all_rows = np.ones(n, dtype=bool)
         self.reset()
 
     # -- episodes ------------------------------------------------------------------------------
@@ -351,9 +353,9 @@ class CoupledAscent:
         step, all when None; every stepped row must be flying). ``actions`` (n, n_action):
         finite, clipped to [-1, 1]; ignored (may be None) in mode ``"external"``, where the
         caller wrote :attr:`u`."""
-        act = self._all if active is None else active
-        if np.any(self.end[act] != AK.END_FLYING):
-            k = int(np.flatnonzero(act & (self.end != AK.END_FLYING))[0])
+        act = self.all_rows if active is None else active
+        if self.end.any() and (ended := np.flatnonzero(act & (self.end != AK.END_FLYING))).size:
+            k = int(ended[0])
             raise RuntimeError(
                 f"vehicle {k}'s ascent has ended ({self.end_name(k)}); reset() it first"
             )
@@ -663,24 +665,27 @@ class TVCAscentVectorEnv(VectorEnv):
             raise RuntimeError("call reset() before step()")
         c, ar = self.coupled, self._autoreset
         n = self.num_envs
-        a = np.asarray(actions, dtype=np.float64)
+        a = actions
+        if not (isinstance(a, np.ndarray) and a.dtype == np.float64 and a.flags.c_contiguous):
+            a = np.ascontiguousarray(a, dtype=np.float64)
         if a.shape != (n, self.n_action):
             raise ValueError(f"actions must have shape {(n, self.n_action)}, got {a.shape}")
-        active = ~ar
-        if not np.all(np.isfinite(a[active])):
+        resets = ar.any()
+        active = ~ar if resets else None
+        if not actions_finite(a, c.all_rows if active is None else active):
             raise ValueError("actions must be finite")
-        self._a[:] = a
-        if ar.any():
+        if resets:
             self._reset_rows(np.flatnonzero(ar))
         if self._roll is not None:
-            self._roll.write_u(self._a, np.flatnonzero(active))
-        c.step(self._a, active)
-        terminated = (c.end != 0) & active
-        truncated = (c.steps >= self.max_episode_steps) & active
-        infos: dict = {}
+            self._roll.write_u(a, np.flatnonzero(~ar))
+        c.step(a, active)
+        terminated = c.end != 0
+        truncated = c.steps >= self.max_episode_steps
+        if resets:
+            terminated &= active
+            truncated &= active
         ended = terminated | truncated
-        if ended.any():
-            infos = self._end_infos(ended)
+        infos = self._end_infos(ended) if ended.any() else {}
         self._autoreset = ended
         return c.obs.copy(), c.reward.copy(), terminated, truncated, infos
 

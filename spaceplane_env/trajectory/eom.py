@@ -61,8 +61,10 @@ from spaceplane_env.dynamics.integrator import (
 
 __all__ = [
     "N_Q",
+    "N_WS_ROWS",
     "N_Y",
     "advance",
+    "advance_ws",
     "flight_state",
     "gravity",
     "rhs",
@@ -96,20 +98,25 @@ N_F = 11
 @njit(cache=True)
 def gravity(r, q, out):
     """Gravitational acceleration [m/s^2] at ``r`` (E frame) into ``out`` (3,)."""
-    x, y, z = r[0], r[1], r[2]
+    out[0], out[1], out[2] = _gravity(r[0], r[1], r[2], q)
+
+
+@njit(cache=True, inline="always")
+def _gravity(x, y, z, q):
+    """:func:`gravity` at (x, y, z) [m], as three numbers (no array: the stages of a step
+    call it six times)."""
     rr = math.sqrt(x * x + y * y + z * z)
     mu = q[Q_MU]
     c = -mu / (rr * rr * rr)
     if q[Q_J2] != 0.0:
         k = 1.5 * q[Q_J2] * (q[Q_RE] / rr) ** 2
         s2 = (z / rr) ** 2
-        out[0] = c * x * (1.0 + k * (1.0 - 5.0 * s2))
-        out[1] = c * y * (1.0 + k * (1.0 - 5.0 * s2))
-        out[2] = c * z * (1.0 + k * (3.0 - 5.0 * s2))
-    else:
-        out[0] = c * x
-        out[1] = c * y
-        out[2] = c * z
+        return (
+            c * x * (1.0 + k * (1.0 - 5.0 * s2)),
+            c * y * (1.0 + k * (1.0 - 5.0 * s2)),
+            c * z * (1.0 + k * (3.0 - 5.0 * s2)),
+        )
+    return c * x, c * y, c * z
 
 
 @njit(cache=True)
@@ -162,15 +169,14 @@ def _coefficients(mach, alpha, aero):
     return cl, cd
 
 
-@njit(cache=True)
-def _forces(y, q, atm, aero, out):
-    """Aerodynamic plus thrust force [N] (E frame) into ``out`` (3,); returns (thrust [N],
-    lift [N], drag [N], Mach, qbar [Pa], density, ambient pressure)."""
+@njit(cache=True, inline="always")
+def _force_terms(y, q, atm, aero):
+    """Aerodynamic plus thrust force [N] (E frame) and (thrust [N], lift [N], drag [N], Mach,
+    qbar [Pa], density, ambient pressure), as numbers: (fx, fy, fz, thrust, ...)."""
     rx, ry, rz = y[0], y[1], y[2]
     vx, vy, vz = y[3], y[4], y[5]
     rr = math.sqrt(rx * rx + ry * ry + rz * rz)
     v = math.sqrt(vx * vx + vy * vy + vz * vz)
-    out[0] = out[1] = out[2] = 0.0
     need_atm = q[Q_AERO] != 0.0 or q[Q_EXIT_AREA] != 0.0
     rho = pa = 0.0
     sos = 1.0
@@ -180,7 +186,7 @@ def _forces(y, q, atm, aero, out):
     if thrust < 0.0:
         thrust = 0.0
     if v == 0.0:
-        return thrust, 0.0, 0.0, 0.0, 0.0, rho, pa
+        return 0.0, 0.0, 0.0, thrust, 0.0, 0.0, 0.0, 0.0, rho, pa
     ux, uy, uz = vx / v, vy / v, vz / v
     # the lift direction at zero bank: the local vertical without its component along V
     wx, wy, wz = rx / rr, ry / rr, rz / rr
@@ -205,20 +211,17 @@ def _forces(y, q, atm, aero, out):
     ca, sa = math.cos(q[Q_ALPHA]), math.sin(q[Q_ALPHA])
     fl = lift + thrust * sa
     fd = thrust * ca - drag
-    out[0] = fd * ux + fl * lx
-    out[1] = fd * uy + fl * ly
-    out[2] = fd * uz + fl * lz
-    return thrust, lift, drag, mach, qbar, rho, pa
+    return (fd * ux + fl * lx, fd * uy + fl * ly, fd * uz + fl * lz, thrust, lift, drag, mach,
+            qbar, rho, pa)  # fmt: skip
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def rhs(y, q, atm, aero, dy):
     """dy/dt of the state ``y`` (see the module docstring) into ``dy`` (N_Y,)."""
-    g = np.zeros(3)
-    f = np.zeros(3)
+    gx = gy = gz = 0.0
     if q[Q_GRAVITY] != 0.0:
-        gravity(y[Y_R : Y_R + 3], q, g)
-    _forces(y, q, atm, aero, f)
+        gx, gy, gz = _gravity(y[0], y[1], y[2], q)
+    fx, fy, fz, _, _, _, _, _, _, _ = _force_terms(y, q, atm, aero)
     om = q[Q_OMEGA]
     rx, ry = y[0], y[1]
     vx, vy = y[3], y[4]
@@ -227,20 +230,33 @@ def rhs(y, q, atm, aero, dy):
     dy[0] = y[3]
     dy[1] = y[4]
     dy[2] = y[5]
-    dy[3] = g[0] + f[0] / m + 2.0 * om * vy + om * om * rx
-    dy[4] = g[1] + f[1] / m - 2.0 * om * vx + om * om * ry
-    dy[5] = g[2] + f[2] / m
+    dy[3] = gx + fx / m + 2.0 * om * vy + om * om * rx
+    dy[4] = gy + fy / m - 2.0 * om * vx + om * om * ry
+    dy[5] = gz + fz / m
     dy[6] = -q[Q_MDOT]
+
+
+#: rows of the workspace of :func:`advance_ws`: the six stages, the state, a stage's input
+N_WS_ROWS = 8
 
 
 @njit(cache=True)
 def advance(y, q, atm, aero, dt, nsub, out):
     """``nsub`` DOPRI5 substeps of ``dt / nsub`` from ``y`` into ``out`` (N_Y,), the
     parameters ``q`` held."""
+    advance_ws(y, q, atm, aero, dt, nsub, out, np.empty((N_WS_ROWS, N_Y)))
+
+
+@njit(cache=True, inline="always")
+def advance_ws(y, q, atm, aero, dt, nsub, out, ws):
+    """:func:`advance` with the caller's workspace ``ws`` (N_WS_ROWS, N_Y) (a batch's step
+    allocates it once for all its rows)."""
     h = dt / nsub
-    k = np.empty((6, N_Y))
-    x = y.copy()
-    tmp = np.empty(N_Y)
+    k = ws[:6]
+    x = ws[6]
+    tmp = ws[7]
+    for i in range(N_Y):
+        x[i] = y[i]
     for _ in range(nsub):
         rhs(x, q, atm, aero, k[0])
         for i in range(N_Y):
@@ -268,14 +284,13 @@ def advance(y, q, atm, aero, dt, nsub, out):
         out[i] = x[i]
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def flight_state(y, q, atm, aero, out):
     """The flight state of ``y`` into ``out`` (N_F,): altitude [m] above the sphere, speed
     relative to the atmosphere [m/s], Mach, qbar [Pa], density, ambient pressure [Pa],
     flight-path angle and heading [rad] (heading from local north towards east), thrust,
     lift and drag [N]."""
-    f = np.zeros(3)
-    thrust, lift, drag, mach, qbar, rho, pa = _forces(y, q, atm, aero, f)
+    _, _, _, thrust, lift, drag, mach, qbar, rho, pa = _force_terms(y, q, atm, aero)
     rx, ry, rz = y[0], y[1], y[2]
     vx, vy, vz = y[3], y[4], y[5]
     rr = math.sqrt(rx * rx + ry * ry + rz * rz)
