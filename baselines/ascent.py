@@ -1,17 +1,20 @@
 """The coupled ascent flown by a classic controller, gain-scheduled on the measured Mach.
 
-:func:`fly_ascent` flies :class:`spaceplane_env.envs.ascent.CoupledAscent` (the rotational
-plant and the translational equations coupled at every 0.04 s step; the coupling is
-described there and in docs/ascent.md) with one of the classic controllers of
-:mod:`baselines.simulate` and an actuator assignment. The schedule: at each integer-Mach
-design point a nominal model, the controller's gains and authority, and an assignment built
-on it; when the flight passes to the next point the flying controller takes that point's
-model, gains and authority and keeps its memory (INDI's last moment, an integrator), and the
-new assignment starts from the last one's command, so neither jumps.
+:func:`fly_ascent` flies ``TVCAscent-v0`` (its vector env of one sub-env,
+:class:`spaceplane_env.envs.ascent.TVCAscentVectorEnv`: the rotational plant and the
+translational equations coupled at every 0.04 s step; the coupling is described there and in
+docs/ascent.md) with the classic policy of :mod:`baselines.policies` of one of the
+controllers, in moment fractions through the env's actuator assignment, and logs the flight.
+The schedule (the policy's ``schedule="design_points"``): each step the controller of the
+integer-Mach design point nearest the measured Mach; when the flight passes to the next
+point the controller takes that point's model, gains and authority and keeps its memory
+(INDI's last moment, an integrator), and the env's assignment is rebuilt on the vehicle's
+state there, the roll-capable one warm-started from the last command, so neither jumps.
 
 Faults (one grammar, :mod:`spaceplane_env.faults`; ``out:2@95`` for engine 2 out at 95 s)
-act on the plant's row from their onset (plant faults only). Control is lost when the
-attitude leaves the loss bounds of :class:`~spaceplane_env.metrics.LossOfControlBounds`
+act from their onset: plant faults on the plant's row, sensor faults
+(``noise:angular_acceleration:1``) on the readings the controller gets. Control is lost when
+the attitude leaves the loss bounds of :class:`~spaceplane_env.metrics.LossOfControlBounds`
 (10 deg from the command, 20 deg/s) or the plant's state becomes invalid.
 """
 
@@ -22,15 +25,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from baselines.controllers import Measurement
-from baselines.model import NominalModel
-from baselines.simulate import CONTROLLERS, load_controller_config, make_controller
-from spaceplane_env.dynamics.layout import (
-    X_ALPHA,
-    X_GIMBAL,
-    X_P,
-)
-from spaceplane_env.envs.ascent import CoupledAscent, design_point_plant
+from baselines.simulate import CONTROLLERS
+from spaceplane_env.dynamics.layout import X_ALPHA, X_GIMBAL
+from spaceplane_env.envs.ascent import TVCAscentVectorEnv
 from spaceplane_env.envs.core import ALLOCATIONS
 from spaceplane_env.faults import parse_scenario
 from spaceplane_env.trajectory import Earth
@@ -39,6 +36,9 @@ from spaceplane_env.trajectory.eom import F_H, F_MACH
 from spaceplane_env.trajectory.guidance import ProfileGuidance
 
 __all__ = ["AscentFlight", "fly_ascent"]
+
+#: the control step [s] (the design points' plants')
+DT_S = 0.04
 
 
 @dataclass(frozen=True)
@@ -107,41 +107,6 @@ class AscentFlight:
         }
 
 
-class _Schedule:
-    """Per integer-Mach design point a nominal model and the controller designed on it (the
-    flight builds its own assignments), built on first use."""
-
-    def __init__(self, controller: str, allocation: str, config: dict):
-        self.controller = controller
-        self.allocation = allocation
-        self.config = config
-        self._points: dict[int, tuple] = {}
-
-    def point(self, point: int) -> tuple:
-        """(nominal model, controller) of design point ``point`` (an integer Mach)."""
-        p = self._points.get(point)
-        if p is None:
-            model = NominalModel(design_point_plant(point), allocation=self.allocation)
-            p = (model, make_controller(self.controller, model, self.config))
-            self._points[point] = p
-        return p
-
-
-#: Schedules of the default controller configuration, by (controller, allocation): their
-#: plants, models and gains depend on nothing else, and building the 16 design points costs
-#: seconds.
-_SCHEDULES: dict[tuple[str, str], _Schedule] = {}
-
-
-def _schedule(controller: str, allocation: str, config: dict | None) -> _Schedule:
-    if config is not None:
-        return _Schedule(controller, allocation, config)
-    key = (controller, allocation)
-    if key not in _SCHEDULES:
-        _SCHEDULES[key] = _Schedule(controller, allocation, load_controller_config())
-    return _SCHEDULES[key]
-
-
 def fly_ascent(
     controller: str = "indi",
     allocation: str = "thesis",
@@ -151,8 +116,12 @@ def fly_ascent(
     mach_end: float = 20.0,
     max_duration_s: float = 600.0,
     controller_config: dict | None = None,
+    seed: int = 0,
 ) -> AscentFlight:
-    """Fly the coupled ascent from the Mach 5 design point (see the module docstring)."""
+    """Fly the coupled ascent from the Mach 5 design point (see the module docstring);
+    ``seed`` seeds the sensor noise of a noise fault."""
+    from baselines.policies import make_policy
+
     if controller not in CONTROLLERS:
         raise ValueError(f"controller must be one of {CONTROLLERS}, got {controller!r}")
     if allocation not in ALLOCATIONS:
@@ -162,13 +131,13 @@ def fly_ascent(
     if not (math.isfinite(max_duration_s) and 0.0 < max_duration_s <= 1200.0):
         raise ValueError(f"max_duration_s must be in (0, 1200] s, got {max_duration_s!r}")
     specs = parse_scenario(faults)
-    sched = _schedule(controller, allocation, controller_config)
-    c = CoupledAscent(1, earth, guidance, mach_end, mode="external")
-    c.schedule_faults(specs)
-    m_now = int(c.point[0])
-    model, _ = sched.point(m_now)
-    ctrl = make_controller(controller, model, sched.config)  # the flying instance
-    alloc = model.make_allocator()  # the flight's own (its warm start is the flight's)
+    steps = max(1, math.ceil(max_duration_s / DT_S - 1e-6))
+    venv = TVCAscentVectorEnv(
+        1, allocation=allocation, faults=[list(specs)] if specs else None,
+        max_episode_steps=steps, guidance=guidance, earth=earth, mach_end=mach_end,
+    )  # fmt: skip
+    policy = make_policy(controller, venv, controller_config=controller_config)
+    c = venv.coupled
     log: dict[str, list] = {k: [] for k in ("t", "y", "att", "cmd", "g", "mach", "h")}
     x, y, fsv = c.x[0], c.y[0], c.fsv[0]
 
@@ -181,21 +150,14 @@ def fly_ascent(
         log["mach"].append(float(fsv[F_MACH]))
         log["h"].append(float(fsv[F_H]))
 
-    while c.t[0] < max_duration_s - 1e-9:
-        if c.point[0] != m_now:  # the schedule's switch: the next design point's controller
-            m_now = int(c.point[0])
-            model, point_ctrl = sched.point(m_now)
-            ctrl.adopt_design(point_ctrl)
-            new_alloc = model.make_allocator()
-            new_alloc.continue_from(alloc)
-            alloc = new_alloc
+    obs, _ = venv.reset(seed=seed)
+    start = np.ones(1, dtype=bool)
+    while True:
         record()
-        meas = Measurement(
-            x[X_ALPHA : X_ALPHA + 3].copy(), x[X_P : X_P + 3].copy(), c.omega_dot[0].copy()
-        )
-        c.u[0] = alloc(ctrl.command(meas, c.cmd[0].copy()))
-        c.step()
-        if c.end[0] != 0:
+        action, _ = policy.predict(obs, episode_start=start)
+        obs, _, terminated, truncated, _ = venv.step(action)
+        start[:] = False
+        if terminated[0] or truncated[0]:
             break
     record()
     states = np.array(log["y"])

@@ -62,14 +62,30 @@ def test_engine_2_out_at_95_s_keeps_control_on_the_roll_capable_assignment(capsy
 
 
 def test_ascent_inputs_are_checked(capsys):
-    with pytest.raises(ValueError, match="plant faults only"):
-        fly_ascent("indi", faults=["noise:rates:0.01"])
+    with pytest.raises(ValueError, match=r"std must be finite and in \[0.0, 1000.0\]"):
+        fly_ascent("indi", faults=["noise:rates:-1"])
     with pytest.raises(ValueError, match="controller must be one of"):
         fly_ascent("pid")
     with pytest.raises(ValueError, match=r"mach_end must be in \(5, 20\]"):
         fly_ascent("indi", mach_end=3.0)
     assert main(["ascent", "--fault", "out:7"]) == 2
     assert "engine" in capsys.readouterr().err
+
+
+def test_indi_flies_the_ascent_with_a_noisy_angular_acceleration_sensor(capsys):
+    """A sensor fault in the ascent acts on what the controller reads: INDI, which reads the
+    angular acceleration, still reaches Mach 20 with 1 deg/s^2 of noise on it, and the
+    flight differs from the nominal one."""
+    assert main(["ascent", "--fault", "noise:angular_acceleration:1", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["success"] and not out["lost_control"]
+    assert out["faults"] == [
+        {"type": "sensor_noise", "signal": "angular_acceleration", "std": [1.0] * 3, "onset_s": 0.0}
+    ]
+    nominal = fly_ascent("indi")
+    assert out["max_alpha_error_deg"] != pytest.approx(
+        math.degrees(nominal.max_alpha_error_rad), abs=1e-6
+    )
 
 
 def test_the_command_lines_choices_are_the_runners():

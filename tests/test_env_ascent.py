@@ -22,35 +22,29 @@ def test_tvc_ascent_passes_both_checkers(action_mode):
     sb3.check_env(gym.make(ASCENT_ENV_ID, action_mode=action_mode))
 
 
-def _indi_at_mach_5():
-    from baselines.model import NominalModel
-    from baselines.simulate import load_controller_config, make_controller
-    from spaceplane_env.envs.ascent import design_point_plant
-
-    model = NominalModel(design_point_plant(5), allocation="thesis")
-    return make_controller("indi", model, load_controller_config())
-
-
-def test_the_env_flown_by_indi_is_the_coupled_runner():
-    """For the first 12 s (still at the Mach 5 design point: no schedule switch) INDI's
-    moment fractions through the env give the runner's states bit for bit."""
+def test_the_single_env_flown_by_indi_is_the_ascent_runner():
+    """``IndiPolicy.from_env`` through the single env gives ``fly_ascent``'s flight (which
+    steps the vector env of one) bit for bit, from Mach 5 through every design-point switch
+    to the end at Mach 20."""
     from baselines.ascent import fly_ascent
-    from baselines.controllers import Measurement
+    from baselines.policies import IndiPolicy
 
-    ref = fly_ascent("indi", max_duration_s=12.0)
+    ref = fly_ascent("indi")
     env = gym.make(ASCENT_ENV_ID)
-    obs, _ = env.reset(seed=0)
-    ctrl = _indi_at_mach_5()
+    policy = IndiPolicy.from_env(env)
+    obs, info = env.reset(seed=0)
     c = env.unwrapped.coupled
-    for k in range(300):
+    start = True
+    for k in range(len(ref.times_s) - 1):
         assert np.array_equal(c.y[0], ref.states[k])
         assert np.array_equal(c.x[0, :3], ref.attitude[k])
-        # the controller reads the exact state, as the runner's does (the observation is
-        # float32)
-        meas = Measurement(c.x[0, 0:3].copy(), c.x[0, 3:6].copy(), c.omega_dot[0].copy())
-        obs, reward, term, trunc, info = env.step(ctrl.command(meas, c.cmd[0].copy()))
-        assert not term and not trunc and reward <= 0.0
-    assert info["point"] == 5 and info["mach"] > 5.25
+        action, _ = policy.predict(obs, episode_start=[start])
+        start = False
+        obs, reward, term, trunc, info = env.step(action)
+        assert reward <= 0.0 and not trunc
+    assert np.array_equal(c.y[0], ref.states[-1])
+    assert term and info["end"] == "mach" and info["success"]
+    assert info["max_altitude_residual_m"] == ref.max_altitude_residual_m
 
 
 def test_an_engine_out_in_flight_acts_through_the_wrapper():
@@ -79,10 +73,6 @@ def test_ascent_env_refuses_bad_input():
         env.step(np.array([np.nan, 0.0, 0.0]))
     with pytest.raises(ValueError, match=r"action must have shape \(3,\)"):
         env.step(np.zeros(4))
-    noisy = FaultScenario(gym.make(ASCENT_ENV_ID), ["noise:rates:0.01"])
-    noisy.reset(seed=0)
-    with pytest.raises(ValueError, match="takes plant faults only"):
-        noisy.step(np.zeros(3, np.float32))
 
 
 def test_without_control_the_ascent_ends_lost():
@@ -110,7 +100,7 @@ def _single_side_by_side(n, scenarios, actions):
         step_obs, step_rew, step_term = [], [], []
         for i, e in enumerate(envs):
             if done[i]:
-                o, _ = e.reset(seed=0)
+                o, _ = e.reset()  # the generator goes on, as the vector env's
                 r, te = 0.0, False
             else:
                 o, r, te, _, _ = e.step(a[i])
@@ -123,16 +113,22 @@ def _single_side_by_side(n, scenarios, actions):
 
 
 def test_the_vector_env_equals_single_envs_through_faults_and_autoresets():
-    """Sub-env i of TVCAscentVectorEnv is a single TVCAscent-v0 env bit for bit: faults with
-    onsets in flight, losses of control and the autoresets after them."""
+    """Sub-env i of TVCAscentVectorEnv is a single TVCAscent-v0 env bit for bit (both seeded
+    0): plant and sensor faults with onsets in flight, the noise's draws, losses of control
+    and the autoresets after them."""
     from spaceplane_env.envs.ascent import TVCAscentVectorEnv
 
-    scenarios = [None, ["out:3@0.5"], ["stuck:1:1:0@0.2", "thrust:0.9@0.4"]]
+    scenarios = [
+        None,
+        ["out:3@0.5", "noise:angular_acceleration:2@0.3"],
+        ["stuck:1:1:0@0.2", "thrust:0.9@0.4", "noise:rates:0.2", "delay:rates:0.08@0.5"],
+        ["bias:angular_acceleration:0.5,-0.5,1@0.2", "gimbal:20:0.05"],
+    ]
     rng = np.random.default_rng(3)
-    actions = rng.uniform(-0.1, 0.1, (160, 3, 3)).astype(np.float32)
-    obs0, ref = _single_side_by_side(3, scenarios, actions)
-    venv = TVCAscentVectorEnv(3, faults=scenarios)
-    obs, _ = venv.reset(seed=0)
+    actions = rng.uniform(-0.1, 0.1, (160, 4, 3)).astype(np.float32)
+    obs0, ref = _single_side_by_side(4, scenarios, actions)
+    venv = TVCAscentVectorEnv(4, faults=scenarios)
+    obs, _ = venv.reset(seed=[0] * 4)
     assert np.array_equal(obs, np.array(obs0))
     n_term = 0
     for a, (o, r, te) in zip(actions, ref, strict=True):
@@ -142,7 +138,7 @@ def test_the_vector_env_equals_single_envs_through_faults_and_autoresets():
         if term.any():
             assert set(info["end"][term]) == {"lost"} and not info["success"][term].any()
         n_term += int(term.sum())
-    assert n_term >= 3  # every sub-env ended at least once: the autoresets were compared
+    assert n_term >= 4  # every sub-env ended at least once: the autoresets were compared
 
 
 def test_threaded_rows_equal_one_row():
@@ -187,8 +183,8 @@ def test_the_vector_env_refuses_bad_input():
 
     with pytest.raises(ValueError, match="num_envs must be an integer >= 1"):
         TVCAscentVectorEnv(0)
-    with pytest.raises(ValueError, match="takes plant faults only"):
-        TVCAscentVectorEnv(2, faults=["noise:rates:0.1"])
+    with pytest.raises(ValueError, match="seed list must have 2 entries"):
+        TVCAscentVectorEnv(2).reset(seed=[1, 2, 3])
     with pytest.raises(ValueError, match="action_mode must be one of"):
         TVCAscentVectorEnv(2, action_mode="thrust")
     venv = TVCAscentVectorEnv(2)
@@ -243,3 +239,31 @@ def test_a_classic_policy_keeps_control_with_engine_2_out_in_the_ascent_env():
     venv = TVCAscentVectorEnv(1, allocation="roll-tvc", faults=["out:2@95"])
     ((end, success, resid),) = _fly(venv, make_policy("ndi", venv)).values()
     assert end == "mach" and success and resid < 5000.0
+
+
+def test_sensor_faults_act_on_the_readings_only():
+    """A rate-gyro bias shows in the observation's rates, not in the true state; the
+    angular acceleration's noise is the seed's (two runs with one seed agree, another seed
+    differs) and its standard deviation the fault's."""
+    import math
+
+    def run(faults, seed):
+        env = FaultScenario(gym.make(ASCENT_ENV_ID, action_mode="gimbal"), faults)
+        obs, _ = env.reset(seed=seed)
+        c = env.unwrapped.coupled
+        out = []
+        for _ in range(20):
+            obs, *_ = env.step(np.zeros(7, np.float32))
+            out.append((obs.copy(), c.x[0, 3:6].copy(), c.omega_dot[0].copy()))
+        return out
+
+    bias = run(["bias:rates:0.5,0,-1"], 0)
+    for obs, rates, _ in bias:
+        expect = rates + np.radians([0.5, 0.0, -1.0])
+        np.testing.assert_allclose(obs[3:6], expect.astype(np.float32), rtol=1e-6, atol=1e-7)
+    std = 5.0
+    a, b, other = (run([f"noise:angular_acceleration:{std}"], s) for s in (7, 7, 8))
+    assert all(np.array_equal(x[0], y[0]) for x, y in zip(a, b, strict=True))
+    assert not all(np.array_equal(x[0], y[0]) for x, y in zip(a, other, strict=True))
+    err = np.array([obs[6:9] - od for obs, _, od in a])
+    assert 0.5 * math.radians(std) < np.std(err) < 1.5 * math.radians(std)

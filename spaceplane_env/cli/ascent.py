@@ -9,10 +9,11 @@ Examples::
 The attitude is flown by the controller on the rotational plant, the translational motion by
 :mod:`spaceplane_env.trajectory`, coupled at every 0.04 s step (:mod:`baselines.ascent`;
 docs/ascent.md). Faults (``--fault``, repeatable) in the one grammar of
-:mod:`spaceplane_env.faults`, with ``@T`` the onset in seconds after Mach 5; plant faults only
-(sensor faults need the env). Prints ``final_mach``, ``final_altitude_m``,
-``max_altitude_residual_m`` (against the design points' altitude at each integer Mach
-passed), ``propellant_used_kg``, ``duration_s``, ``lost_control``, ``success``.
+:mod:`spaceplane_env.faults`, with ``@T`` the onset in seconds after Mach 5: plant faults, and
+sensor faults on the readings the controller gets (``--seed`` seeds their noise). Prints
+``final_mach``, ``final_altitude_m``, ``max_altitude_residual_m`` (against the design points'
+altitude at each integer Mach passed), ``propellant_used_kg``, ``duration_s``,
+``lost_control``, ``success``.
 """
 
 from __future__ import annotations
@@ -30,7 +31,9 @@ def run(args: argparse.Namespace) -> int:
     from baselines.ascent import fly_ascent
 
     faults = [parse_fault_text(text) for text in args.fault]
-    flight = fly_ascent(controller=args.controller, allocation=args.allocation, faults=faults)
+    flight = fly_ascent(
+        controller=args.controller, allocation=args.allocation, faults=faults, seed=args.seed
+    )
     summary = flight.summary()
     if args.png:
         from spaceplane_env.viz.plots import plot_ascent
@@ -92,6 +95,9 @@ def register(subparsers) -> None:
         action="append",
         default=[],
         help="plant fault, repeatable: " + " | ".join(FAULT_FORMS[:5]) + ", @T for the onset",
+    )
+    p.add_argument(
+        "--seed", type=int, default=0, help="seed of the sensor faults' noise (default 0)"
     )
     p.add_argument("--png", help="write the trajectory and attitude plot here")
     p.add_argument(

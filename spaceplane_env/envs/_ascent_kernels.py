@@ -59,7 +59,13 @@ from spaceplane_env.dynamics.layout import (
     X_USED_FUEL,
     X_USED_OX,
 )
-from spaceplane_env.envs._kernels import MODE_EXTERNAL, MODE_GIMBAL, MODE_THESIS, _thesis_row
+from spaceplane_env.envs._kernels import (
+    MODE_EXTERNAL,
+    MODE_GIMBAL,
+    MODE_THESIS,
+    _corrupt_row,
+    _thesis_row,
+)
 from spaceplane_env.trajectory.eom import (
     F_GAMMA,
     F_H,
@@ -214,14 +220,16 @@ def _params_row(k, p, points_p, point, fsv, faults, cst):
 
 
 @njit(cache=True, inline="always")
-def _observe_row(k, x, fsv, flight, prof, cst, action, obs, lo, hi):
+def _observe_row(k, x, fsv, flight, prof, cst, action, readings, obs, lo, hi):
     """Row ``k``'s observation (the columns of ``ASCENT_OBSERVATION_NAMES``, then the
-    previous action): non-finite entries read 0, every entry clipped to [lo, hi]."""
-    cmd, omega_dot = flight[1], flight[2]
+    previous action; the rates and angular acceleration as the sensors report them):
+    non-finite entries read 0, every entry clipped to [lo, hi]."""
+    cmd = flight[1]
+    rates_meas, acc_meas = readings[0], readings[1]
     for i in range(3):
         obs[k, i] = _clip_obs(x[k, X_ALPHA + i], lo[i], hi[i])
-        obs[k, 3 + i] = _clip_obs(x[k, X_P + i], lo[3 + i], hi[3 + i])
-        obs[k, 6 + i] = _clip_obs(omega_dot[k, i], lo[6 + i], hi[6 + i])
+        obs[k, 3 + i] = _clip_obs(rates_meas[k, i], lo[3 + i], hi[3 + i])
+        obs[k, 6 + i] = _clip_obs(acc_meas[k, i], lo[6 + i], hi[6 + i])
         obs[k, 9 + i] = _clip_obs(cmd[k, i], lo[9 + i], hi[9 + i])
         obs[k, 12 + i] = _clip_obs(cmd[k, i] - x[k, X_ALPHA + i], lo[12 + i], hi[12 + i])
     h_ref = _reference(fsv[k, F_MACH], prof, cst, 0)
@@ -243,14 +251,18 @@ def _clip_obs(v, lo, hi):
 
 
 @njit(cache=True)
-def observe_rows(rows, plant, trans, flight, prof, cst, act, out):
-    """The observations of rows ``rows`` (after a reset) into ``out``'s obs."""
+def observe_rows(rows, plant, trans, flight, prof, cst, act, out, readings):
+    """The observations of rows ``rows`` (after a reset: exact sensors) into ``out``'s obs."""
     x = plant[0]
     fsv = trans[2]
     action = act[2]
     obs, _, lo, hi = out
+    rates_meas, acc_meas = readings[0], readings[1]
     for k in rows:
-        _observe_row(k, x, fsv, flight, prof, cst, action, obs, lo, hi)
+        for i in range(3):
+            rates_meas[k, i] = x[k, X_P + i]
+            acc_meas[k, i] = flight[2][k, i]
+        _observe_row(k, x, fsv, flight, prof, cst, action, readings, obs, lo, hi)
 
 
 @njit(cache=True)
@@ -296,8 +308,8 @@ def reset_rows(rows, plant, trans, flight, start, points_at):
 
 
 @njit(cache=True, nogil=True)
-def step_rows(a_in, active, plant, points, trans, flight, faults, prof, cst, act, out, slosh,
-              b0, b1):  # fmt: skip
+def step_rows(a_in, active, plant, points, trans, flight, faults, prof, cst, act, out,
+              readings, sensor_faults, slosh, b0, b1):  # fmt: skip
     """One control step of the flying rows b0 <= k < b1 with ``active[k]`` (without the GIL:
     the vector env splits large batches between threads).
 
@@ -321,6 +333,10 @@ def step_rows(a_in, active, plant, points, trans, flight, faults, prof, cst, act
     - ``act``: mode (MODE_*), ac (n, N_AC) the thesis assignment's constants, action (n,
       n_action) the clipped action, written here.
     - ``out``: obs (n, n_obs) float32, reward (n,), and the observation bounds lo, hi.
+    - ``readings``: the rate gyro's and the angular acceleration sensor's readings (n, 3)
+      each, in the layout of ``_kernels.Readings`` (its first two entries are read).
+    - ``sensor_faults``: ``_kernels.SensorFaultRows`` as a tuple: delay, bias and noise on
+      the readings (the arithmetic of the attitude envs', ``_kernels._corrupt_row``).
 
     ``a_in`` (n, n_action) float64: finite actions (clipped to [-1, 1] here); with
     MODE_EXTERNAL the plant command ``u`` is already written. ``slosh``: None for rigid
@@ -341,13 +357,13 @@ def step_rows(a_in, active, plant, points, trans, flight, faults, prof, cst, act
     for k in range(b0, b1):
         if active[k]:
             _step_row(k, a_in, plant, points, trans, flight, faults, prof, cst, act, out,
-                      K, H, D, W, y_new, fs_new, ws_trans)  # fmt: skip
+                      readings, sensor_faults, K, H, D, W, y_new, fs_new, ws_trans)  # fmt: skip
     return keep_alive(WS)
 
 
 @njit(cache=True, inline="always")
-def _step_row(k, a_in, plant, points, trans, flight, faults, prof, cst, act, out, K, H, D, W,
-              y_new, fs_new, ws_trans):  # fmt: skip
+def _step_row(k, a_in, plant, points, trans, flight, faults, prof, cst, act, out, readings,
+              sensor_faults, K, H, D, W, y_new, fs_new, ws_trans):  # fmt: skip
     x, u, p, at, mt, mt_index, xo, aux = plant
     points_p, points_at = points
     y, q, fsv, atm, aero = trans
@@ -391,14 +407,23 @@ def _step_row(k, a_in, plant, points, trans, flight, faults, prof, cst, act, out
             lost = True
         if not (abs(x[k, X_P + i]) <= cst[C_LOSS_RATE]):
             lost = True
+    if not lost:
+        for i in range(3):
+            omega_dot[k, i] = aux[k, A_OMEGA_DOT + i]
+    # the sensors: exact, then their faults (a lost step's angular acceleration is the last
+    # valid one)
+    rates_meas, acc_meas = readings[0], readings[1]
+    for i in range(3):
+        rates_meas[k, i] = x[k, X_P + i]
+        acc_meas[k, i] = omega_dot[k, i]
+    if sensor_faults[0]:  # SensorFaultRows.corrupt
+        _corrupt_row(k, True, steps, sensor_faults, readings)
     if lost:
         end[k] = END_LOST
         t[k] += dt
         reward[k] = -cst[C_LOSS_PENALTY]
-        _observe_row(k, x, fsv, flight, prof, cst, action, obs, lo, hi)
+        _observe_row(k, x, fsv, flight, prof, cst, action, readings, obs, lo, hi)
         return
-    for i in range(3):
-        omega_dot[k, i] = aux[k, A_OMEGA_DOT + i]
     q[k, Q_ALPHA] = x[k, X_ALPHA]
     q[k, Q_SIGMA] = x[k, X_SIGMA]
     q[k, Q_T_VAC] = factors * cst[C_T_VAC]
@@ -458,7 +483,7 @@ def _step_row(k, a_in, plant, points, trans, flight, faults, prof, cst, act, out
         )
         cmd[k, 1] = 0.0
         cmd[k, 2] = 0.0
-    _observe_row(k, x, fsv, flight, prof, cst, action, obs, lo, hi)
+    _observe_row(k, x, fsv, flight, prof, cst, action, readings, obs, lo, hi)
 
 
 def first_command(mach, altitude, climb, mach_rate, prof, cst) -> float:

@@ -38,6 +38,7 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
+from gymnasium.utils import seeding
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
@@ -54,12 +55,12 @@ from spaceplane_env.dynamics.layout import (
 from spaceplane_env.dynamics.threads import run_rows
 from spaceplane_env.envs import ASCENT_ENV_ID, ASCENT_MAX_EPISODE_STEPS
 from spaceplane_env.envs import _ascent_kernels as AK
-from spaceplane_env.envs._kernels import actions_finite
+from spaceplane_env.envs._kernels import SensorFaultRows, actions_finite, any_delay
 from spaceplane_env.envs._vehicle import allocation_constants
 from spaceplane_env.envs.core import ALLOCATIONS
 from spaceplane_env.envs.fault_interface import FaultInterface
 from spaceplane_env.envs.layout import N_AC
-from spaceplane_env.faults import PLANT_FAULT_TYPES, parse_scenario
+from spaceplane_env.faults import parse_scenario
 from spaceplane_env.metrics import LossOfControlBounds
 from spaceplane_env.trajectory import Earth, FlightState, TranslationalModel, eom
 from spaceplane_env.trajectory.ascent import (
@@ -108,8 +109,8 @@ def nearest_point(mach: float) -> int:
 #: Observation entries of TVCAscent-v0 (before the previous action's, one per action entry).
 ASCENT_OBSERVATION_NAMES = (
     "alpha", "beta", "sigma",                 # aerodynamic angles [rad]
-    "p", "q", "r",                            # body rates [rad/s]
-    "omega_dot_x", "omega_dot_y", "omega_dot_z",  # angular acceleration [rad/s^2] (exact)
+    "p", "q", "r",                            # body rates [rad/s] (rate gyro)
+    "omega_dot_x", "omega_dot_y", "omega_dot_z",  # angular acceleration [rad/s^2] (sensor)
     "alpha_cmd", "beta_cmd", "sigma_cmd",     # the guidance's command [rad]
     "err_alpha", "err_beta", "err_sigma",     # command - angle [rad]
     "mach", "qbar_kpa",                       # flight condition
@@ -152,11 +153,8 @@ def velocity_turn(y0: np.ndarray, y1: np.ndarray, sigma: float, omega: float, dt
     return float(lift), float(side)
 
 
-_PLANT_ONLY = (
-    "the ascent takes plant faults only (engine out, stuck nozzle, thrust, fluctuation, "
-    "gimbal dynamics): its sensors are exact"
-)
-
+#: Length of the sensor-delay ring buffer [control steps] (delays up to 2 s fit).
+SENSOR_HISTORY = 64
 #: How a vehicle's flight ended, by the compiled step's code: None while flying.
 END_NAMES = (None, "mach", "depleted", "lost")
 #: How the plant command comes from the action (:class:`CoupledAscent` ``mode``).
@@ -193,7 +191,8 @@ class CoupledAscent:
     plant command written into :attr:`u` by the caller). The guidance's command for the next
     step is in :attr:`cmd` after each step and after :meth:`reset`. Faults act through
     :attr:`fault_interface` (what the fault wrappers use; :meth:`schedule_faults` for parsed
-    specs), plant faults only, each from the first step that starts at or after its onset.
+    specs), plant and sensor faults, each from the first step that starts at or after its
+    onset (the sensor noise from the row's generator in :attr:`rngs`).
 
     State per row (arrays, first axis the vehicle): ``x`` the plant's, ``y`` the translational
     (r, V, m), ``t`` [s] since Mach 5, ``fsv`` the flight state (slots of
@@ -318,6 +317,24 @@ class CoupledAscent:
         )  # fmt: skip
         self._act = (_MODE_CODE[mode], self.ac, self.action)
         self._out = (self.obs, self.reward, self.obs_low, self.obs_high)
+        #: the rate gyro's [rad/s] and the angular acceleration sensor's [rad/s^2] readings
+        self.rates_meas = np.zeros((n, 3))
+        self.acc_meas = np.zeros((n, 3))
+        self._readings = (
+            self.rates_meas, self.acc_meas, self.fsv, self.obs, self.reward,
+            np.zeros(n, dtype=bool),
+        )  # fmt: skip
+        #: each row's generator of sensor noise (the envs set them from their seeds)
+        self.rngs = [np.random.default_rng() for _ in range(n)]
+        self._history: np.ndarray | None = None
+        self._no_history = np.zeros((1, 1, 2, 3))
+        self._noise_z = np.zeros((n, 2, 3))
+        self._no_sensor_faults = tuple(
+            SensorFaultRows(
+                False, self._no_history, fi.delay_steps, fi.bias, fi.noise_std, self._noise_z,
+                False,
+            )
+        )  # fmt: skip
         #: every row (the ``active`` mask of a step of all)
         self.all_rows = np.ones(n, dtype=bool)
         self.reset()
@@ -335,16 +352,12 @@ class CoupledAscent:
         self.reward[rows] = 0.0
         AK.observe_rows(
             rows, self._plant, self._trans, self._flight, self._prof, self._cst, self._act,
-            self._out,
+            self._out, self._readings,
         )  # fmt: skip
 
     def schedule_faults(self, specs, index: int = 0) -> None:
         """Apply parsed faults to vehicle ``index`` now if their onset has come, else from the
-        first step at or after it (:meth:`FaultInterface.schedule`); a sensor fault is
-        refused at once."""
-        bad = [f.type for f in specs if f.type not in PLANT_FAULT_TYPES]
-        if bad:
-            raise ValueError(f"{_PLANT_ONLY}, got {bad}")
+        first step at or after it (:meth:`FaultInterface.schedule`)."""
         self.fault_interface.schedule(specs, index)
 
     # -- stepping ------------------------------------------------------------------------------
@@ -363,12 +376,11 @@ class CoupledAscent:
         if fi.pending_any:
             for k in np.flatnonzero((fi.next_onset_s <= self.t + 1e-9) & act).tolist():
                 fi.apply_due(k)
-        if fi.sensor_corrupt:  # a wrapper scheduled one on the interface directly
-            raise ValueError(_PLANT_ONLY)
         a = self.action if actions is None else actions
         args = (
             a, act, self._plant, self._points_b, self._trans, self._flight, self._faults,
-            self._prof, self._cst, self._act, self._out, None,
+            self._prof, self._cst, self._act, self._out, self._readings,
+            self._sensor_faults(act) if fi.sensor_corrupt else self._no_sensor_faults, None,
         )  # fmt: skip
         if self.n >= THREAD_MIN_ROWS:
             run_rows(AK.step_rows, self.n, *args)
@@ -378,6 +390,23 @@ class CoupledAscent:
             for k in np.flatnonzero(self.switched).tolist():
                 geometry = engine_geometry(design_point_plant(int(self.point[k])), self.x[k])
                 self.ac[k] = allocation_constants(geometry)
+
+    def _sensor_faults(self, act: np.ndarray) -> tuple:
+        """This step's sensor-fault bundle: the delay ring buffer (from the first delay on),
+        and the noise of each noisy stepped row drawn from its generator, in row order (as
+        the attitude env's v0 draws it)."""
+        fi = self.fault_interface
+        if fi.delay_steps.any() and self._history is None:
+            self._history = np.zeros((self.n, SENSOR_HISTORY, 2, 3))
+        for k in np.flatnonzero(fi.noise_std.reshape(self.n, 6).any(axis=1) & act).tolist():
+            self._noise_z[k] = self.rngs[k].standard_normal(6).reshape(2, 3)
+        history = self._history if self._history is not None else self._no_history
+        return tuple(
+            SensorFaultRows(
+                True, history, fi.delay_steps, fi.bias, fi.noise_std, self._noise_z,
+                bool(any_delay(fi.delay_steps)),
+            )
+        )  # fmt: skip
 
     # -- per-vehicle views ---------------------------------------------------------------------
     def end_name(self, k: int = 0) -> str | None:
@@ -427,7 +456,8 @@ class TVCAscentEnv(gym.Env):
     its gimbal limit, then the roll thrusters' torque as a fraction of theirs).
 
     Observation (float32, :data:`ASCENT_OBSERVATION_NAMES` then the previous action): the
-    attitude, rates, exact angular acceleration, the guidance's command and the error, Mach,
+    attitude, the rate gyro's and the angular acceleration sensor's readings (exact, as
+    TVCAttitude-v0's, unless a sensor fault acts), the guidance's command and the error, Mach,
     dynamic pressure, the altitude against the design points' at this Mach, the flight-path
     angle and the gimbal angles.
 
@@ -437,20 +467,35 @@ class TVCAscentEnv(gym.Env):
     the registration's ``TimeLimit`` (15,000 steps, 600 s). ``info["success"]`` at the end:
     Mach 20 within 5 km of the design points at every integer Mach, within the usable load.
 
+    Options: ``guidance`` (:class:`~spaceplane_env.trajectory.guidance.ProfileGuidance`;
+    default the closed-loop profile), ``earth`` (:class:`~spaceplane_env.trajectory.Earth`;
+    default WGS 84 without J2), ``mach_end`` (the engine cutoff's Mach, in (5, 20]).
+
     Faults: the fault wrappers of :mod:`spaceplane_env.wrappers` act through
-    :attr:`fault_interface` (plant faults: engine out, stuck nozzle, thrust scale,
-    fluctuation, gimbal dynamics; onsets in seconds after Mach 5). Sensor faults are refused
-    (ValueError): the ascent's sensors are exact.
+    :attr:`fault_interface`, onsets in seconds after Mach 5: the plant faults (engine out,
+    stuck nozzle, thrust scale, fluctuation, gimbal dynamics) on the plant and the
+    translational motion, the sensor faults (noise, bias, delay of the rates or the angular
+    acceleration) on the observation's readings, as in TVCAttitude-v0 (the noise drawn from
+    the env's ``np_random``).
     """
 
     metadata = {"render_modes": []}
 
-    def __init__(self, action_mode: str = "moment_fractions", allocation: str = "thesis"):
+    def __init__(
+        self,
+        action_mode: str = "moment_fractions",
+        allocation: str = "thesis",
+        guidance: ProfileGuidance | None = None,
+        earth: Earth | None = None,
+        mach_end: float = 20.0,
+    ):
         mode = _check_modes(action_mode, allocation)
         self.action_mode = action_mode
         self.allocation = allocation
         self.n_action = 3 if action_mode == "moment_fractions" else 7
-        self.coupled = c = CoupledAscent(1, mode=mode, n_action=self.n_action)
+        self.coupled = c = CoupledAscent(
+            1, earth, guidance, mach_end, mode=mode, n_action=self.n_action
+        )
         self.fault_interface = c.fault_interface
         self._roll = RollTvcRows(c) if mode == "external" else None
         self.action_space = gym.spaces.Box(-1.0, 1.0, (self.n_action,), np.float32)
@@ -484,6 +529,7 @@ class TVCAscentEnv(gym.Env):
 
     def reset(self, *, seed: int | None = None, options: dict | None = None):
         super().reset(seed=seed)
+        self.coupled.rngs[0] = self.np_random  # the sensor noise's draws
         self.coupled.reset()
         if self._roll is not None:
             self._roll.reset(self._rows)
@@ -563,9 +609,10 @@ class TVCAscentVectorEnv(VectorEnv):
         action_mode, allocation: as for the single env.
         faults: None; one scenario (a list of fault specs in the one grammar of
             :mod:`spaceplane_env.faults`, e.g. ``["out:2@95"]``) for every sub-env; or a list
-            of ``num_envs`` scenarios (None for none). Plant faults only; each episode of a
-            sub-env flies its scenario, onsets in seconds after Mach 5.
+            of ``num_envs`` scenarios (None for none). Each episode of a sub-env flies its
+            scenario, onsets in seconds after Mach 5.
         max_episode_steps: episode length in control steps (0.04 s each).
+        guidance, earth, mach_end: as for the single env.
 
     ``infos`` is empty except on steps where a sub-env's flight ends: then ``"end"`` (the
     end's name, ``"mach"``, ``"depleted"`` or ``"lost"``), ``"success"`` and
@@ -584,6 +631,9 @@ class TVCAscentVectorEnv(VectorEnv):
         faults: Any = None,
         max_episode_steps: int = ASCENT_MAX_EPISODE_STEPS,
         render_mode: str | None = None,
+        guidance: ProfileGuidance | None = None,
+        earth: Earth | None = None,
+        mach_end: float = 20.0,
     ):
         if (
             not isinstance(num_envs, (int, np.integer))
@@ -604,7 +654,9 @@ class TVCAscentVectorEnv(VectorEnv):
         self.max_episode_steps = int(max_episode_steps)
         self.render_mode = None
         self.n_action = 3 if action_mode == "moment_fractions" else 7
-        self.coupled = c = CoupledAscent(n, mode=mode, n_action=self.n_action)
+        self.coupled = c = CoupledAscent(
+            n, earth, guidance, mach_end, mode=mode, n_action=self.n_action
+        )
         self._roll = RollTvcRows(c) if mode == "external" else None
         lim_deg = math.degrees(c.fault_interface.gimbal_limit_rad)
         self._scenarios: list | None = None
@@ -617,16 +669,11 @@ class TVCAscentVectorEnv(VectorEnv):
                 self._scenarios = [parse_scenario(f or [], lim_deg) for f in fl]
             else:
                 self._scenarios = [parse_scenario(fl, lim_deg)] * n
-            for sc in self._scenarios:
-                bad = [f.type for f in sc if f.type not in PLANT_FAULT_TYPES]
-                if bad:
-                    raise ValueError(f"faults: {_PLANT_ONLY}, got {bad}")
         self.single_action_space = spaces.Box(-1.0, 1.0, (self.n_action,), np.float32)
         self.single_observation_space = spaces.Box(c.obs_low, c.obs_high, dtype=np.float32)
         self.action_space = batch_space(self.single_action_space, n)
         self.observation_space = batch_space(self.single_observation_space, n)
         self._autoreset = np.zeros(n, dtype=bool)
-        self._a = np.zeros((n, self.n_action))
         self._has_reset = False
 
     @property
@@ -644,17 +691,34 @@ class TVCAscentVectorEnv(VectorEnv):
                 c.schedule_faults(self._scenarios[k], k)
 
     def reset(self, *, seed: int | Sequence[int] | None = None, options: dict | None = None):
-        """All sub-envs (or ``options["reset_mask"]``'s) back to Mach 5. The ascent has no
-        random draw: ``seed`` is accepted for the API and changes nothing."""
+        """All sub-envs (or ``options["reset_mask"]``'s) back to Mach 5. ``seed`` seeds the
+        sub-envs' generators (the sensor noise's draws): an int ``s`` gives sub-env ``i``
+        ``s + i``, as Gymnasium's ``SyncVectorEnv``; a list gives each its own (None: left
+        as it is, fresh at the first reset)."""
         n = self.num_envs
-        if seed is not None and not isinstance(seed, (int, np.integer, Sequence, np.ndarray)):
-            raise ValueError(f"seed must be an int, a list of ints or None, got {seed!r}")
+        if seed is None:
+            seeds = [None] * n
+        elif isinstance(seed, (int, np.integer)) and not isinstance(seed, bool):
+            seeds = [int(seed) + i for i in range(n)]
+        elif isinstance(seed, (Sequence, np.ndarray)) and all(
+            s is None or (isinstance(s, (int, np.integer)) and not isinstance(s, bool))
+            for s in seed
+        ):
+            seeds = [None if s is None else int(s) for s in seed]
+            if len(seeds) != n:
+                raise ValueError(f"seed list must have {n} entries, got {len(seeds)}")
+        else:
+            raise ValueError(f"seed must be an int, a list of ints (or None) or None, got {seed!r}")
         if options is not None and not isinstance(options, Mapping):
             raise ValueError(f"options must be a dict or None, got {options!r}")
         mask = None if options is None else options.get("reset_mask")
         mask = np.ones(n, dtype=bool) if mask is None else np.asarray(mask, dtype=bool)
         if mask.shape != (n,):
             raise ValueError(f"options['reset_mask'] must be a bool array of shape ({n},)")
+        rngs = self.coupled.rngs
+        for k in np.flatnonzero(mask).tolist():
+            if seeds[k] is not None or not self._has_reset:
+                rngs[k] = seeding.np_random(seeds[k])[0]
         self._reset_rows(np.flatnonzero(mask))
         self._autoreset[mask] = False
         self._has_reset = True
