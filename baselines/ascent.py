@@ -117,9 +117,11 @@ def fly_ascent(
     max_duration_s: float = 600.0,
     controller_config: dict | None = None,
     seed: int = 0,
+    slosh: bool = False,
 ) -> AscentFlight:
     """Fly the coupled ascent from the Mach 5 design point (see the module docstring);
-    ``seed`` seeds the sensor noise of a noise fault."""
+    ``seed`` seeds the sensor noise of a noise fault; ``slosh``: the plant with the tanks'
+    slosh modes (the controllers' nominal models too)."""
     from baselines.policies import make_policy
 
     if controller not in CONTROLLERS:
@@ -135,6 +137,7 @@ def fly_ascent(
     venv = TVCAscentVectorEnv(
         1, allocation=allocation, faults=[list(specs)] if specs else None,
         max_episode_steps=steps, guidance=guidance, earth=earth, mach_end=mach_end,
+        slosh=slosh,
     )  # fmt: skip
     policy = make_policy(controller, venv, controller_config=controller_config)
     c = venv.coupled

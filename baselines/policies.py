@@ -162,7 +162,12 @@ class ClassicPolicy:
         if getattr(base, "coupled", None) is not None:  # TVCAscent-v0, single or vector
             kwargs.setdefault("allocation", base.allocation)
             kwargs.setdefault("schedule", "design_points")
-            pol = cls(action_mode=base.action_mode, controller=controller, **kwargs)
+            pol = cls(
+                action_mode=base.action_mode,
+                slosh=base.coupled.slosh,
+                controller=controller,
+                **kwargs,
+            )
             pol._model(5.0)
             return pol
         fleet = getattr(base, "fleet", None)

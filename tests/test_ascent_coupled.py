@@ -152,3 +152,27 @@ def test_the_velocity_turn_splits_into_lift_and_side_directions(sigma):
         y1 = np.concatenate([r, v1, [1e5]])
         got = _velocity_turn(y0, y1, sigma, 0.0, 0.04)
         np.testing.assert_allclose(got, expect, atol=1e-8)
+
+
+def test_indi_flies_the_ascent_with_the_tanks_slosh_modes():
+    """With slosh the plant carries the tanks' modes of the design point flown (their
+    parameters switch with it, their states carry over): INDI still reaches Mach 20 on the
+    profile, the modes move, and the trajectory stays within metres of the rigid one (the
+    liquid's motion is small against the vehicle's)."""
+    from spaceplane_env.envs.ascent import TVCAscentVectorEnv
+
+    rigid = fly_ascent("indi", max_duration_s=40.0)
+    f = fly_ascent("indi", slosh=True)
+    assert f.end == "mach" and f.success
+    from baselines.policies import make_policy
+
+    venv = TVCAscentVectorEnv(1, slosh=True)
+    policy = make_policy("indi", venv)
+    obs, _ = venv.reset()
+    for k in range(100):
+        obs, *_ = venv.step(policy.predict(obs, episode_start=np.array([k == 0]))[0])
+    slosh_states = venv.coupled.x[0, 15:]  # the modes' displacements and rates
+    assert slosh_states.size > 0 and np.abs(slosh_states).max() > 0.0
+    n = len(rigid.times_s)
+    dh = np.abs(f.altitude_m[:n] - rigid.altitude_m)
+    assert 0.0 < dh.max() < 10.0

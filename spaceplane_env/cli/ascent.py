@@ -32,7 +32,11 @@ def run(args: argparse.Namespace) -> int:
 
     faults = [parse_fault_text(text) for text in args.fault]
     flight = fly_ascent(
-        controller=args.controller, allocation=args.allocation, faults=faults, seed=args.seed
+        controller=args.controller,
+        allocation=args.allocation,
+        faults=faults,
+        seed=args.seed,
+        slosh=args.slosh,
     )
     summary = flight.summary()
     if args.png:
@@ -99,6 +103,7 @@ def register(subparsers) -> None:
     p.add_argument(
         "--seed", type=int, default=0, help="seed of the sensor faults' noise (default 0)"
     )
+    p.add_argument("--slosh", action="store_true", help="the plant with the tanks' slosh modes")
     p.add_argument("--png", help="write the trajectory and attitude plot here")
     p.add_argument(
         "--rrd", help="write a Rerun recording here (trajectory, profile, attitude series)"

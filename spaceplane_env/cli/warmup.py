@@ -82,6 +82,21 @@ def _v1_step() -> None:
     env.close()
 
 
+def _ascent_step(slosh: bool = False) -> None:
+    """TVCAscent-v0's vector env step (the ascent's compiled pass), under INDI's policy, and
+    a sensor fault's path."""
+    import numpy as np
+
+    from baselines.policies import make_policy
+    from spaceplane_env.envs.ascent import TVCAscentVectorEnv
+
+    venv = TVCAscentVectorEnv(2, slosh=slosh, faults=[None, ["noise:rates:0.1"]])
+    obs, _ = venv.reset(seed=0)
+    action, _ = make_policy("indi", venv).predict(obs, episode_start=np.ones(2, bool))
+    venv.step(action)
+    venv.close()
+
+
 #: (what the line says, the function, its keyword arguments, its group, the option that asks
 #: for it: None for every warm-up, "slosh" for --slosh or --all, "all" for --all only), in
 #: the order of the lines of a one-process run. The steps of a group share most of their
@@ -113,6 +128,14 @@ STEPS = (
         "all",
     ),
     ("TVCAttitude-v1's step under indi-ft", _v1_step, {}, "rigid", "all"),
+    ("TVCAscent-v0's step (the whole ascent, rigid)", _ascent_step, {}, "rigid", "all"),
+    (
+        "TVCAscent-v0's step with slosh",
+        _ascent_step,
+        {"slosh": True},
+        "ascent-slosh",
+        "all",
+    ),
     (
         "TVCAttitude-v1's vector env step on the plant's threads (64 sub-envs)",
         _vector_step,

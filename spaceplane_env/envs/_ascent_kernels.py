@@ -298,6 +298,7 @@ def reset_rows(rows, plant, trans, flight, start, points_at):
         prev_mach[k] = fs0[F_MACH]
         next_mach[k] = int(math.floor(fs0[F_MACH])) + 1
         point[k] = FIRST_POINT
+        mt_index[k] = 0
         for i in range(at.shape[1]):
             for j in range(at.shape[2]):
                 at[k, i, j] = points_at[0, i, j]
@@ -315,8 +316,10 @@ def step_rows(a_in, active, plant, points, trans, flight, faults, prof, cst, act
 
     Bundles (plain tuples, in these orders):
 
-    - ``plant``: x (n, n_x), u (n, 7), p (n, N_PARAM), at (n, n_alpha, AT_COLS), mt, mt_index
-      (n,), xo, aux: the plant's batch arrays (``_kernels.PlantRows``).
+    - ``plant``: x (n, n_x), u (n, 7), p (n, N_PARAM), at (n, n_alpha, AT_COLS), mt (the
+      rigid vehicle's one mass table, or with slosh one per design point), mt_index (n,) the
+      row of ``mt`` each vehicle reads, xo, aux: the plant's batch arrays
+      (``_kernels.PlantRows``).
     - ``points``: the design points' parameter rows (16, N_PARAM) and aerodynamic tables (16,
       n_alpha, AT_COLS), Mach 5 to 20.
     - ``trans``: y (n, 7) translational state, q (n, N_Q) its inputs, fsv (n, N_F) its flight
@@ -466,6 +469,8 @@ def _step_row(k, a_in, plant, points, trans, flight, faults, prof, cst, act, out
         for i in range(at.shape[1]):
             for j in range(at.shape[2]):
                 at[k, i, j] = points_at[i0, i, j]
+        if mt.shape[0] > 1:  # slosh: the point's modes (one table per point)
+            mt_index[k] = i0
         switched[k] = True
     tr = 0.0
     for i in range(3):

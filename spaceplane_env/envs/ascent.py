@@ -91,14 +91,18 @@ __all__ = [
 POINTS = tuple(range(5, 21))
 
 
-@lru_cache(maxsize=len(POINTS))
-def design_point_plant(point: int):
-    """The rigid plant at integer design Mach ``point`` (built once per process)."""
+@lru_cache(maxsize=2 * len(POINTS))
+def design_point_plant(point: int, slosh: bool = False):
+    """The plant at integer design Mach ``point`` (built once per process), rigid or with the
+    tanks' slosh modes (``slosh``: their masses, attachment points and springs at the design
+    point's fill level)."""
     from spaceplane_env.dynamics.plant import Plant
 
     if point not in POINTS:
         raise ValueError(f"point must be an integer Mach in 5-20, got {point!r}")
-    return Plant.from_config(float(point))
+    if not isinstance(slosh, bool):
+        raise ValueError(f"slosh must be True or False, got {slosh!r}")
+    return Plant.from_config(float(point), slosh=slosh)
 
 
 def nearest_point(mach: float) -> int:
@@ -167,16 +171,24 @@ _MODE_CODE = {"thesis": AK.MODE_THESIS, "gimbal": AK.MODE_GIMBAL, "external": AK
 THREAD_MIN_ROWS = 32
 
 
-@lru_cache(maxsize=1)
-def _points() -> tuple[np.ndarray, np.ndarray]:
-    """The design points' nominal parameter rows (16, N_PARAM) and aerodynamic tables (16,
-    n_alpha, AT_COLS), Mach 5 to 20 (read-only)."""
-    plants = [design_point_plant(p) for p in POINTS]
+@lru_cache(maxsize=2)
+def _points(slosh: bool = False) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The design points' nominal parameter rows (16, N_PARAM), aerodynamic tables (16,
+    n_alpha, AT_COLS) and mass tables, Mach 5 to 20 (read-only). The rigid vehicle's mass
+    table is one for all points (1, n_mt); with slosh each point has its own (16, n_mt):
+    their slosh blocks hold the modes at the point's fill level."""
+    plants = [design_point_plant(p, slosh) for p in POINTS]
     rows = np.array([pl.params for pl in plants], dtype=np.float64)
     tables = np.array([pl.aero_table for pl in plants], dtype=np.float64)
-    for a in (rows, tables):
+    if slosh:
+        mass = np.array([pl.mass_table for pl in plants], dtype=np.float64)
+    else:
+        mass = np.ascontiguousarray(plants[0].mass_table, dtype=np.float64).reshape(1, -1)
+        if any(not np.array_equal(pl.mass_table, mass[0]) for pl in plants[1:]):
+            raise RuntimeError("the rigid design points' mass tables differ")
+    for a in (rows, tables, mass):
         a.setflags(write=False)
-    return rows, tables
+    return rows, tables, mass
 
 
 class CoupledAscent:
@@ -212,6 +224,7 @@ class CoupledAscent:
         mach_end: float = 20.0,
         mode: str = "external",
         n_action: int = 3,
+        slosh: bool = False,
     ):
         if not isinstance(n, (int, np.integer)) or isinstance(n, bool) or n < 1:
             raise ValueError(f"n must be an integer >= 1, got {n!r}")
@@ -219,9 +232,12 @@ class CoupledAscent:
             raise ValueError(f"mach_end must be in (5, 20], got {mach_end!r}")
         if mode not in MODES:
             raise ValueError(f"mode must be one of {MODES}, got {mode!r}")
+        if not isinstance(slosh, bool):
+            raise ValueError(f"slosh must be True or False, got {slosh!r}")
         n = int(n)
         self.n = n
         self.mode = mode
+        self.slosh = slosh
         self.earth = earth or Earth()
         self.guidance = g = guidance or ProfileGuidance()
         self.mach_end = float(mach_end)
@@ -229,18 +245,18 @@ class CoupledAscent:
         self.engine = eng = nominal_engine()
         self.load, _ = propellant_load()
         self.loss = LossOfControlBounds()
-        p5 = design_point_plant(5)
+        p5 = design_point_plant(5, slosh)
         self.dt = dt = float(p5.control_dt_s)
         lim = float(min(p5.params[engine_slot(e, E_EPS_MAX)] for e in (1, 2, 3)))
         self.fault_interface = FaultInterface(n, lim, dt)
         self.fault_interface.clock = lambda index: float(self.t[index])
-        points_p, points_at = _points()
+        points_p, points_at, points_mt = _points(slosh)
         nx = p5.n_x
         self.x = np.zeros((n, nx))
         self.u = np.zeros((n, N_CONTROL))
         self.p = np.zeros((n, N_PARAM))
         self._at = np.ascontiguousarray(np.repeat(points_at[:1], n, axis=0))
-        self._mt = np.ascontiguousarray(p5.mass_table, dtype=np.float64).reshape(1, -1)
+        self._mt = points_mt
         self._mt_index = np.zeros(n, dtype=np.int64)
         self._xo = np.zeros((n, nx))
         self.aux = np.zeros((n, N_AUX))
@@ -346,7 +362,7 @@ class CoupledAscent:
         rows = np.arange(self.n) if rows is None else np.asarray(rows, dtype=np.int64).ravel()
         self.fault_interface.clear(rows)
         self.fault_interface.clear_dirty()
-        AK.reset_rows(rows, self._plant, self._trans, self._flight, self._start, _points()[1])
+        AK.reset_rows(rows, self._plant, self._trans, self._flight, self._start, self._points_b[1])
         self.ac[rows] = self._ac0
         self.action[rows] = 0.0
         self.reward[rows] = 0.0
@@ -380,7 +396,8 @@ class CoupledAscent:
         args = (
             a, act, self._plant, self._points_b, self._trans, self._flight, self._faults,
             self._prof, self._cst, self._act, self._out, self._readings,
-            self._sensor_faults(act) if fi.sensor_corrupt else self._no_sensor_faults, None,
+            self._sensor_faults(act) if fi.sensor_corrupt else self._no_sensor_faults,
+            True if self.slosh else None,
         )  # fmt: skip
         if self.n >= THREAD_MIN_ROWS:
             run_rows(AK.step_rows, self.n, *args)
@@ -388,7 +405,7 @@ class CoupledAscent:
             AK.step_rows(*args, 0, self.n)
         if self.mode == "thesis" and self.switched.any():
             for k in np.flatnonzero(self.switched).tolist():
-                geometry = engine_geometry(design_point_plant(int(self.point[k])), self.x[k])
+                geometry = engine_geometry(self.plant_of(k), self.x[k])
                 self.ac[k] = allocation_constants(geometry)
 
     def _sensor_faults(self, act: np.ndarray) -> tuple:
@@ -417,7 +434,7 @@ class CoupledAscent:
     def plant_of(self, k: int = 0):
         """The :class:`~spaceplane_env.dynamics.plant.Plant` of the design point vehicle ``k``
         flies."""
-        return design_point_plant(int(self.point[k]))
+        return design_point_plant(int(self.point[k]), self.slosh)
 
     def flight_state(self, k: int = 0) -> FlightState:
         """Vehicle ``k``'s flight state."""
@@ -469,7 +486,9 @@ class TVCAscentEnv(gym.Env):
 
     Options: ``guidance`` (:class:`~spaceplane_env.trajectory.guidance.ProfileGuidance`;
     default the closed-loop profile), ``earth`` (:class:`~spaceplane_env.trajectory.Earth`;
-    default WGS 84 without J2), ``mach_end`` (the engine cutoff's Mach, in (5, 20]).
+    default WGS 84 without J2), ``mach_end`` (the engine cutoff's Mach, in (5, 20]),
+    ``slosh`` (the tanks' slosh modes in the plant, those of the design point flown: their
+    parameters change at each design-point switch; the modes' states carry over).
 
     Faults: the fault wrappers of :mod:`spaceplane_env.wrappers` act through
     :attr:`fault_interface`, onsets in seconds after Mach 5: the plant faults (engine out,
@@ -488,13 +507,14 @@ class TVCAscentEnv(gym.Env):
         guidance: ProfileGuidance | None = None,
         earth: Earth | None = None,
         mach_end: float = 20.0,
+        slosh: bool = False,
     ):
         mode = _check_modes(action_mode, allocation)
         self.action_mode = action_mode
         self.allocation = allocation
         self.n_action = 3 if action_mode == "moment_fractions" else 7
         self.coupled = c = CoupledAscent(
-            1, earth, guidance, mach_end, mode=mode, n_action=self.n_action
+            1, earth, guidance, mach_end, mode=mode, n_action=self.n_action, slosh=slosh
         )
         self.fault_interface = c.fault_interface
         self._roll = RollTvcRows(c) if mode == "external" else None
@@ -612,7 +632,7 @@ class TVCAscentVectorEnv(VectorEnv):
             of ``num_envs`` scenarios (None for none). Each episode of a sub-env flies its
             scenario, onsets in seconds after Mach 5.
         max_episode_steps: episode length in control steps (0.04 s each).
-        guidance, earth, mach_end: as for the single env.
+        guidance, earth, mach_end, slosh: as for the single env.
 
     ``infos`` is empty except on steps where a sub-env's flight ends: then ``"end"`` (the
     end's name, ``"mach"``, ``"depleted"`` or ``"lost"``), ``"success"`` and
@@ -634,6 +654,7 @@ class TVCAscentVectorEnv(VectorEnv):
         guidance: ProfileGuidance | None = None,
         earth: Earth | None = None,
         mach_end: float = 20.0,
+        slosh: bool = False,
     ):
         if (
             not isinstance(num_envs, (int, np.integer))
@@ -655,7 +676,7 @@ class TVCAscentVectorEnv(VectorEnv):
         self.render_mode = None
         self.n_action = 3 if action_mode == "moment_fractions" else 7
         self.coupled = c = CoupledAscent(
-            n, earth, guidance, mach_end, mode=mode, n_action=self.n_action
+            n, earth, guidance, mach_end, mode=mode, n_action=self.n_action, slosh=slosh
         )
         self._roll = RollTvcRows(c) if mode == "external" else None
         lim_deg = math.degrees(c.fault_interface.gimbal_limit_rad)
