@@ -267,3 +267,21 @@ def test_sensor_faults_act_on_the_readings_only():
     assert not all(np.array_equal(x[0], y[0]) for x, y in zip(a, other, strict=True))
     err = np.array([obs[6:9] - od for obs, _, od in a])
     assert 0.5 * math.radians(std) < np.std(err) < 1.5 * math.radians(std)
+
+
+def test_a_learned_policy_trains_on_the_ascent_vector_env():
+    """SB3's PPO learns through the batched adapter over TVCAscentVectorEnv, and its model
+    is a policy of the same interface as the classic ones (``predict``)."""
+    sb3 = pytest.importorskip("stable_baselines3")
+    import torch
+
+    from spaceplane_env.sb3 import make_vec_env
+
+    torch.set_num_threads(1)
+    venv = make_vec_env(4, seed=0, env_id=ASCENT_ENV_ID)
+    model = sb3.PPO("MlpPolicy", venv, n_steps=16, batch_size=32, n_epochs=1, seed=0)
+    model.learn(total_timesteps=128)
+    obs = venv.reset()
+    action, _ = model.predict(obs, deterministic=True)
+    assert action.shape == (4, 3) and np.all(np.abs(action) <= 1.0)
+    assert model.num_timesteps >= 128
