@@ -35,19 +35,13 @@ from spaceplane_env.dynamics.layout import (
     E_MDOT,
     E_PSI_MAX,
     E_SCALE,
-    E_STUCK,
-    E_STUCK_EPS,
-    E_STUCK_PSI,
     E_THRUST,
     ENG_STRIDE,
     N_ENGINES,
-    P_DT,
     P_ENG,
-    P_LAG_GAIN,
     P_MACH,
     P_PA,
     P_QBAR,
-    P_RATE_LIMIT,
     P_RCS_MAX,
     P_VEL,
     X_ALPHA,
@@ -65,6 +59,7 @@ from spaceplane_env.envs._kernels import (
     MODE_THESIS,
     _corrupt_row,
     _thesis_row,
+    faults_into_row,
 )
 from spaceplane_env.trajectory.eom import (
     F_GAMMA,
@@ -186,9 +181,10 @@ def velocity_turn(y0, y1, sigma, omega, dt):
 @njit(cache=True, inline="always")
 def _params_row(k, p, points_p, point, fsv, faults, cst):
     """Row ``k``'s plant parameters: its design point's row, the flight condition, each
-    engine's thrust at the ambient pressure and mass flow, then the fault state (the
-    arithmetic of :func:`spaceplane_env.envs._kernels.sync_params`, no cutoff)."""
-    scale, fl_amp, fl_period, fl_phase, stuck, stuck_rad, rate_limit, lag = faults
+    engine's thrust at the ambient pressure and mass flow, then the fault state
+    (:func:`spaceplane_env.envs._kernels.faults_into_row`; ``tail`` all ones: the ascent
+    has no engine cutoff)."""
+    scale, fl_amp, fl_period, fl_phase, stuck, stuck_rad, rate_limit, lag, tail = faults
     i0 = point[k] - FIRST_POINT
     for j in range(p.shape[1]):
         p[k, j] = points_p[i0, j]
@@ -201,22 +197,9 @@ def _params_row(k, p, points_p, point, fsv, faults, cst):
         b = P_ENG + i * ENG_STRIDE
         p[k, b + E_THRUST] = thrust
         p[k, b + E_MDOT] = cst[C_MDOT]
-        p[k, b + E_SCALE] *= scale[k, i]
-        if fl_amp[k, i] > 0.0:
-            p[k, b + E_FLUCT_AMP] = fl_amp[k, i]
-            p[k, b + E_FLUCT_OMEGA] = 2.0 * math.pi / fl_period[k, i]
-            p[k, b + E_FLUCT_PHASE] = fl_phase[k, i]
-        if stuck[k, i]:
-            p[k, b + E_STUCK] = 1.0
-            p[k, b + E_STUCK_EPS] = stuck_rad[k, i, 0]
-            p[k, b + E_STUCK_PSI] = stuck_rad[k, i, 1]
-    rl = rate_limit[k]
-    if math.isfinite(rl):
-        nom = p[k, P_RATE_LIMIT]
-        p[k, P_RATE_LIMIT] = min(nom, rl) if nom > 0.0 else rl
-    if lag[k] > 0.0:
-        gain = -math.expm1(-p[k, P_DT] / lag[k])
-        p[k, P_LAG_GAIN] = min(p[k, P_LAG_GAIN], gain)
+    faults_into_row(
+        k, p, scale, tail, fl_amp, fl_period, fl_phase, stuck, stuck_rad, rate_limit, lag
+    )
 
 
 @njit(cache=True, inline="always")
@@ -330,7 +313,8 @@ def step_rows(a_in, active, plant, points, trans, flight, faults, prof, cst, act
       (the point changed this step), rec (n, MAX_RECORDS, 4) the records, n_rec (n,),
       steps (n,) int64.
     - ``faults``: the fault interface's thrust scale, fluctuation amplitude, period and phase,
-      stuck flags and angles, rate limit and lag.
+      stuck flags and angles, rate limit and lag, and a (n, 3) array of ones (the engines'
+      cutoff factor of the attitude envs' parameter sync; the ascent has no cutoff).
     - ``prof``: the design points' profile (Mach grid, h_ref, dh_ref/dM, alpha_ref).
     - ``cst``: the constants row (slots C_*).
     - ``act``: mode (MODE_*), ac (n, N_AC) the thesis assignment's constants, action (n,

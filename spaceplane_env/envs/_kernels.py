@@ -482,24 +482,35 @@ def sync_params(
     for k in rows:
         for j in range(P.shape[1]):
             P[k, j] = P_nom[k, j]
-        for i in range(N_ENGINES):
-            b = P_ENG + i * ENG_STRIDE
-            P[k, b + E_SCALE] *= scale[k, i] * tail[k, i]
-            if fl_amp[k, i] > 0.0:
-                P[k, b + E_FLUCT_AMP] = fl_amp[k, i]
-                P[k, b + E_FLUCT_OMEGA] = 2.0 * math.pi / fl_period[k, i]
-                P[k, b + E_FLUCT_PHASE] = fl_phase[k, i]
-            if stuck[k, i]:
-                P[k, b + E_STUCK] = 1.0
-                P[k, b + E_STUCK_EPS] = stuck_rad[k, i, 0]
-                P[k, b + E_STUCK_PSI] = stuck_rad[k, i, 1]
-        rl = rate_limit[k]
-        if math.isfinite(rl):
-            nom = P[k, P_RATE_LIMIT]
-            P[k, P_RATE_LIMIT] = min(nom, rl) if nom > 0.0 else rl
-        if lag[k] > 0.0:
-            gain = -math.expm1(-P[k, P_DT] / lag[k])
-            P[k, P_LAG_GAIN] = min(P[k, P_LAG_GAIN], gain)
+        faults_into_row(
+            k, P, scale, tail, fl_amp, fl_period, fl_phase, stuck, stuck_rad, rate_limit, lag
+        )
+
+
+@njit(cache=True, inline="always")
+def faults_into_row(
+    k, P, scale, tail, fl_amp, fl_period, fl_phase, stuck, stuck_rad, rate_limit, lag
+):
+    """The fault interface's state of vehicle ``k`` (and its engines' cutoff ``tail``) applied
+    to its parameter row ``P[k]``, which holds the nominal values (:func:`sync_params`)."""
+    for i in range(N_ENGINES):
+        b = P_ENG + i * ENG_STRIDE
+        P[k, b + E_SCALE] *= scale[k, i] * tail[k, i]
+        if fl_amp[k, i] > 0.0:
+            P[k, b + E_FLUCT_AMP] = fl_amp[k, i]
+            P[k, b + E_FLUCT_OMEGA] = 2.0 * math.pi / fl_period[k, i]
+            P[k, b + E_FLUCT_PHASE] = fl_phase[k, i]
+        if stuck[k, i]:
+            P[k, b + E_STUCK] = 1.0
+            P[k, b + E_STUCK_EPS] = stuck_rad[k, i, 0]
+            P[k, b + E_STUCK_PSI] = stuck_rad[k, i, 1]
+    rl = rate_limit[k]
+    if math.isfinite(rl):
+        nom = P[k, P_RATE_LIMIT]
+        P[k, P_RATE_LIMIT] = min(nom, rl) if nom > 0.0 else rl
+    if lag[k] > 0.0:
+        gain = -math.expm1(-P[k, P_DT] / lag[k])
+        P[k, P_LAG_GAIN] = min(P[k, P_LAG_GAIN], gain)
 
 
 @njit(cache=True, inline="always")

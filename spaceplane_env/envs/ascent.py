@@ -60,6 +60,7 @@ from spaceplane_env.envs._vehicle import allocation_constants
 from spaceplane_env.envs.core import ALLOCATIONS
 from spaceplane_env.envs.fault_interface import FaultInterface
 from spaceplane_env.envs.layout import N_AC
+from spaceplane_env.envs.vector import reset_arguments
 from spaceplane_env.faults import parse_scenario
 from spaceplane_env.metrics import LossOfControlBounds
 from spaceplane_env.trajectory import Earth, FlightState, TranslationalModel, eom
@@ -329,7 +330,7 @@ class CoupledAscent:
         fi = self.fault_interface
         self._faults = (
             fi.thrust_scale, fi.fluct_amplitude, fi.fluct_period_s, fi.fluct_phase_rad,
-            fi.stuck, fi.stuck_rad, fi.rate_limit_rps, fi.lag_s,
+            fi.stuck, fi.stuck_rad, fi.rate_limit_rps, fi.lag_s, np.ones((n, 3)),
         )  # fmt: skip
         self._act = (_MODE_CODE[mode], self.ac, self.action)
         self._out = (self.obs, self.reward, self.obs_low, self.obs_high)
@@ -716,26 +717,7 @@ class TVCAscentVectorEnv(VectorEnv):
         sub-envs' generators (the sensor noise's draws): an int ``s`` gives sub-env ``i``
         ``s + i``, as Gymnasium's ``SyncVectorEnv``; a list gives each its own (None: left
         as it is, fresh at the first reset)."""
-        n = self.num_envs
-        if seed is None:
-            seeds = [None] * n
-        elif isinstance(seed, (int, np.integer)) and not isinstance(seed, bool):
-            seeds = [int(seed) + i for i in range(n)]
-        elif isinstance(seed, (Sequence, np.ndarray)) and all(
-            s is None or (isinstance(s, (int, np.integer)) and not isinstance(s, bool))
-            for s in seed
-        ):
-            seeds = [None if s is None else int(s) for s in seed]
-            if len(seeds) != n:
-                raise ValueError(f"seed list must have {n} entries, got {len(seeds)}")
-        else:
-            raise ValueError(f"seed must be an int, a list of ints (or None) or None, got {seed!r}")
-        if options is not None and not isinstance(options, Mapping):
-            raise ValueError(f"options must be a dict or None, got {options!r}")
-        mask = None if options is None else options.get("reset_mask")
-        mask = np.ones(n, dtype=bool) if mask is None else np.asarray(mask, dtype=bool)
-        if mask.shape != (n,):
-            raise ValueError(f"options['reset_mask'] must be a bool array of shape ({n},)")
+        seeds, mask = reset_arguments(seed, options, self.num_envs)
         rngs = self.coupled.rngs
         for k in np.flatnonzero(mask).tolist():
             if seeds[k] is not None or not self._has_reset:

@@ -15,6 +15,32 @@ from spaceplane_env.envs.core import Fleet, load_config, parse_mach, parse_task
 from spaceplane_env.faults import FaultSuite, load_suite, parse_scenario
 
 
+def reset_arguments(seed, options, n: int) -> tuple[list, np.ndarray]:
+    """A batched vector env's ``reset(seed=..., options=...)`` arguments, checked: the seed
+    of each of ``n`` sub-envs (an int ``s`` gives sub-env ``i`` ``s + i``, as Gymnasium's
+    ``SyncVectorEnv``; a list one each; None: none) and the bool mask of the sub-envs to
+    reset (``options["reset_mask"]``, all when absent)."""
+    if seed is None:
+        seeds = [None] * n
+    elif isinstance(seed, (int, np.integer)) and not isinstance(seed, bool):
+        seeds = [int(seed) + i for i in range(n)]
+    elif isinstance(seed, (Sequence, np.ndarray)) and all(
+        s is None or (isinstance(s, (int, np.integer)) and not isinstance(s, bool)) for s in seed
+    ):
+        seeds = [None if s is None else int(s) for s in seed]
+        if len(seeds) != n:
+            raise ValueError(f"seed list must have {n} entries, got {len(seeds)}")
+    else:
+        raise ValueError(f"seed must be an int, a list of ints (or None) or None, got {seed!r}")
+    if options is not None and not isinstance(options, Mapping):
+        raise ValueError(f"options must be a dict or None, got {options!r}")
+    mask = None if options is None else options.get("reset_mask")
+    mask = np.ones(n, dtype=bool) if mask is None else np.asarray(mask, dtype=bool)
+    if mask.shape != (n,):
+        raise ValueError(f"options['reset_mask'] must be a bool array of shape ({n},)")
+    return seeds, mask
+
+
 class TVCAttitudeVectorEnv(VectorEnv):
     """``num_envs`` copies of :class:`~spaceplane_env.envs.TVCAttitudeEnv` in one batch.
 
@@ -154,34 +180,7 @@ class TVCAttitudeVectorEnv(VectorEnv):
                 fl.schedule_faults(k, self._scenarios[k])
 
     def reset(self, *, seed: int | Sequence[int] | None = None, options: dict | None = None):
-        n = self.num_envs
-        if seed is None:
-            seeds = [None] * n
-        elif isinstance(seed, (int, np.integer)):
-            seeds = [int(seed) + i for i in range(n)]
-        elif isinstance(seed, Sequence) or isinstance(seed, np.ndarray):
-            seeds = (
-                [None if s is None else int(s) for s in seed]
-                if all(
-                    s is None or (isinstance(s, (int, np.integer)) and not isinstance(s, bool))
-                    for s in seed
-                )
-                else None
-            )
-            if seeds is None:
-                raise ValueError(
-                    f"seed must be an int, a list of ints (or None) or None, got {seed!r}"
-                )
-            if len(seeds) != n:
-                raise ValueError(f"seed list must have {n} entries, got {len(seeds)}")
-        else:
-            raise ValueError(f"seed must be an int, a list of ints (or None) or None, got {seed!r}")
-        if options is not None and not isinstance(options, Mapping):
-            raise ValueError(f"options must be a dict or None, got {options!r}")
-        mask = None if options is None else options.get("reset_mask")
-        mask = np.ones(n, dtype=bool) if mask is None else np.asarray(mask, dtype=bool)
-        if mask.shape != (n,):
-            raise ValueError(f"options['reset_mask'] must be a bool array of shape ({n},)")
+        seeds, mask = reset_arguments(seed, options, self.num_envs)
         rows = np.flatnonzero(mask)
         if seed is not None or not self._has_reset:
             for k in rows.tolist():
