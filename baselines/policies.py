@@ -209,10 +209,9 @@ class ClassicPolicy:
     def _scheduled(self, mach):
         """The Mach number (array or float) whose design point flies at ``mach``: rounded to
         6 decimals, or with ``schedule="design_points"`` the nearest integer Mach in 5-20."""
-        m = np.round(mach, 6)
         if self.schedule == "design_points":
-            m = np.clip(np.rint(m), 5.0, 20.0)
-        return m
+            return np.clip(np.rint(mach), 5.0, 20.0)
+        return np.round(mach, 6)
 
     def _controller(self, i: int, mach: float):
         import copy
@@ -223,8 +222,13 @@ class ClassicPolicy:
             self._mach.append(float("nan"))
         key = float(self._scheduled(float(mach)))
         if self._ctrl[i] is not None and self._mach[i] != key and self.schedule != "exact":
-            # the gain schedule's switch: the next point's design, this row's memory
+            # the gain schedule's switch: the next point's design, this row's memory; its
+            # allocator on the point's geometry, warm-started from the last command
             self._ctrl[i].adopt_design(self._controller_proto(key))
+            if self._alloc[i] is not None:
+                new = self._model(key).make_allocator()
+                new.continue_from(self._alloc[i])
+                self._alloc[i] = new
             self._mach[i] = key
         if self._ctrl[i] is None or self._mach[i] != key:
             # each sub-env gets its own shallow copy of the design point's controller, with

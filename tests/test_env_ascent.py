@@ -122,7 +122,7 @@ def test_the_vector_env_equals_single_envs_through_faults_and_autoresets():
         None,
         ["out:3@0.5", "noise:angular_acceleration:2@0.3"],
         ["stuck:1:1:0@0.2", "thrust:0.9@0.4", "noise:rates:0.2", "delay:rates:0.08@0.5"],
-        ["bias:angular_acceleration:0.5,-0.5,1@0.2", "gimbal:20:0.05"],
+        ["bias:angular_acceleration:0.5,-0.5,1@0.2", "gimbal:20:0.05", "delay:rates:0.12"],
     ]
     rng = np.random.default_rng(3)
     actions = rng.uniform(-0.1, 0.1, (160, 4, 3)).astype(np.float32)
@@ -285,3 +285,55 @@ def test_a_learned_policy_trains_on_the_ascent_vector_env():
     action, _ = model.predict(obs, deterministic=True)
     assert action.shape == (4, 3) and np.all(np.abs(action) <= 1.0)
     assert model.num_timesteps >= 128
+
+
+def test_coupled_ascent_refuses_bad_input():
+    from spaceplane_env.envs.ascent import CoupledAscent
+    from spaceplane_env.trajectory.guidance import ProfileGuidance
+
+    with pytest.raises(ValueError, match="n_action must be 7 in mode 'gimbal'"):
+        CoupledAscent(2, mode="gimbal")
+    with pytest.raises(ValueError, match="guidance must be a ProfileGuidance"):
+        CoupledAscent(1, guidance=object())
+
+    class Custom(ProfileGuidance):
+        pass
+
+    with pytest.raises(ValueError, match="guidance must be a ProfileGuidance"):
+        CoupledAscent(1, guidance=Custom())
+    c = CoupledAscent(3, mode="thesis")
+    with pytest.raises(ValueError, match=r"actions must be a C-contiguous float64 array"):
+        c.step(np.zeros((2, 3)))
+    with pytest.raises(ValueError, match="actions must be finite"):
+        c.step(np.full((3, 3), np.nan))
+    with pytest.raises(ValueError, match="active must be a bool array of shape"):
+        c.step(np.zeros((3, 3)), active=np.array([0, 1, 2]))
+    with pytest.raises(ValueError, match="steps with actions"):
+        c.step()
+    with pytest.raises(ValueError, match=r"rows must be vehicle indices in \[0, 2\]"):
+        c.reset([3])
+    c.step(np.zeros((3, 3)))
+    c.reset(np.array([False, True, False]))  # a mask: row 1 only
+    assert c.t.tolist() == [pytest.approx(0.04), 0.0, pytest.approx(0.04)]
+
+
+def test_the_per_row_policy_reference_switches_its_allocator_too():
+    """ClassicPolicy(batched=False), the per-row reference of the compiled batch, takes the
+    next design point's allocator at a schedule switch (gimbal mode): both fly the same
+    ascent through the first switches (Mach 5.5, 6.5) to round-off."""
+    from baselines.policies import IndiPolicy
+    from spaceplane_env.envs.ascent import TVCAscentVectorEnv
+
+    flights = []
+    for batched in (True, False):
+        venv = TVCAscentVectorEnv(1, action_mode="gimbal")
+        policy = IndiPolicy.from_env(venv, batched=batched)
+        obs, _ = venv.reset()
+        out = []
+        for k in range(1500):
+            a, _ = policy.predict(obs, episode_start=np.array([k == 0]))
+            obs, *_ = venv.step(a)
+            out.append(obs[0, :3].copy())
+        assert venv.coupled.point[0] >= 7
+        flights.append(np.array(out))
+    np.testing.assert_allclose(flights[0], flights[1], atol=1e-6)

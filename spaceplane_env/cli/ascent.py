@@ -98,7 +98,7 @@ def register(subparsers) -> None:
         "--fault",
         action="append",
         default=[],
-        help="plant fault, repeatable: " + " | ".join(FAULT_FORMS[:5]) + ", @T for the onset",
+        help="fault, repeatable: " + " | ".join(FAULT_FORMS) + ", @T for the onset",
     )
     p.add_argument(
         "--seed", type=int, default=0, help="seed of the sensor faults' noise (default 0)"

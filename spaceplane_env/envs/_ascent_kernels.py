@@ -227,6 +227,14 @@ def _observe_row(k, x, fsv, flight, prof, cst, action, readings, obs, lo, hi):
 
 
 @njit(cache=True, inline="always")
+def _lose(k, t, end, reward, cst):
+    """Row ``k`` ends its flight lost on this step: the step's time, the loss penalty."""
+    end[k] = END_LOST
+    t[k] += cst[C_DT]
+    reward[k] = -cst[C_LOSS_PENALTY]
+
+
+@njit(cache=True, inline="always")
 def _clip_obs(v, lo, hi):
     if not math.isfinite(v):
         v = 0.0
@@ -400,15 +408,17 @@ def _step_row(k, a_in, plant, points, trans, flight, faults, prof, cst, act, out
     # the sensors: exact, then their faults (a lost step's angular acceleration is the last
     # valid one)
     rates_meas, acc_meas = readings[0], readings[1]
+    history = sensor_faults[1]  # SensorFaultRows.history: every step's exact readings
+    slot = steps[k] % history.shape[1]
     for i in range(3):
         rates_meas[k, i] = x[k, X_P + i]
         acc_meas[k, i] = omega_dot[k, i]
+        history[k, slot, 0, i] = rates_meas[k, i]
+        history[k, slot, 1, i] = acc_meas[k, i]
     if sensor_faults[0]:  # SensorFaultRows.corrupt
         _corrupt_row(k, True, steps, sensor_faults, readings)
     if lost:
-        end[k] = END_LOST
-        t[k] += dt
-        reward[k] = -cst[C_LOSS_PENALTY]
+        _lose(k, t, end, reward, cst)
         _observe_row(k, x, fsv, flight, prof, cst, action, readings, obs, lo, hi)
         return
     q[k, Q_ALPHA] = x[k, X_ALPHA]
@@ -418,6 +428,11 @@ def _step_row(k, a_in, plant, points, trans, flight, faults, prof, cst, act, out
     q[k, Q_MDOT] = factors * cst[C_MDOT]
     yk = y[k]
     advance_ws(yk, q[k], atm, aero, dt, 1, y_new, ws_trans)
+    for i in range(N_Y):
+        if not math.isfinite(y_new[i]):  # an invalid translational state: no flight left
+            _lose(k, t, end, reward, cst)
+            _observe_row(k, x, fsv, flight, prof, cst, action, readings, obs, lo, hi)
+            return
     d_lift, d_side = velocity_turn(yk, y_new, x[k, X_SIGMA], cst[C_OMEGA], dt)
     x[k, X_ALPHA] -= d_lift
     x[k, X_BETA] += d_side

@@ -1,31 +1,34 @@
 """The whole ascent, Mach 5 to 20, as one episode: ``spaceplane_env/TVCAscent-v0``.
 
 :class:`CoupledAscent` couples the rotational plant (:mod:`spaceplane_env.dynamics`: the
-thesis's attitude model with TVC, draining tanks and plant faults) to the translational
-equations of :mod:`spaceplane_env.trajectory` at the 0.04 s control step, by operator
-splitting (docs/ascent.md):
+thesis's attitude model with TVC, draining tanks, slosh as an option, plant faults) to the
+translational equations of :mod:`spaceplane_env.trajectory` at the 0.04 s control step, by
+operator splitting (docs/ascent.md), for ``n`` vehicles at once in one compiled pass
+(:mod:`spaceplane_env.envs._ascent_kernels`), per vehicle:
 
 1. the flight condition of the translational state (Mach, dynamic pressure, speed, ambient
-   pressure) goes into the plant's parameter row (:meth:`CoupledAscent.params`), with each
-   engine's thrust at that ambient pressure; the row and the aerodynamic table are the
-   nearest integer-Mach design point's (``point``);
-2. the guidance (:class:`~spaceplane_env.trajectory.guidance.ProfileGuidance`) commands the
-   angle of attack, zero sideslip and bank (:meth:`CoupledAscent.command`);
-3. the plant steps the attitude with the command ``u`` and burns propellant (its mass tables
-   move the COM and inertia); the translational model steps with the plant's alpha and bank
-   and the engines' thrust and mass flow (fault scale and fluctuation included);
-4. the velocity vector's turn over the step changes the aerodynamic angles by as much (the
-   frozen plant holds the velocity's direction fixed).
+   pressure) goes into the plant's parameter row, with each engine's thrust at that ambient
+   pressure and the faults in force; the row and the aerodynamic table are the nearest
+   integer-Mach design point's (``point``);
+2. the plant steps the attitude with the command from the action and burns propellant (its
+   mass tables move the COM and inertia); the translational model steps with the plant's
+   alpha and bank and the engines' thrust and mass flow (fault scale and fluctuation
+   included);
+3. the velocity vector's turn over the step changes the aerodynamic angles by as much (the
+   frozen plant holds the velocity's direction fixed);
+4. the sensors read the rates and the angular acceleration (through the sensor faults), and
+   the guidance (:class:`~spaceplane_env.trajectory.guidance.ProfileGuidance`) commands the
+   next step's angle of attack, zero sideslip and bank.
 
 The episode ends at Mach 20 (engine cutoff), when a propellant runs out, or when control is
-lost (the attitude beyond the attitude episodes' loss bounds, or an invalid plant state).
+lost (the attitude beyond the attitude episodes' loss bounds, or an invalid state).
 
-:class:`TVCAscentEnv` is the Gymnasium env over it: actions and the assignment as in
-``TVCAttitude-v0`` (moment fractions through the thesis or roll-capable assignment of the
-current design point, or gimbal commands), the fault wrappers through its
-:class:`~spaceplane_env.envs.fault_interface.FaultInterface` (plant faults, onsets anywhere
-in flight). ``baselines.ascent.fly_ascent`` flies :class:`CoupledAscent` with the classic
-controllers.
+:class:`TVCAscentEnv` is the Gymnasium env over one vehicle, :class:`TVCAscentVectorEnv` the
+batched vector env: actions and the assignment as in ``TVCAttitude-v0`` (moment fractions
+through the thesis or roll-capable assignment of the current design point, or gimbal
+commands), the fault wrappers through the
+:class:`~spaceplane_env.envs.fault_interface.FaultInterface` (onsets anywhere in flight).
+``baselines.ascent.fly_ascent`` flies the vector env of one with a classic policy.
 """
 
 from __future__ import annotations
@@ -233,6 +236,17 @@ class CoupledAscent:
             raise ValueError(f"mach_end must be in (5, 20], got {mach_end!r}")
         if mode not in MODES:
             raise ValueError(f"mode must be one of {MODES}, got {mode!r}")
+        need = 7 if mode == "gimbal" else 3
+        if n_action != need:
+            raise ValueError(
+                f"n_action must be {need} in mode {mode!r} (moment fractions: 3; gimbal "
+                f"and roll-thruster fractions: 7), got {n_action!r}"
+            )
+        if guidance is not None and type(guidance) is not ProfileGuidance:
+            raise ValueError(
+                "guidance must be a ProfileGuidance (the compiled step reads its parameters, "
+                f"not its methods), got {type(guidance).__name__}"
+            )
         if not isinstance(slosh, bool):
             raise ValueError(f"slosh must be True or False, got {slosh!r}")
         n = int(n)
@@ -343,12 +357,13 @@ class CoupledAscent:
         )  # fmt: skip
         #: each row's generator of sensor noise (the envs set them from their seeds)
         self.rngs = [np.random.default_rng() for _ in range(n)]
-        self._history: np.ndarray | None = None
-        self._no_history = np.zeros((1, 1, 2, 3))
+        # the sensors' readings of the last SENSOR_HISTORY steps, written every step (a
+        # delay that starts in flight reads the flight's past readings)
+        self._history = np.zeros((n, SENSOR_HISTORY, 2, 3))
         self._noise_z = np.zeros((n, 2, 3))
         self._no_sensor_faults = tuple(
             SensorFaultRows(
-                False, self._no_history, fi.delay_steps, fi.bias, fi.noise_std, self._noise_z,
+                False, self._history, fi.delay_steps, fi.bias, fi.noise_std, self._noise_z,
                 False,
             )
         )  # fmt: skip
@@ -360,7 +375,8 @@ class CoupledAscent:
     def reset(self, rows=None) -> None:
         """Vehicles ``rows`` (all when None) back to the Mach 5 design point, trimmed, without
         faults, with the guidance's first command."""
-        rows = np.arange(self.n) if rows is None else np.asarray(rows, dtype=np.int64).ravel()
+        rows = self._rows(rows)
+        self._history[rows] = 0.0
         self.fault_interface.clear(rows)
         self.fault_interface.clear_dirty()
         AK.reset_rows(rows, self._plant, self._trans, self._flight, self._start, self._points_b[1])
@@ -371,6 +387,19 @@ class CoupledAscent:
             rows, self._plant, self._trans, self._flight, self._prof, self._cst, self._act,
             self._out, self._readings,
         )  # fmt: skip
+
+    def _rows(self, rows) -> np.ndarray:
+        """``rows`` (None: all; a bool mask of shape (n,); or row indices) as indices."""
+        if rows is None:
+            return np.arange(self.n)
+        r = np.asarray(rows)
+        if r.dtype == bool:
+            if r.shape != (self.n,):
+                raise ValueError(f"rows as a mask must have shape ({self.n},), got {r.shape}")
+            return np.flatnonzero(r)
+        if r.size and (not np.issubdtype(r.dtype, np.integer) or r.min() < 0 or r.max() >= self.n):
+            raise ValueError(f"rows must be vehicle indices in [0, {self.n - 1}], got {rows!r}")
+        return r.astype(np.int64).ravel()
 
     def schedule_faults(self, specs, index: int = 0) -> None:
         """Apply parsed faults to vehicle ``index`` now if their onset has come, else from the
@@ -383,7 +412,24 @@ class CoupledAscent:
         step, all when None; every stepped row must be flying). ``actions`` (n, n_action):
         finite, clipped to [-1, 1]; ignored (may be None) in mode ``"external"``, where the
         caller wrote :attr:`u`."""
-        act = self.all_rows if active is None else active
+        if active is None:
+            act = self.all_rows
+        else:
+            act = active
+            if not (isinstance(act, np.ndarray) and act.dtype == bool and act.shape == (self.n,)):
+                raise ValueError(f"active must be a bool array of shape ({self.n},) or None")
+        if actions is not None:
+            a = actions
+            shape = (self.n, self.action.shape[1])
+            if not (
+                isinstance(a, np.ndarray) and a.dtype == np.float64 and a.flags.c_contiguous
+                and a.shape == shape
+            ):  # fmt: skip
+                raise ValueError(f"actions must be a C-contiguous float64 array of shape {shape}")
+            if not actions_finite(a, act):
+                raise ValueError("actions must be finite")
+        elif self.mode != "external":
+            raise ValueError(f"mode {self.mode!r} steps with actions; got None")
         if self.end.any() and (ended := np.flatnonzero(act & (self.end != AK.END_FLYING))).size:
             k = int(ended[0])
             raise RuntimeError(
@@ -410,18 +456,15 @@ class CoupledAscent:
                 self.ac[k] = allocation_constants(geometry)
 
     def _sensor_faults(self, act: np.ndarray) -> tuple:
-        """This step's sensor-fault bundle: the delay ring buffer (from the first delay on),
-        and the noise of each noisy stepped row drawn from its generator, in row order (as
-        the attitude env's v0 draws it)."""
+        """This step's sensor-fault bundle: the noise of each noisy stepped row drawn from
+        its generator, in row order (as the attitude env's v0 draws it), and the readings'
+        ring buffer for the delays."""
         fi = self.fault_interface
-        if fi.delay_steps.any() and self._history is None:
-            self._history = np.zeros((self.n, SENSOR_HISTORY, 2, 3))
         for k in np.flatnonzero(fi.noise_std.reshape(self.n, 6).any(axis=1) & act).tolist():
             self._noise_z[k] = self.rngs[k].standard_normal(6).reshape(2, 3)
-        history = self._history if self._history is not None else self._no_history
         return tuple(
             SensorFaultRows(
-                True, history, fi.delay_steps, fi.bias, fi.noise_std, self._noise_z,
+                True, self._history, fi.delay_steps, fi.bias, fi.noise_std, self._noise_z,
                 bool(any_delay(fi.delay_steps)),
             )
         )  # fmt: skip
