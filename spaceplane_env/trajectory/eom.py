@@ -170,9 +170,17 @@ def _coefficients(mach, alpha, aero):
 
 
 @njit(cache=True, inline="always")
-def _force_terms(y, q, atm, aero):
+def _trig(q):
+    """(cos, sin) of the held angle of attack and bank: constant over a step, so a step
+    evaluates them once for its six stages."""
+    return math.cos(q[Q_ALPHA]), math.sin(q[Q_ALPHA]), math.cos(q[Q_SIGMA]), math.sin(q[Q_SIGMA])
+
+
+@njit(cache=True, inline="always")
+def _force_terms(y, q, atm, aero, trig):
     """Aerodynamic plus thrust force [N] (E frame) and (thrust [N], lift [N], drag [N], Mach,
-    qbar [Pa], density, ambient pressure), as numbers: (fx, fy, fz, thrust, ...)."""
+    qbar [Pa], density, ambient pressure), as numbers: (fx, fy, fz, thrust, ...); ``trig``
+    is :func:`_trig` of ``q``."""
     rx, ry, rz = y[0], y[1], y[2]
     vx, vy, vz = y[3], y[4], y[5]
     rr = math.sqrt(rx * rx + ry * ry + rz * rz)
@@ -199,7 +207,7 @@ def _force_terms(y, q, atm, aero):
         lx, ly, lz = lx / ln, ly / ln, lz / ln
     # banked by sigma about V towards the right wing (right = V x up)
     sx, sy, sz = uy * lz - uz * ly, uz * lx - ux * lz, ux * ly - uy * lx
-    cs, sn = math.cos(q[Q_SIGMA]), math.sin(q[Q_SIGMA])
+    ca, sa, cs, sn = trig
     lx, ly, lz = cs * lx + sn * sx, cs * ly + sn * sy, cs * lz + sn * sz
     mach = v / sos
     qbar = 0.5 * rho * v * v
@@ -208,7 +216,6 @@ def _force_terms(y, q, atm, aero):
         cl, cd = _coefficients(mach, q[Q_ALPHA], aero)
         lift = qbar * q[Q_SREF] * cl
         drag = qbar * q[Q_SREF] * cd
-    ca, sa = math.cos(q[Q_ALPHA]), math.sin(q[Q_ALPHA])
     fl = lift + thrust * sa
     fd = thrust * ca - drag
     return (fd * ux + fl * lx, fd * uy + fl * ly, fd * uz + fl * lz, thrust, lift, drag, mach,
@@ -218,10 +225,16 @@ def _force_terms(y, q, atm, aero):
 @njit(cache=True, inline="always")
 def rhs(y, q, atm, aero, dy):
     """dy/dt of the state ``y`` (see the module docstring) into ``dy`` (N_Y,)."""
+    _rhs(y, q, atm, aero, dy, _trig(q))
+
+
+@njit(cache=True, inline="always")
+def _rhs(y, q, atm, aero, dy, trig):
+    """:func:`rhs` with the step's :func:`_trig`."""
     gx = gy = gz = 0.0
     if q[Q_GRAVITY] != 0.0:
         gx, gy, gz = _gravity(y[0], y[1], y[2], q)
-    fx, fy, fz, _, _, _, _, _, _, _ = _force_terms(y, q, atm, aero)
+    fx, fy, fz, _, _, _, _, _, _, _ = _force_terms(y, q, atm, aero, trig)
     om = q[Q_OMEGA]
     rx, ry = y[0], y[1]
     vx, vy = y[3], y[4]
@@ -252,30 +265,31 @@ def advance_ws(y, q, atm, aero, dt, nsub, out, ws):
     """:func:`advance` with the caller's workspace ``ws`` (N_WS_ROWS, N_Y) (a batch's step
     allocates it once for all its rows)."""
     h = dt / nsub
+    trig = _trig(q)
     k = ws[:6]
     x = ws[6]
     tmp = ws[7]
     for i in range(N_Y):
         x[i] = y[i]
     for _ in range(nsub):
-        rhs(x, q, atm, aero, k[0])
+        _rhs(x, q, atm, aero, k[0], trig)
         for i in range(N_Y):
             tmp[i] = x[i] + h * A21 * k[0, i]
-        rhs(tmp, q, atm, aero, k[1])
+        _rhs(tmp, q, atm, aero, k[1], trig)
         for i in range(N_Y):
             tmp[i] = x[i] + h * (A31 * k[0, i] + A32 * k[1, i])
-        rhs(tmp, q, atm, aero, k[2])
+        _rhs(tmp, q, atm, aero, k[2], trig)
         for i in range(N_Y):
             tmp[i] = x[i] + h * (A41 * k[0, i] + A42 * k[1, i] + A43 * k[2, i])
-        rhs(tmp, q, atm, aero, k[3])
+        _rhs(tmp, q, atm, aero, k[3], trig)
         for i in range(N_Y):
             tmp[i] = x[i] + h * (A51 * k[0, i] + A52 * k[1, i] + A53 * k[2, i] + A54 * k[3, i])
-        rhs(tmp, q, atm, aero, k[4])
+        _rhs(tmp, q, atm, aero, k[4], trig)
         for i in range(N_Y):
             tmp[i] = x[i] + h * (
                 A61 * k[0, i] + A62 * k[1, i] + A63 * k[2, i] + A64 * k[3, i] + A65 * k[4, i]
             )
-        rhs(tmp, q, atm, aero, k[5])
+        _rhs(tmp, q, atm, aero, k[5], trig)
         for i in range(N_Y):
             x[i] = x[i] + h * (
                 B1 * k[0, i] + B3 * k[2, i] + B4 * k[3, i] + B5 * k[4, i] + B6 * k[5, i]
@@ -290,7 +304,7 @@ def flight_state(y, q, atm, aero, out):
     relative to the atmosphere [m/s], Mach, qbar [Pa], density, ambient pressure [Pa],
     flight-path angle and heading [rad] (heading from local north towards east), thrust,
     lift and drag [N]."""
-    _, _, _, thrust, lift, drag, mach, qbar, rho, pa = _force_terms(y, q, atm, aero)
+    _, _, _, thrust, lift, drag, mach, qbar, rho, pa = _force_terms(y, q, atm, aero, _trig(q))
     rx, ry, rz = y[0], y[1], y[2]
     vx, vy, vz = y[3], y[4], y[5]
     rr = math.sqrt(rx * rx + ry * ry + rz * rz)
