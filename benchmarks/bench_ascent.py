@@ -1,7 +1,7 @@
 """Wall time of the ascents and the env-steps/s of TVCAscent-v0 beside TVCAttitude-v0's.
 
     .venv/bin/python benchmarks/bench_ascent.py [--controller indi] [--rounds 3]
-        [--envs 1 8 64 256] [--seconds 2]
+        [--envs 1 8 64 256] [--seconds 2] [--blocks 5]
 
 Prints, in one process:
 
@@ -11,8 +11,9 @@ Prints, in one process:
    each with its step count and microseconds per 0.04 s step (one core: the flight is one
    vehicle, stepped in the calling thread);
 2. ``env.step`` of the single envs, INDI's moment fractions, the controller's time excluded;
-3. the vector envs side by side at each ``--envs`` count, best-of-blocks env-steps/s (blocks
-   of ``--seconds``, the cases' blocks interleaved), autoresets included: TVCAscent-v0's
+3. the vector envs side by side at each ``--envs`` count, best-of-blocks env-steps/s
+   (``--blocks`` blocks of ``--seconds`` per case, the cases' blocks interleaved: the shared
+   VM's speed drifts by tens of percent within minutes), autoresets included: TVCAscent-v0's
    vector env replaying INDI's moment fractions of a whole ascent (recorded once through the
    vector env with ``IndiPolicy``; the replay flies every sub-env through the same ascent bit
    for bit, Mach 5 to 20 and its design-point switches), the same with random actions in
@@ -36,6 +37,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--rounds", type=int, default=3)
     parser.add_argument("--envs", type=int, nargs="+", default=[1, 8, 64, 256])
     parser.add_argument("--seconds", type=float, default=2.0)
+    parser.add_argument("--blocks", type=int, default=5)
     args = parser.parse_args(argv)
     if args.rounds < 1:
         raise SystemExit(f"--rounds must be >= 1, got {args.rounds}")
@@ -43,6 +45,8 @@ def main(argv: list[str] | None = None) -> int:
         raise SystemExit(f"--envs must be >= 1, got {args.envs}")
     if not args.seconds > 0.0:
         raise SystemExit(f"--seconds must be > 0, got {args.seconds}")
+    if args.blocks < 1:
+        raise SystemExit(f"--blocks must be >= 1, got {args.blocks}")
     from baselines.ascent import fly_ascent
     from spaceplane_env.trajectory.ascent import fly_point_mass_ascent
 
@@ -66,7 +70,7 @@ def main(argv: list[str] | None = None) -> int:
     print(f"\n{'env.step [steps/s]':>44} {'rate':>9}")
     print(f"{'TVCAscent-v0, INDI moment fractions':>44} {env_rate:9,.0f}")
     print(f"{'TVCAttitude-v0, the same (the reference)':>44} {v0_rate:9,.0f}")
-    _vector_table(args.envs, args.seconds)
+    _vector_table(args.envs, args.seconds, args.blocks)
     return 0
 
 
@@ -92,7 +96,7 @@ def _indi_actions():
             return np.array(out)
 
 
-def _vector_table(counts: list[int], seconds: float, blocks: int = 3) -> None:
+def _vector_table(counts: list[int], seconds: float, blocks: int) -> None:
     import numpy as np
 
     from spaceplane_env.envs.ascent import TVCAscentVectorEnv
