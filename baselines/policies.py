@@ -208,9 +208,12 @@ class ClassicPolicy:
 
     def _scheduled(self, mach):
         """The Mach number (array or float) whose design point flies at ``mach``: rounded to
-        6 decimals, or with ``schedule="design_points"`` the nearest integer Mach in 5-20."""
+        6 decimals, or with ``schedule="design_points"`` the ascent's design point
+        (:func:`spaceplane_env.envs.ascent.nearest_point`)."""
         if self.schedule == "design_points":
-            return np.clip(np.rint(mach), 5.0, 20.0)
+            from spaceplane_env.envs.ascent import nearest_point
+
+            return nearest_point(mach)
         return np.round(mach, 6)
 
     def _controller(self, i: int, mach: float):

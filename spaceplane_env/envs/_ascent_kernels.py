@@ -28,12 +28,10 @@ from spaceplane_env.dynamics.integrator import advance_row, keep_alive, ws_size,
 from spaceplane_env.dynamics.layout import (
     A_OMEGA_DOT,
     A_STATUS,
-    E_EPS_MAX,
     E_FLUCT_AMP,
     E_FLUCT_OMEGA,
     E_FLUCT_PHASE,
     E_MDOT,
-    E_PSI_MAX,
     E_SCALE,
     E_THRUST,
     ENG_STRIDE,
@@ -42,7 +40,6 @@ from spaceplane_env.dynamics.layout import (
     P_MACH,
     P_PA,
     P_QBAR,
-    P_RCS_MAX,
     P_VEL,
     X_ALPHA,
     X_BETA,
@@ -58,7 +55,7 @@ from spaceplane_env.envs._kernels import (
     MODE_GIMBAL,
     MODE_THESIS,
     _corrupt_row,
-    _thesis_row,
+    _pre_row,
     faults_into_row,
 )
 from spaceplane_env.trajectory.eom import (
@@ -79,6 +76,7 @@ from spaceplane_env.trajectory.eom import (
     advance_ws,
     flight_state,
 )
+from spaceplane_env.trajectory.guidance import command, reference
 
 __all__ = [
     "MODE_EXTERNAL",
@@ -111,44 +109,12 @@ C_LOSS_RATE = 9  # loss of control: a body rate beyond this [rad/s]
 C_ANGLE_SCALE = 10  # the reward's angle scale [rad]
 C_EFFORT_WEIGHT = 11  # the reward's effort weight
 C_LOSS_PENALTY = 12  # the reward on the step that loses control
-C_K_H = 13  # guidance: gain on the altitude error [rad/m]
-C_K_HDOT = 14  # guidance: gain on the climb-rate error [rad/(m/s)]
-C_ALPHA_MIN = 15  # guidance: the command's range [rad]
-C_ALPHA_MAX = 16
-C_ALPHA_RATE = 17  # guidance: the command's rate limit [rad/s]
-C_CLOSED_LOOP = 18  # guidance: 1 closed loop, 0 Table 2.3's alpha only
-C_MACH_MIN = 19  # the reference profile's Mach range
-C_MACH_MAX = 20
-N_CST = 21
+N_CST = 13
 
 # columns of a row's records (one per integer Mach passed)
 R_MACH, R_TIME, R_ALT, R_REF_ALT = 0, 1, 2, 3
 N_REC_COLS = 4
 MAX_RECORDS = 20
-
-
-@njit(cache=True, inline="always")
-def _reference(mach, prof, cst, which):
-    """Column ``which`` (0: h_ref [m], 1: dh_ref/dM [m], 2: alpha_ref [rad]) of the design
-    points' profile at ``mach`` (clamped to its range), linear between its grid points as
-    ``np.interp``."""
-    m = min(max(mach, cst[C_MACH_MIN]), cst[C_MACH_MAX])
-    return np.interp(m, prof[0], prof[1 + which])
-
-
-@njit(cache=True, inline="always")
-def guidance_command(previous, has_previous, mach, altitude, climb, mach_rate, prof, cst):
-    """:meth:`spaceplane_env.trajectory.guidance.ProfileGuidance.step`: the commanded angle
-    of attack [rad], rate-limited from ``previous`` unless this is the first command."""
-    a = _reference(mach, prof, cst, 2)
-    if cst[C_CLOSED_LOOP] != 0.0:
-        a += cst[C_K_H] * (_reference(mach, prof, cst, 0) - altitude)
-        a += cst[C_K_HDOT] * (_reference(mach, prof, cst, 1) * mach_rate - climb)
-    a = min(max(a, cst[C_ALPHA_MIN]), cst[C_ALPHA_MAX])
-    if not has_previous:
-        return a
-    d = cst[C_ALPHA_RATE] * cst[C_DT]
-    return min(max(a, previous - d), previous + d)
 
 
 @njit(cache=True, inline="always")
@@ -203,7 +169,7 @@ def _params_row(k, p, points_p, point, fsv, faults, cst):
 
 
 @njit(cache=True, inline="always")
-def _observe_row(k, x, fsv, flight, prof, cst, action, readings, obs, lo, hi):
+def _observe_row(k, x, fsv, flight, guide, action, readings, obs, lo, hi):
     """Row ``k``'s observation (the columns of ``ASCENT_OBSERVATION_NAMES``, then the
     previous action; the rates and angular acceleration as the sensors report them):
     non-finite entries read 0, every entry clipped to [lo, hi]."""
@@ -215,7 +181,7 @@ def _observe_row(k, x, fsv, flight, prof, cst, action, readings, obs, lo, hi):
         obs[k, 6 + i] = _clip_obs(acc_meas[k, i], lo[6 + i], hi[6 + i])
         obs[k, 9 + i] = _clip_obs(cmd[k, i], lo[9 + i], hi[9 + i])
         obs[k, 12 + i] = _clip_obs(cmd[k, i] - x[k, X_ALPHA + i], lo[12 + i], hi[12 + i])
-    h_ref = _reference(fsv[k, F_MACH], prof, cst, 0)
+    h_ref = reference(fsv[k, F_MACH], guide[0], 0)
     obs[k, 15] = _clip_obs(fsv[k, F_MACH], lo[15], hi[15])
     obs[k, 16] = _clip_obs(fsv[k, F_QBAR] / 1e3, lo[16], hi[16])
     obs[k, 17] = _clip_obs((fsv[k, F_H] - h_ref) / 1e3, lo[17], hi[17])
@@ -242,18 +208,18 @@ def _clip_obs(v, lo, hi):
 
 
 @njit(cache=True)
-def observe_rows(rows, plant, trans, flight, prof, cst, act, out, readings):
+def observe_rows(rows, plant, trans, flight, guide, act, out, readings):
     """The observations of rows ``rows`` (after a reset: exact sensors) into ``out``'s obs."""
     x = plant[0]
     fsv = trans[2]
-    action = act[2]
+    action = act[2]  # ActionRows.action
     obs, _, lo, hi = out
     rates_meas, acc_meas = readings[0], readings[1]
     for k in rows:
         for i in range(3):
             rates_meas[k, i] = x[k, X_P + i]
             acc_meas[k, i] = flight[2][k, i]
-        _observe_row(k, x, fsv, flight, prof, cst, action, readings, obs, lo, hi)
+        _observe_row(k, x, fsv, flight, guide, action, readings, obs, lo, hi)
 
 
 @njit(cache=True)
@@ -263,9 +229,7 @@ def reset_rows(rows, plant, trans, flight, start, points_at):
     design point, no action yet."""
     x, u, p, at, mt, mt_index, xo, aux = plant
     y, q, fsv, atm, aero = trans
-    t, cmd, omega_dot, mach_rate, prev_mach, next_mach, point, end, switched, rec, n_rec, steps = (
-        flight
-    )
+    t, cmd, omega_dot, mach_rate, next_mach, point, end, switched, rec, n_rec, steps = flight
     x0, y0, fs0, mach_rate0, alpha0 = start
     for k in rows:
         for i in range(x.shape[1]):
@@ -286,7 +250,6 @@ def reset_rows(rows, plant, trans, flight, start, points_at):
         for i in range(3):
             omega_dot[k, i] = 0.0
         mach_rate[k] = mach_rate0
-        prev_mach[k] = fs0[F_MACH]
         next_mach[k] = int(math.floor(fs0[F_MACH])) + 1
         point[k] = FIRST_POINT
         mt_index[k] = 0
@@ -300,7 +263,7 @@ def reset_rows(rows, plant, trans, flight, start, points_at):
 
 
 @njit(cache=True, nogil=True)
-def step_rows(a_in, active, plant, points, trans, flight, faults, prof, cst, act, out,
+def step_rows(a_in, active, plant, points, trans, flight, faults, guide, cst, act, out,
               readings, sensor_faults, slosh, b0, b1):  # fmt: skip
     """One control step of the flying rows b0 <= k < b1 with ``active[k]`` (without the GIL:
     the vector env splits large batches between threads).
@@ -316,17 +279,21 @@ def step_rows(a_in, active, plant, points, trans, flight, faults, prof, cst, act
     - ``trans``: y (n, 7) translational state, q (n, N_Q) its inputs, fsv (n, N_F) its flight
       state, the atmosphere and the CL/CD table (:mod:`spaceplane_env.trajectory.eom`).
     - ``flight``: t (n,) [s], cmd (n, 3) the guidance's command [rad], omega_dot (n, 3),
-      mach_rate (n,), prev_mach (n,), next_mach (n,) int64 the next integer Mach to record,
+      mach_rate (n,) dM/dt over the last step, next_mach (n,) int64 the next integer Mach to
+      record,
       point (n,) int64 the design point flown, end (n,) int64 (END_*), switched (n,) bool
       (the point changed this step), rec (n, MAX_RECORDS, 4) the records, n_rec (n,),
       steps (n,) int64.
     - ``faults``: the fault interface's thrust scale, fluctuation amplitude, period and phase,
       stuck flags and angles, rate limit and lag, and a (n, 3) array of ones (the engines'
       cutoff factor of the attitude envs' parameter sync; the ascent has no cutoff).
-    - ``prof``: the design points' profile (Mach grid, h_ref, dh_ref/dM, alpha_ref).
+    - ``guide``: the guidance's profile and constants
+      (:class:`~spaceplane_env.trajectory.guidance.ProfileGuidance` ``.profile`` and
+      ``.constants``; its compiled :func:`~spaceplane_env.trajectory.guidance.command`).
     - ``cst``: the constants row (slots C_*).
-    - ``act``: mode (MODE_*), ac (n, N_AC) the thesis assignment's constants, action (n,
-      n_action) the clipped action, written here.
+    - ``act``: ``_kernels.ActionRows`` as a tuple: mode (MODE_*), ac (n, N_AC) the
+      assignment's constants of the design point flown, action (n, n_action) the clipped
+      action and eta (n, 3) the moment fractions, written here (``_kernels._pre_row``).
     - ``out``: obs (n, n_obs) float32, reward (n,), and the observation bounds lo, hi.
     - ``readings``: the rate gyro's and the angular acceleration sensor's readings (n, 3)
       each, in the layout of ``_kernels.Readings`` (its first two entries are read).
@@ -351,35 +318,25 @@ def step_rows(a_in, active, plant, points, trans, flight, faults, prof, cst, act
     ws_trans = np.empty((N_WS_ROWS, N_Y))
     for k in range(b0, b1):
         if active[k]:
-            _step_row(k, a_in, plant, points, trans, flight, faults, prof, cst, act, out,
-                      readings, sensor_faults, K, H, D, W, y_new, fs_new, ws_trans)  # fmt: skip
+            _step_row(k, a_in, active, plant, points, trans, flight, faults, guide, cst, act,
+                      out, readings, sensor_faults, K, H, D, W, y_new, fs_new,
+                      ws_trans)  # fmt: skip
     return keep_alive(WS)
 
 
 @njit(cache=True, inline="always")
-def _step_row(k, a_in, plant, points, trans, flight, faults, prof, cst, act, out, readings,
-              sensor_faults, K, H, D, W, y_new, fs_new, ws_trans):  # fmt: skip
+def _step_row(k, a_in, active, plant, points, trans, flight, faults, guide, cst, act, out,
+              readings, sensor_faults, K, H, D, W, y_new, fs_new, ws_trans):  # fmt: skip
     x, u, p, at, mt, mt_index, xo, aux = plant
     points_p, points_at = points
     y, q, fsv, atm, aero = trans
-    t, cmd, omega_dot, mach_rate, prev_mach, next_mach, point, end, switched, rec, n_rec, steps = (
-        flight
-    )
-    mode, ac, action = act
+    t, cmd, omega_dot, mach_rate, next_mach, point, end, switched, rec, n_rec, steps = flight
+    action = act[2]  # ActionRows.action
     obs, reward, lo, hi = out
     dt = cst[C_DT]
     switched[k] = False
     _params_row(k, p, points_p, point, fsv, faults, cst)
-    for j in range(action.shape[1]):
-        action[k, j] = min(1.0, max(-1.0, a_in[k, j]))
-    if mode == MODE_THESIS:
-        _thesis_row(k, action, ac, u)
-    elif mode == MODE_GIMBAL:
-        for i in range(N_ENGINES):
-            b = P_ENG + i * ENG_STRIDE
-            u[k, 2 * i] = action[k, 2 * i] * p[k, b + E_EPS_MAX]
-            u[k, 2 * i + 1] = action[k, 2 * i + 1] * p[k, b + E_PSI_MAX]
-        u[k, 6] = action[k, 6] * p[k, P_RCS_MAX]
+    _pre_row(k, a_in, active, act, u)  # the clipped action and the plant command
     # the engines' summed thrust factor over the step (fault scale times fluctuation), at its
     # midpoint, as the plant applies it
     tm = x[k, X_TIME] + 0.5 * dt
@@ -419,7 +376,7 @@ def _step_row(k, a_in, plant, points, trans, flight, faults, prof, cst, act, out
         _corrupt_row(k, True, steps, sensor_faults, readings)
     if lost:
         _lose(k, t, end, reward, cst)
-        _observe_row(k, x, fsv, flight, prof, cst, action, readings, obs, lo, hi)
+        _observe_row(k, x, fsv, flight, guide, action, readings, obs, lo, hi)
         return
     q[k, Q_ALPHA] = x[k, X_ALPHA]
     q[k, Q_SIGMA] = x[k, X_SIGMA]
@@ -431,7 +388,7 @@ def _step_row(k, a_in, plant, points, trans, flight, faults, prof, cst, act, out
     for i in range(N_Y):
         if not math.isfinite(y_new[i]):  # an invalid translational state: no flight left
             _lose(k, t, end, reward, cst)
-            _observe_row(k, x, fsv, flight, prof, cst, action, readings, obs, lo, hi)
+            _observe_row(k, x, fsv, flight, guide, action, readings, obs, lo, hi)
             return
     d_lift, d_side = velocity_turn(yk, y_new, x[k, X_SIGMA], cst[C_OMEGA], dt)
     x[k, X_ALPHA] -= d_lift
@@ -446,12 +403,11 @@ def _step_row(k, a_in, plant, points, trans, flight, faults, prof, cst, act, out
         rec[k, r, R_MACH] = float(m)
         rec[k, r, R_TIME] = t[k] + f * dt
         rec[k, r, R_ALT] = h0 + f * (h1 - h0)
-        rec[k, r, R_REF_ALT] = _reference(float(m), prof, cst, 0)
+        rec[k, r, R_REF_ALT] = reference(float(m), guide[0], 0)
         n_rec[k] = r + 1
         m += 1
         next_mach[k] = m
-    mach_rate[k] = (m1 - prev_mach[k]) / dt
-    prev_mach[k] = m1
+    mach_rate[k] = (m1 - m0) / dt
     for i in range(N_Y):
         yk[i] = y_new[i]
     for i in range(N_F):
@@ -482,19 +438,9 @@ def _step_row(k, a_in, plant, points, trans, flight, faults, prof, cst, act, out
     reward[k] = -(math.tanh(tr) + cst[C_EFFORT_WEIGHT] * (eff / na))
     if end[k] == END_FLYING:
         climb = fs_new[F_V] * math.sin(fs_new[F_GAMMA])
-        cmd[k, 0] = guidance_command(
-            cmd[k, 0], True, m1, fs_new[F_H], climb, mach_rate[k], prof, cst
+        cmd[k, 0] = command(
+            cmd[k, 0], True, dt, m1, fs_new[F_H], climb, mach_rate[k], guide[0], guide[1]
         )
         cmd[k, 1] = 0.0
         cmd[k, 2] = 0.0
-    _observe_row(k, x, fsv, flight, prof, cst, action, readings, obs, lo, hi)
-
-
-def first_command(mach, altitude, climb, mach_rate, prof, cst) -> float:
-    """The guidance's first command [rad] (no rate limit), by the compiled arithmetic."""
-    return float(_first_command(mach, altitude, climb, mach_rate, prof, cst))
-
-
-@njit(cache=True)
-def _first_command(mach, altitude, climb, mach_rate, prof, cst):
-    return guidance_command(0.0, False, mach, altitude, climb, mach_rate, prof, cst)
+    _observe_row(k, x, fsv, flight, guide, action, readings, obs, lo, hi)

@@ -75,7 +75,7 @@ from spaceplane_env.trajectory.ascent import (
     start_state,
 )
 from spaceplane_env.trajectory.eom import N_F, N_Y
-from spaceplane_env.trajectory.guidance import ProfileGuidance, reference_profile
+from spaceplane_env.trajectory.guidance import ProfileGuidance
 
 __all__ = [
     "ASCENT_ENV_ID",
@@ -109,9 +109,11 @@ def design_point_plant(point: int, slosh: bool = False):
     return Plant.from_config(float(point), slosh=slosh)
 
 
-def nearest_point(mach: float) -> int:
-    """The integer-Mach design point flown at ``mach`` (clamped to 5-20)."""
-    return int(min(max(round(mach), POINTS[0]), POINTS[-1]))
+def nearest_point(mach):
+    """The integer-Mach design point flown at ``mach`` (a number or an array; clamped to
+    5-20), as a float: the rule the compiled step switches by (``np.rint``, ties to
+    even)."""
+    return np.clip(np.rint(mach), float(POINTS[0]), float(POINTS[-1]))
 
 
 #: Observation entries of TVCAscent-v0 (before the previous action's, one per action entry).
@@ -282,7 +284,6 @@ class CoupledAscent:
         self.cmd = np.zeros((n, 3))
         self.omega_dot = np.zeros((n, 3))
         self._mach_rate = np.zeros(n)
-        self._prev_mach = np.zeros(n)
         self._next_mach = np.zeros(n, dtype=np.int64)
         self.point = np.full(n, POINTS[0], dtype=np.int64)
         self.end = np.zeros(n, dtype=np.int64)
@@ -292,11 +293,11 @@ class CoupledAscent:
         self.steps = np.zeros(n, dtype=np.int64)
         self.ac = np.zeros((n, N_AC))
         self.action = np.zeros((n, int(n_action)))
+        self.eta = np.zeros((n, 3))
         self.reward = np.zeros(n)
         self.obs = np.zeros((n, len(ASCENT_OBSERVATION_NAMES) + int(n_action)), np.float32)
         self.obs_low, self.obs_high = observation_bounds(int(n_action))
-        machs, h, dh, alpha = reference_profile()
-        self._prof = np.ascontiguousarray(np.stack([machs, h, dh, alpha]))
+        self._guide = (g.profile, g.constants)
         cst = np.zeros(AK.N_CST)
         cst[AK.C_DT] = dt
         cst[AK.C_T_VAC] = eng.thrust_vac_n
@@ -311,13 +312,6 @@ class CoupledAscent:
         cst[AK.C_ANGLE_SCALE] = ANGLE_SCALE_RAD
         cst[AK.C_EFFORT_WEIGHT] = EFFORT_WEIGHT
         cst[AK.C_LOSS_PENALTY] = LOSS_PENALTY
-        cst[AK.C_K_H] = g.k_h_radpm
-        cst[AK.C_K_HDOT] = g.k_hdot_radpmps
-        cst[AK.C_ALPHA_MIN] = math.radians(g.alpha_min_deg)
-        cst[AK.C_ALPHA_MAX] = math.radians(g.alpha_max_deg)
-        cst[AK.C_ALPHA_RATE] = math.radians(g.alpha_rate_dps)
-        cst[AK.C_CLOSED_LOOP] = 1.0 if g.closed_loop else 0.0
-        cst[AK.C_MACH_MIN], cst[AK.C_MACH_MAX] = machs[0], machs[-1]
         self._cst = cst
         # the start, the same for every episode: trimmed at Mach 5, the first command
         x0 = np.asarray(p5.trim().x, dtype=np.float64).copy()
@@ -326,9 +320,7 @@ class CoupledAscent:
         eom.flight_state(y0, self.trans.q, self.trans.atm, self.trans.aero_tab, fs0)
         mach_rate0 = start_mach_rate(g, self.trans.flight_state(y0))
         climb0 = fs0[eom.F_V] * math.sin(fs0[eom.F_GAMMA])
-        alpha0 = AK.first_command(
-            fs0[eom.F_MACH], fs0[eom.F_H], climb0, mach_rate0, self._prof, cst
-        )
+        alpha0 = g.step(None, dt, fs0[eom.F_MACH], fs0[eom.F_H], climb0, mach_rate0)
         self._start = (x0, y0, fs0, float(mach_rate0), float(alpha0))
         self._ac0 = allocation_constants(engine_geometry(p5, x0))
         self._plant = (
@@ -337,16 +329,15 @@ class CoupledAscent:
         self._points_b = (points_p, points_at)
         self._trans = (self.y, self._q, self.fsv, self.trans.atm, self.trans.aero_tab)
         self._flight = (
-            self.t, self.cmd, self.omega_dot, self._mach_rate, self._prev_mach,
-            self._next_mach, self.point, self.end, self.switched, self._rec, self._n_rec,
-            self.steps,
+            self.t, self.cmd, self.omega_dot, self._mach_rate, self._next_mach, self.point,
+            self.end, self.switched, self._rec, self._n_rec, self.steps,
         )  # fmt: skip
         fi = self.fault_interface
         self._faults = (
             fi.thrust_scale, fi.fluct_amplitude, fi.fluct_period_s, fi.fluct_phase_rad,
             fi.stuck, fi.stuck_rad, fi.rate_limit_rps, fi.lag_s, np.ones((n, 3)),
         )  # fmt: skip
-        self._act = (_MODE_CODE[mode], self.ac, self.action)
+        self._act = (_MODE_CODE[mode], self.ac, self.action, self.eta)
         self._out = (self.obs, self.reward, self.obs_low, self.obs_high)
         #: the rate gyro's [rad/s] and the angular acceleration sensor's [rad/s^2] readings
         self.rates_meas = np.zeros((n, 3))
@@ -382,10 +373,11 @@ class CoupledAscent:
         AK.reset_rows(rows, self._plant, self._trans, self._flight, self._start, self._points_b[1])
         self.ac[rows] = self._ac0
         self.action[rows] = 0.0
+        self.eta[rows] = 0.0
         self.reward[rows] = 0.0
         AK.observe_rows(
-            rows, self._plant, self._trans, self._flight, self._prof, self._cst, self._act,
-            self._out, self._readings,
+            rows, self._plant, self._trans, self._flight, self._guide, self._act, self._out,
+            self._readings,
         )  # fmt: skip
 
     def _rows(self, rows) -> np.ndarray:
@@ -407,18 +399,21 @@ class CoupledAscent:
         self.fault_interface.schedule(specs, index)
 
     # -- stepping ------------------------------------------------------------------------------
-    def step(self, actions=None, active=None) -> None:
+    def step(self, actions=None, active=None, checked: bool = False) -> None:
         """One control step of the flying vehicles (``active``: a bool mask of the rows to
         step, all when None; every stepped row must be flying). ``actions`` (n, n_action):
         finite, clipped to [-1, 1]; ignored (may be None) in mode ``"external"``, where the
-        caller wrote :attr:`u`."""
+        caller wrote :attr:`u`. ``checked``: the caller (an env) has checked ``actions`` and
+        ``active`` already."""
         if active is None:
             act = self.all_rows
+        elif checked:
+            act = active
         else:
             act = active
             if not (isinstance(act, np.ndarray) and act.dtype == bool and act.shape == (self.n,)):
                 raise ValueError(f"active must be a bool array of shape ({self.n},) or None")
-        if actions is not None:
+        if actions is not None and not checked:
             a = actions
             shape = (self.n, self.action.shape[1])
             if not (
@@ -428,7 +423,7 @@ class CoupledAscent:
                 raise ValueError(f"actions must be a C-contiguous float64 array of shape {shape}")
             if not actions_finite(a, act):
                 raise ValueError("actions must be finite")
-        elif self.mode != "external":
+        elif actions is None and self.mode != "external":
             raise ValueError(f"mode {self.mode!r} steps with actions; got None")
         if self.end.any() and (ended := np.flatnonzero(act & (self.end != AK.END_FLYING))).size:
             k = int(ended[0])
@@ -442,7 +437,7 @@ class CoupledAscent:
         a = self.action if actions is None else actions
         args = (
             a, act, self._plant, self._points_b, self._trans, self._flight, self._faults,
-            self._prof, self._cst, self._act, self._out, self._readings,
+            self._guide, self._cst, self._act, self._out, self._readings,
             self._sensor_faults(act) if fi.sensor_corrupt else self._no_sensor_faults,
             True if self.slosh else None,
         )  # fmt: skip
@@ -450,7 +445,8 @@ class CoupledAscent:
             run_rows(AK.step_rows, self.n, *args)
         else:
             AK.step_rows(*args, 0, self.n)
-        if self.mode == "thesis" and self.switched.any():
+        if self.mode != "external" and self.switched.any():
+            # the assignment's constants (and the gimbal limits) of the point entered
             for k in np.flatnonzero(self.switched).tolist():
                 geometry = engine_geometry(self.plant_of(k), self.x[k])
                 self.ac[k] = allocation_constants(geometry)
@@ -610,7 +606,7 @@ class TVCAscentEnv(gym.Env):
         if self._roll is not None:
             if c.end[0] == 0:
                 self._roll.write_u(self._a, self._rows)
-        c.step(self._a)
+        c.step(self._a, checked=True)
         end = c.end_name(0)
         return c.obs[0].copy(), float(c.reward[0]), end is not None, False, self._info()
 
@@ -788,7 +784,7 @@ class TVCAscentVectorEnv(VectorEnv):
             self._reset_rows(np.flatnonzero(ar))
         if self._roll is not None:
             self._roll.write_u(a, np.flatnonzero(~ar))
-        c.step(a, active)
+        c.step(a, active, checked=True)
         terminated = c.end != 0
         truncated = c.steps >= self.max_episode_steps
         if resets:

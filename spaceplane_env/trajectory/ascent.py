@@ -229,7 +229,6 @@ def fly_point_mass_ascent(
     y = start_state(earth)
     t = 0.0
     fs = model.flight_state(y)
-    prev_mach = fs.mach
     mach_rate = start_mach_rate(guidance, fs)
     next_mach = math.floor(fs.mach) + 1
     records = []
@@ -265,8 +264,7 @@ def fly_point_mass_ascent(
                 )
             )
             next_mach = m_int + 1
-        mach_rate = (fs_new.mach - prev_mach) / dt_s
-        prev_mach = fs_new.mach
+        mach_rate = (fs_new.mach - fs.mach) / dt_s
         y, fs, t = y_new, fs_new, t + dt_s
         if keep_states:
             times.append(t)

@@ -21,13 +21,23 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from functools import lru_cache
+from functools import cached_property, lru_cache
 
 import numpy as np
+from numba import njit
 
 from spaceplane_env.mission import MACH_MAX, MACH_MIN
 
-__all__ = ["ProfileGuidance", "reference_profile"]
+__all__ = ["ProfileGuidance", "command", "reference", "reference_profile"]
+
+# slots of the guidance's constants row (ProfileGuidance.constants)
+G_K_H = 0  # gain on the altitude error [rad/m]
+G_K_HDOT = 1  # gain on the climb-rate error [rad/(m/s)]
+G_ALPHA_MIN = 2  # the command's range [rad]
+G_ALPHA_MAX = 3
+G_ALPHA_RATE = 4  # the command's rate limit [rad/s]
+G_CLOSED_LOOP = 5  # 1: closed loop, 0: Table 2.3's alpha only
+N_G = 6
 
 
 @lru_cache(maxsize=1)
@@ -44,6 +54,49 @@ def reference_profile(dmach: float = 0.01) -> tuple[np.ndarray, np.ndarray, np.n
     for a in (machs, h, dh, alpha):
         a.setflags(write=False)
     return machs, h, dh, alpha
+
+
+@lru_cache(maxsize=1)
+def _profile_rows() -> np.ndarray:
+    """:func:`reference_profile` as one (4, n) array, the layout :func:`reference` reads."""
+    rows = np.ascontiguousarray(np.stack(reference_profile()))
+    rows.setflags(write=False)
+    return rows
+
+
+@njit(cache=True, inline="always")
+def reference(mach, prof, which):
+    """Column ``which`` (0: h_ref [m], 1: dh_ref/dM [m], 2: alpha_ref [rad]) of the design
+    points' profile ``prof`` (rows: Mach grid, h_ref, dh_ref/dM, alpha_ref) at ``mach``,
+    clamped to the grid, linear between its points (``np.interp``)."""
+    m = min(max(mach, prof[0, 0]), prof[0, prof.shape[1] - 1])
+    return np.interp(m, prof[0], prof[1 + which])
+
+
+@njit(cache=True, inline="always")
+def command(previous, has_previous, dt, mach, altitude, climb, mach_rate, prof, g):
+    """The commanded angle of attack [rad] (the module docstring's law, constants ``g`` in
+    the slots G_*), moved from ``previous`` by at most the rate limit times ``dt`` [s] unless
+    this is the first command (``has_previous`` False)."""
+    a = reference(mach, prof, 2)
+    if g[G_CLOSED_LOOP] != 0.0:
+        a += g[G_K_H] * (reference(mach, prof, 0) - altitude)
+        a += g[G_K_HDOT] * (reference(mach, prof, 1) * mach_rate - climb)
+    a = min(max(a, g[G_ALPHA_MIN]), g[G_ALPHA_MAX])
+    if not has_previous:
+        return a
+    d = g[G_ALPHA_RATE] * dt
+    return min(max(a, previous - d), previous + d)
+
+
+@njit(cache=True)
+def _command(previous, has_previous, dt, mach, altitude, climb, mach_rate, prof, g):
+    return command(previous, has_previous, dt, mach, altitude, climb, mach_rate, prof, g)
+
+
+@njit(cache=True)
+def _references(mach, prof):
+    return reference(mach, prof, 0), reference(mach, prof, 1), reference(mach, prof, 2)
 
 
 @dataclass(frozen=True)
@@ -84,25 +137,33 @@ class ProfileGuidance:
                 f"alpha_max_deg <= 45 (the aerodynamic database's range), got {lo!r}, {hi!r}"
             )
 
+    @cached_property
+    def constants(self) -> np.ndarray:
+        """The law's constants in the slots G_* (what the compiled :func:`command` reads)."""
+        g = np.zeros(N_G)
+        g[G_K_H] = self.k_h_radpm
+        g[G_K_HDOT] = self.k_hdot_radpmps
+        g[G_ALPHA_MIN] = math.radians(self.alpha_min_deg)
+        g[G_ALPHA_MAX] = math.radians(self.alpha_max_deg)
+        g[G_ALPHA_RATE] = math.radians(self.alpha_rate_dps)
+        g[G_CLOSED_LOOP] = 1.0 if self.closed_loop else 0.0
+        g.setflags(write=False)
+        return g
+
+    @property
+    def profile(self) -> np.ndarray:
+        """The design points' profile (4, n): Mach grid, h_ref, dh_ref/dM, alpha_ref."""
+        return _profile_rows()
+
     def reference(self, mach: float) -> tuple[float, float, float]:
         """(h_ref [m], dh_ref/dM [m], alpha_ref [rad]) at ``mach`` (clamped to Mach 5-20)."""
-        machs, h, dh, alpha = reference_profile()
-        m = min(max(float(mach), MACH_MIN), MACH_MAX)
-        return (
-            float(np.interp(m, machs, h)),
-            float(np.interp(m, machs, dh)),
-            float(np.interp(m, machs, alpha)),
-        )
+        h, dh, a = _references(float(mach), _profile_rows())
+        return float(h), float(dh), float(a)
 
     def alpha(self, mach: float, altitude_m: float, climb_mps: float, mach_rate: float) -> float:
         """The commanded angle of attack [rad] at ``mach``, ``altitude_m`` [m], climb rate
         ``climb_mps`` [m/s] and ``mach_rate`` dM/dt [1/s]."""
-        h_ref, dh_ref, a_ref = self.reference(mach)
-        a = a_ref
-        if self.closed_loop:
-            a += self.k_h_radpm * (h_ref - altitude_m)
-            a += self.k_hdot_radpmps * (dh_ref * mach_rate - climb_mps)
-        return min(max(a, math.radians(self.alpha_min_deg)), math.radians(self.alpha_max_deg))
+        return self.step(None, 0.0, mach, altitude_m, climb_mps, mach_rate)
 
     def step(
         self,
@@ -115,8 +176,11 @@ class ProfileGuidance:
     ) -> float:
         """The next command [rad]: :meth:`alpha`, moved from ``previous_rad`` (None: the
         first command, not limited) by at most ``alpha_rate_dps * dt_s``."""
-        a = self.alpha(mach, altitude_m, climb_mps, mach_rate)
-        if previous_rad is None:
-            return a
-        d = math.radians(self.alpha_rate_dps) * dt_s
-        return min(max(a, previous_rad - d), previous_rad + d)
+        first = previous_rad is None
+        return float(
+            _command(
+                0.0 if first else float(previous_rad), not first, float(dt_s), float(mach),
+                float(altitude_m), float(climb_mps), float(mach_rate), _profile_rows(),
+                self.constants,
+            )
+        )  # fmt: skip
